@@ -1,0 +1,1 @@
+//! Acceleration structures (BVH) shared by both engines' own traversals.

@@ -1,0 +1,66 @@
+//! Primary rays (WHITTED.md §1), shared by both engines.
+//!
+//! `px = (2(x+sx)/W − 1)·h·a`, `py = (1 − 2(y+sy)/H)·h`,
+//! `D = normalize((w + px·u) + py·v)`, origin `from`. Sample offsets `(sx, sy)`
+//! are `(½, ½)` at one sample per pixel; otherwise they come from a
+//! counter-based hash of (seed, pixel, sample), identical for every engine,
+//! thread count, tile and crop.
+
+use crate::scene::CameraFrame;
+use crate::vec::{normalize, Vec3};
+
+/// SplitMix64's finaliser: a good 64-bit mix of a counter.
+#[inline]
+pub fn mix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The sample offset `(sx, sy) ∈ [0,1)²` of sample `k` of pixel `(x, y)`;
+/// pixel coordinates are those of the full frame, never of a crop.
+#[inline]
+pub fn sample_offset(seed: u64, x: u32, y: u32, k: u32, spp: u32) -> (f32, f32) {
+    if spp <= 1 {
+        return (0.5, 0.5);
+    }
+    let key = mix64(seed ^ mix64(((y as u64) << 32 | x as u64) ^ mix64(k as u64)));
+    let to_unit = |bits: u64| (bits >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
+    (to_unit(key), to_unit(mix64(key)))
+}
+
+/// Frame geometry for primary rays at the rendered resolution.
+#[derive(Clone, Copy, Debug)]
+pub struct PrimaryRays {
+    pub frame: CameraFrame,
+    pub width: f32,
+    pub height: f32,
+    pub aspect: f32,
+    pub seed: u64,
+    pub spp: u32,
+}
+
+impl PrimaryRays {
+    pub fn new(frame: CameraFrame, width: u32, height: u32, spp: u32, seed: u64) -> Self {
+        PrimaryRays {
+            frame,
+            width: width as f32,
+            height: height as f32,
+            aspect: width as f32 / height as f32,
+            seed,
+            spp,
+        }
+    }
+
+    /// Origin and unit direction of sample `k` of full-frame pixel `(x, y)`.
+    #[inline]
+    pub fn ray(&self, x: u32, y: u32, k: u32) -> (Vec3, Vec3) {
+        let (sx, sy) = sample_offset(self.seed, x, y, k, self.spp);
+        let f = &self.frame;
+        let px = (2.0 * (x as f32 + sx) / self.width - 1.0) * f.h * self.aspect;
+        let py = (1.0 - 2.0 * (y as f32 + sy) / self.height) * f.h;
+        let d = normalize(f.w + f.u.scale(px) + f.v.scale(py));
+        (f.origin, d)
+    }
+}

@@ -1,0 +1,152 @@
+//! The exact film of WHITTED.md §7, shared by both engines.
+//!
+//! Every deposit (a channel value `c`) is turned into a fixed-point integer,
+//! `round(c · 2^32)` (round half away from zero), and added as an `i128`.
+//! Integer addition is associative, so the sum — and the pixel — does not
+//! depend on the order in which deposits arrive: the recursive reference
+//! adds them depth-first, the wavefront engine wave by wave, and both get the
+//! same bits. 32 fractional bits resolve 2.3e-10; 95 integer bits hold any
+//! sky times any spp. A pixel's value is the sum divided by `spp`, rounded
+//! once (to nearest, ties to even) to f32 by [`fixed_to_f32`].
+
+use crate::vec::{Vec3, V3};
+
+/// Fractional bits of the fixed-point film.
+pub const FRAC_BITS: u32 = 32;
+const SCALE: f64 = (1u64 << FRAC_BITS) as f64;
+/// Deposits are clamped to ±2^94 (in fixed point) so no sum can overflow.
+const LIMIT: f64 = 1.9807040628566084e28 * SCALE; // 2^94 / 2^32 · 2^32
+
+/// One channel value as a fixed-point integer: `round(c · 2^32)`, clamped;
+/// NaN becomes 0 (the finite checks report NaN separately).
+#[inline(always)]
+pub fn to_fixed(c: f32) -> i128 {
+    // f32 → f64 is exact and so is the power-of-two scale; one rounding.
+    let x = (c as f64 * SCALE).round();
+    let x = if x > LIMIT {
+        LIMIT
+    } else if x < -LIMIT {
+        -LIMIT
+    } else {
+        x
+    };
+    x as i128
+}
+
+/// `n / (spp · 2^32)` correctly rounded to f32 (round to nearest, ties to even).
+pub fn fixed_to_f32(n: i128, spp: u32) -> f32 {
+    if n == 0 {
+        return 0.0;
+    }
+    let neg = n < 0;
+    let a = n.unsigned_abs();
+    let d = spp.max(1) as u128;
+    // Shift left so the quotient has well over 24 significant bits.
+    let shift = 127u32.saturating_sub(128 - a.leading_zeros());
+    let num = a << shift;
+    let q = num / d;
+    let sticky = num % d != 0;
+    let bits = 128 - q.leading_zeros();
+    let (mut m, mut exp) = if bits > 24 {
+        let drop = bits - 24;
+        let m = q >> drop;
+        let rem = q & ((1u128 << drop) - 1);
+        let half = 1u128 << (drop - 1);
+        let up = rem > half || (rem == half && (sticky || (m & 1) == 1));
+        (m + up as u128, drop as i32)
+    } else {
+        (q, 0)
+    };
+    if m == 1 << 24 {
+        m >>= 1;
+        exp += 1;
+    }
+    let e = exp - shift as i32 - FRAC_BITS as i32;
+    // m < 2^24 is exact in f64, and scaling by a power of two is exact.
+    let v = (m as f64 * 2f64.powi(e)) as f32;
+    if neg {
+        -v
+    } else {
+        v
+    }
+}
+
+/// The running exact sum of one pixel's deposits.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PixelSum {
+    pub r: i128,
+    pub g: i128,
+    pub b: i128,
+}
+
+impl PixelSum {
+    /// Add one contribution `c` (already the product `T ⊙ …`).
+    #[inline(always)]
+    pub fn deposit(&mut self, c: Vec3) {
+        self.r += to_fixed(c.x);
+        self.g += to_fixed(c.y);
+        self.b += to_fixed(c.z);
+    }
+    #[inline(always)]
+    pub fn add(&mut self, o: &PixelSum) {
+        self.r += o.r;
+        self.g += o.g;
+        self.b += o.b;
+    }
+    /// The pixel value: the sum over `spp` samples divided by `spp`.
+    pub fn resolve(&self, spp: u32) -> Vec3 {
+        V3::new(fixed_to_f32(self.r, spp), fixed_to_f32(self.g, spp), fixed_to_f32(self.b, spp))
+    }
+}
+
+/// A finished linear-RGB f32 image, row 0 at the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<[f32; 3]>,
+}
+
+impl Image {
+    pub fn new(width: u32, height: u32) -> Self {
+        Image { width, height, pixels: vec![[0.0; 3]; width as usize * height as usize] }
+    }
+    #[inline]
+    pub fn get(&self, x: u32, y: u32) -> [f32; 3] {
+        self.pixels[(y * self.width + x) as usize]
+    }
+    #[inline]
+    pub fn set(&mut self, x: u32, y: u32, c: Vec3) {
+        self.pixels[(y * self.width + x) as usize] = c.to_array();
+    }
+    /// Bitwise equality of every channel (`to_bits`, so −0 ≠ +0 and NaN = NaN).
+    pub fn bits_equal(&self, o: &Image) -> bool {
+        self.width == o.width
+            && self.height == o.height
+            && self
+                .pixels
+                .iter()
+                .zip(&o.pixels)
+                .all(|(a, b)| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()))
+    }
+    /// Pixels whose bits differ, as `(x, y)`, in scan order.
+    pub fn diff_pixels(&self, o: &Image) -> Vec<(u32, u32)> {
+        let mut v = Vec::new();
+        for y in 0..self.height.min(o.height) {
+            for x in 0..self.width.min(o.width) {
+                let (a, b) = (self.get(x, y), o.get(x, y));
+                if a.iter().zip(&b).any(|(p, q)| p.to_bits() != q.to_bits()) {
+                    v.push((x, y));
+                }
+            }
+        }
+        v
+    }
+    /// First pixel holding NaN or ±∞, if any.
+    pub fn first_non_finite(&self) -> Option<(u32, u32, [f32; 3])> {
+        self.pixels
+            .iter()
+            .position(|p| p.iter().any(|c| !c.is_finite()))
+            .map(|i| ((i as u32) % self.width, (i as u32) / self.width, self.pixels[i]))
+    }
+}

@@ -1,0 +1,86 @@
+use super::{in_range, safe_normalize, Aabb, Hit};
+use crate::lanes::Real;
+use crate::vec::{dot, length, Vec3, V3};
+
+/// An open cone (or cylinder, `r0 = r1`) from `base` (radius `r0`) to
+/// `base + h·axis` (radius `r1`), no end caps.
+#[derive(Clone, Debug)]
+pub struct Cone {
+    pub base: Vec3,
+    pub apex: Vec3,
+    /// Unit axis.
+    pub axis: Vec3,
+    pub height: f32,
+    pub r0: f32,
+    pub r1: f32,
+    /// `k = (r1 − r0)/h`, the radius gained per unit of height.
+    pub slope: f32,
+}
+
+impl Cone {
+    /// `base ≠ apex`, radii ≥ 0, not both 0 (the loaders check).
+    pub fn new(base: Vec3, r0: f32, apex: Vec3, r1: f32) -> Self {
+        let a = apex - base;
+        let height = length(a);
+        let axis = V3::new(a.x / height, a.y / height, a.z / height);
+        Cone { base, apex, axis, height, r0, r1, slope: (r1 - r0) / height }
+    }
+
+    /// With `W = O − base`, axial parts `da = D·a`, `wa = W·a`, radial parts
+    /// `Dr = D − da·a`, `Wr = W − wa·a`, and radius `ρ(s) = r0 + k·s`:
+    /// `A = Dr·Dr − k²da²`, `B = Dr·Wr − k·da·ρ(wa)`, `C = Wr·Wr − ρ(wa)²`,
+    /// `t = (−B ∓ √(B² − AC))/A`; the nearer root whose axial coordinate
+    /// `s = wa + t·da` lies in `[0, h]`.
+    #[inline(always)]
+    pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
+        let a = V3::splat(self.axis);
+        let k = T::splat(self.slope);
+        let h = T::splat(self.height);
+        /* axial and radial parts */
+        let w = o - V3::splat(self.base);
+        let da = dot(d, a);
+        let wa = dot(w, a);
+        let dr = d - a.scale(da);
+        let wr = w - a.scale(wa);
+        let rho = T::splat(self.r0) + k * wa;
+        /* quadratic */
+        let qa = dot(dr, dr) - k * k * (da * da);
+        let qb = dot(dr, wr) - k * da * rho;
+        let qc = dot(wr, wr) - rho * rho;
+        let disc = qb * qb - qa * qc;
+        let sq = disc.sqrt();
+        let t0 = (qb.neg() - sq) / qa;
+        let t1 = (qb.neg() + sq) / qa;
+        let (lo, hi) = (T::select(t0.lt(t1), t0, t1), T::select(t0.lt(t1), t1, t0));
+        /* height range, nearer root first */
+        let s_lo = wa + lo * da;
+        let s_hi = wa + hi * da;
+        let ok_lo = in_range(lo, t_max) & s_lo.ge(T::zero()) & s_lo.le(h);
+        let ok_hi = in_range(hi, t_max) & s_hi.ge(T::zero()) & s_hi.le(h);
+        let t = T::select(ok_lo, lo, hi);
+        let s = T::select(ok_lo, s_lo, s_hi);
+        let mask = disc.ge(T::zero()) & (ok_lo | ok_hi);
+        Hit { mask, t, u: s, v: T::zero() }
+    }
+
+    /// Outward normal: the radial direction tilted by the slope,
+    /// `normalize(R − k·ρ(s)·a)` with `R` the radial offset of `p`.
+    pub fn normal(&self, p: Vec3) -> Vec3 {
+        let w = p - self.base;
+        let s = dot(w, self.axis);
+        let r = w - self.axis.scale(s);
+        let rho = self.r0 + self.slope * s;
+        safe_normalize(r - self.axis.scale(self.slope * rho))
+    }
+
+    /// Conservative bounds: the boxes of the two end discs, grown by their radii.
+    pub fn bounds(&self) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for (c, r) in [(self.base, self.r0), (self.apex, self.r1)] {
+            let e = V3::new(r, r, r);
+            b.grow(c - e);
+            b.grow(c + e);
+        }
+        b
+    }
+}

@@ -1,0 +1,209 @@
+//! Per-primitive intersection formulas (WHITTED.md §3), each written once
+//! over [`Real`] so that lane `i` of the 8-wide kernel is bit for bit the
+//! scalar result for ray `i`. Every kernel returns `(hit, t, u, v)`: `hit`
+//! is set where `0 < t < t_max`, and `(u, v)` are the primitive's own
+//! surface parameters (barycentrics for triangles), used by [`surface_at`].
+
+mod cone;
+mod plane;
+mod polygon;
+mod sphere;
+mod triangle;
+
+pub use cone::Cone;
+pub use plane::Plane;
+pub use polygon::Polygon;
+pub use sphere::Sphere;
+pub use triangle::Triangle;
+
+use crate::lanes::Real;
+use crate::vec::{Vec3, V3};
+
+/// A primitive's answer for some rays: hit mask, distance, surface parameters.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit<T: Real> {
+    pub mask: T::Mask,
+    pub t: T,
+    pub u: T,
+    pub v: T,
+}
+
+/// An axis-aligned bounding box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Aabb {
+    pub const EMPTY: Aabb = Aabb {
+        min: V3::new(f32::INFINITY, f32::INFINITY, f32::INFINITY),
+        max: V3::new(f32::NEG_INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY),
+    };
+    pub fn grow(&mut self, p: Vec3) {
+        self.min = V3::new(self.min.x.min_cs(p.x), self.min.y.min_cs(p.y), self.min.z.min_cs(p.z));
+        self.max = V3::new(self.max.x.max_cs(p.x), self.max.y.max_cs(p.y), self.max.z.max_cs(p.z));
+    }
+    pub fn union(&self, o: &Aabb) -> Aabb {
+        let mut b = *self;
+        b.grow(o.min);
+        b.grow(o.max);
+        b
+    }
+    pub fn is_empty(&self) -> bool {
+        !(self.min.x <= self.max.x && self.min.y <= self.max.y && self.min.z <= self.max.z)
+    }
+    pub fn diagonal(&self) -> f32 {
+        if self.is_empty() {
+            return 0.0;
+        }
+        crate::vec::length(self.max - self.min)
+    }
+    pub fn center(&self) -> Vec3 {
+        (self.min + self.max).scale(0.5)
+    }
+    pub fn contains(&self, o: &Aabb) -> bool {
+        o.min.x >= self.min.x
+            && o.min.y >= self.min.y
+            && o.min.z >= self.min.z
+            && o.max.x <= self.max.x
+            && o.max.y <= self.max.y
+            && o.max.z <= self.max.z
+    }
+    pub fn surface_area(&self) -> f32 {
+        if self.is_empty() {
+            return 0.0;
+        }
+        let e = self.max - self.min;
+        2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
+    }
+}
+
+/// The kinds of primitive, for statistics and tests.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Kind {
+    Sphere,
+    Plane,
+    Triangle,
+    SmoothTriangle,
+    Polygon,
+    Cone,
+}
+
+impl Kind {
+    pub const ALL: [Kind; 6] =
+        [Kind::Sphere, Kind::Plane, Kind::Triangle, Kind::SmoothTriangle, Kind::Polygon, Kind::Cone];
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Sphere => "sphere",
+            Kind::Plane => "plane",
+            Kind::Triangle => "triangle",
+            Kind::SmoothTriangle => "smooth_triangle",
+            Kind::Polygon => "polygon",
+            Kind::Cone => "cone",
+        }
+    }
+}
+
+/// One primitive of the scene. Its index in [`crate::scene::Scene::prims`]
+/// is its identity for the tie rule of §3.
+#[derive(Clone, Debug)]
+pub enum Shape {
+    Sphere(Sphere),
+    Plane(Plane),
+    Triangle(Triangle),
+    Polygon(Polygon),
+    Cone(Cone),
+}
+
+/// Where a ray met a surface: the point and its normals (§3: `Ng` geometric,
+/// `Ns` shading), both unit length, not yet flipped to face the ray.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfacePoint {
+    pub p: Vec3,
+    pub ng: Vec3,
+    pub ns: Vec3,
+}
+
+/// The hit point `I = O + t·D`, written once for every engine.
+#[inline(always)]
+pub fn hit_point<T: Real>(o: V3<T>, d: V3<T>, t: T) -> V3<T> {
+    o + d.scale(t)
+}
+
+impl Shape {
+    pub fn kind(&self) -> Kind {
+        match self {
+            Shape::Sphere(_) => Kind::Sphere,
+            Shape::Plane(_) => Kind::Plane,
+            Shape::Triangle(t) if t.normals.is_some() => Kind::SmoothTriangle,
+            Shape::Triangle(_) => Kind::Triangle,
+            Shape::Polygon(_) => Kind::Polygon,
+            Shape::Cone(_) => Kind::Cone,
+        }
+    }
+
+    /// The ray–primitive test, over any lane width.
+    #[inline(always)]
+    pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
+        match self {
+            Shape::Sphere(s) => s.intersect(o, d, t_max),
+            Shape::Plane(s) => s.intersect(o, d, t_max),
+            Shape::Triangle(s) => s.intersect(o, d, t_max),
+            Shape::Polygon(s) => s.intersect(o, d, t_max),
+            Shape::Cone(s) => s.intersect(o, d, t_max),
+        }
+    }
+
+    /// Bounds; `None` for the unbounded plane.
+    pub fn bounds(&self) -> Option<Aabb> {
+        match self {
+            Shape::Sphere(s) => Some(s.bounds()),
+            Shape::Plane(_) => None,
+            Shape::Triangle(s) => Some(s.bounds()),
+            Shape::Polygon(s) => Some(s.bounds()),
+            Shape::Cone(s) => Some(s.bounds()),
+        }
+    }
+
+    /// Point and normals where the ray `o + t·d` hit with parameters `(u, v)`.
+    pub fn surface_at(&self, o: Vec3, d: Vec3, t: f32, u: f32, v: f32) -> SurfacePoint {
+        let p = hit_point(o, d, t);
+        let (ng, ns) = match self {
+            Shape::Sphere(s) => {
+                let n = s.normal(p);
+                (n, n)
+            }
+            Shape::Plane(s) => (s.normal, s.normal),
+            Shape::Triangle(s) => (s.ng, s.shading_normal(u, v)),
+            Shape::Polygon(s) => (s.ng, s.ng),
+            Shape::Cone(s) => {
+                let n = s.normal(p);
+                (n, n)
+            }
+        };
+        SurfacePoint { p, ng, ns }
+    }
+}
+
+/// The surface point for a hit, shared by both engines.
+pub fn surface_at(shape: &Shape, o: Vec3, d: Vec3, t: f32, u: f32, v: f32) -> SurfacePoint {
+    shape.surface_at(o, d, t, u, v)
+}
+
+/// `0 < t < t_max`, the acceptance test of every kernel.
+#[inline(always)]
+pub(crate) fn in_range<T: Real>(t: T, t_max: T) -> T::Mask {
+    t.gt(T::zero()) & t.lt(t_max)
+}
+
+/// A unit normal, or a fallback axis if the vector is degenerate (zero or
+/// not finite), so no NaN normal ever reaches shading.
+pub(crate) fn safe_normalize(v: Vec3) -> Vec3 {
+    let l = crate::vec::length(v);
+    if l > 0.0 && l.is_finite() {
+        V3::new(v.x / l, v.y / l, v.z / l)
+    } else {
+        V3::new(0.0, 0.0, 1.0)
+    }
+}

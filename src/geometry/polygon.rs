@@ -1,0 +1,96 @@
+use super::{in_range, safe_normalize, Aabb, Hit};
+use crate::lanes::Real;
+use crate::vec::{cross, dot, Vec3, V3};
+
+/// A planar polygon of more than three vertices, possibly concave. Its plane
+/// comes from the first three vertices (NFF's rule); inside-ness is the
+/// even–odd crossing test in the plane's dominant-axis projection.
+#[derive(Clone, Debug)]
+pub struct Polygon {
+    pub vertices: Vec<Vec3>,
+    /// Unnormalized plane normal `(v1 − v0) × (v2 − v0)`.
+    pub n: Vec3,
+    /// Unit geometric normal.
+    pub ng: Vec3,
+    /// The two kept axes of the projection (the one where `|n|` is largest is dropped).
+    pub axes: (usize, usize),
+    /// Edges in the projection: `(a_u, a_v, b_v, slope)` with
+    /// `slope = (b_u − a_u)/(b_v − a_v)`, precomputed once.
+    pub edges: Vec<[f32; 4]>,
+}
+
+#[inline(always)]
+fn comp<T: Copy>(v: V3<T>, i: usize) -> T {
+    match i {
+        0 => v.x,
+        1 => v.y,
+        _ => v.z,
+    }
+}
+
+impl Polygon {
+    /// At least three vertices (the loaders check).
+    pub fn new(vertices: Vec<Vec3>) -> Self {
+        let n = cross(vertices[1] - vertices[0], vertices[2] - vertices[0]);
+        let (ax, ay, az) = (n.x.abs(), n.y.abs(), n.z.abs());
+        let drop = if ax >= ay && ax >= az {
+            0
+        } else if ay >= az {
+            1
+        } else {
+            2
+        };
+        let axes = match drop {
+            0 => (1, 2),
+            1 => (2, 0),
+            _ => (0, 1),
+        };
+        let m = vertices.len();
+        let edges = (0..m)
+            .map(|i| {
+                let a = vertices[i];
+                let b = vertices[(i + 1) % m];
+                let (au, av) = (comp(a, axes.0), comp(a, axes.1));
+                let (bu, bv) = (comp(b, axes.0), comp(b, axes.1));
+                [au, av, bv, (bu - au) / (bv - av)]
+            })
+            .collect();
+        Polygon { ng: safe_normalize(n), n, axes, edges, vertices }
+    }
+
+    /// Plane: `t = n·(v0 − O)/(n·D)`, `P = O + t·D`. Inside: an edge `(a, b)`
+    /// is crossed when exactly one of `a_v > P_v`, `b_v > P_v` holds (half-open)
+    /// and `P_u < a_u + (P_v − a_v)·slope`; odd crossings mean inside.
+    /// Returns the projected hit point as `(u, v)`.
+    #[inline(always)]
+    pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
+        /* plane */
+        let n = V3::splat(self.n);
+        let t = dot(n, V3::splat(self.vertices[0]) - o) / dot(n, d);
+        let mut mask = in_range(t, t_max);
+        if !T::mask_any(mask) {
+            return Hit { mask, t, u: T::zero(), v: T::zero() };
+        }
+        /* even-odd crossings in the projection */
+        let p = super::hit_point(o, d, t);
+        let pu = comp(p, self.axes.0);
+        let pv = comp(p, self.axes.1);
+        let mut inside = T::mask_splat(false);
+        for e in &self.edges {
+            let av = T::splat(e[1]);
+            let straddle = av.gt(pv) ^ T::splat(e[2]).gt(pv);
+            let x = T::splat(e[0]) + (pv - av) * T::splat(e[3]);
+            inside = inside ^ (straddle & pu.lt(x));
+        }
+        mask = mask & inside;
+        Hit { mask, t, u: pu, v: pv }
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for &p in &self.vertices {
+            b.grow(p);
+        }
+        b
+    }
+}

@@ -1,0 +1,216 @@
+//! The lane abstraction: one formula, written once, evaluated either on a
+//! scalar `f32` (the recursive reference, scalar fallbacks) or on eight rays
+//! at a time in a [`F8`] (`wide::f32x8`, the wavefront kernels).
+//!
+//! Why the two widths give the same bits: every operation exposed here is a
+//! correctly rounded IEEE-754 single-precision operation on both widths
+//! (`+ − × ÷ √`), or an exact one (negation and `abs` flip or clear the sign
+//! bit, comparisons, selects). Nothing approximate (`recip`, `rsqrt`, SIMD
+//! `powf`/`exp`) and nothing fused (`mul_add`) is reachable through [`Real`];
+//! `clippy.toml` bans them elsewhere. `min`/`max` are compare-and-select, so
+//! NaN and ±0 choose the same operand on both widths. Comparisons are the
+//! *ordered* IEEE predicates (false when either side is NaN), and "not equal"
+//! is spelled `!eq` because `wide`'s `cmp_ne` is ordered while Rust's `!=` is
+//! not.
+
+use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Not, Sub};
+
+/// How many rays one SIMD vector holds. No bare 8 elsewhere.
+pub const LANES: usize = 8;
+
+/// Eight f32 lanes (AVX2 `__m256` on the machines this crate targets).
+pub type F8 = wide::f32x8;
+/// Eight i32 lanes, for primitive indices and other integers carried in lanes.
+pub type I8 = wide::i32x8;
+
+/// A real number of some lane width. See the module docs for why every
+/// implementation must round exactly like the scalar one.
+pub trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+{
+    /// Per-lane boolean.
+    type Mask: Copy
+        + BitAnd<Output = Self::Mask>
+        + BitOr<Output = Self::Mask>
+        + BitXor<Output = Self::Mask>
+        + Not<Output = Self::Mask>;
+
+    fn splat(v: f32) -> Self;
+    /// Sign-bit flip (not `0 − x`, which would turn −0 into +0).
+    fn neg(self) -> Self;
+    /// Correctly rounded square root; NaN for negative input.
+    fn sqrt(self) -> Self;
+    fn abs(self) -> Self;
+    fn lt(self, o: Self) -> Self::Mask;
+    fn le(self, o: Self) -> Self::Mask;
+    fn gt(self, o: Self) -> Self::Mask;
+    fn ge(self, o: Self) -> Self::Mask;
+    fn eq(self, o: Self) -> Self::Mask;
+    /// `m ? a : b`, per lane.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    fn mask_any(m: Self::Mask) -> bool;
+    fn mask_all(m: Self::Mask) -> bool;
+    fn mask_splat(b: bool) -> Self::Mask;
+
+    /// `a < b ? a : b` — compare-and-select, identical on every width.
+    #[inline(always)]
+    fn min_cs(self, o: Self) -> Self {
+        Self::select(self.lt(o), self, o)
+    }
+    /// `a > b ? a : b` — compare-and-select, identical on every width.
+    #[inline(always)]
+    fn max_cs(self, o: Self) -> Self {
+        Self::select(self.gt(o), self, o)
+    }
+    #[inline(always)]
+    fn zero() -> Self {
+        Self::splat(0.0)
+    }
+    #[inline(always)]
+    fn one() -> Self {
+        Self::splat(1.0)
+    }
+}
+
+impl Real for f32 {
+    type Mask = bool;
+    #[inline(always)]
+    fn splat(v: f32) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn neg(self) -> Self {
+        -self
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f32::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f32::abs(self)
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> bool {
+        self <= o
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> bool {
+        self > o
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> bool {
+        self >= o
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> bool {
+        self == o
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn mask_any(m: bool) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn mask_all(m: bool) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn mask_splat(b: bool) -> bool {
+        b
+    }
+}
+
+impl Real for F8 {
+    type Mask = F8;
+    #[inline(always)]
+    fn splat(v: f32) -> Self {
+        F8::splat(v)
+    }
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self ^ F8::splat(-0.0)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        F8::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        F8::abs(self)
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> F8 {
+        use wide::CmpLt;
+        self.cmp_lt(o)
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> F8 {
+        use wide::CmpLe;
+        self.cmp_le(o)
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> F8 {
+        use wide::CmpGt;
+        self.cmp_gt(o)
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> F8 {
+        use wide::CmpGe;
+        self.cmp_ge(o)
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> F8 {
+        use wide::CmpEq;
+        self.cmp_eq(o)
+    }
+    #[inline(always)]
+    fn select(m: F8, a: Self, b: Self) -> Self {
+        m.blend(a, b)
+    }
+    #[inline(always)]
+    fn mask_any(m: F8) -> bool {
+        m.any()
+    }
+    #[inline(always)]
+    fn mask_all(m: F8) -> bool {
+        m.all()
+    }
+    #[inline(always)]
+    fn mask_splat(b: bool) -> F8 {
+        F8::splat(f32::from_bits(if b { u32::MAX } else { 0 }))
+    }
+}
+
+/// Lane `i` of a mask as a bool.
+#[inline(always)]
+pub fn mask_lane(m: F8, i: usize) -> bool {
+    m.to_array()[i].to_bits() != 0
+}
+
+/// A mask whose lane `i` is set when `i < n` (the active lanes of a padded block).
+#[inline(always)]
+pub fn mask_first(n: usize) -> F8 {
+    let mut a = [0.0f32; LANES];
+    for (i, v) in a.iter_mut().enumerate() {
+        if i < n {
+            *v = f32::from_bits(u32::MAX);
+        }
+    }
+    F8::from(a)
+}

@@ -1,0 +1,23 @@
+//! wavetrace: a data-oriented CPU Whitted ray tracer with two engines that
+//! give bit-identical images — a scalar recursive reference
+//! ([`reference`]) and an 8-wide wavefront engine ([`wavefront`]). See
+//! ARCHITECTURE.md for the data flow and for why the two agree.
+
+pub mod accel;
+pub mod camera;
+pub mod film;
+pub mod geometry;
+pub mod lanes;
+pub mod optics;
+pub mod output;
+pub mod raytree;
+pub mod reference;
+pub mod render;
+pub mod scene;
+pub mod shading;
+pub mod stats;
+pub mod vec;
+pub mod wavefront;
+
+pub use render::{render, Crop, Engine, RenderOptions, RenderResult};
+pub use scene::Scene;

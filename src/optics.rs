@@ -1,0 +1,98 @@
+//! The optics of WHITTED.md §5, each formula written once over [`Real`], so
+//! the reference (at `f32`) and the wavefront engine (at `f32` per ray or at
+//! [`F8`](crate::lanes::F8) per eight rays) evaluate it in the same order.
+
+use crate::lanes::Real;
+use crate::vec::{dot, V3};
+
+/// Mirror reflection `R = D − 2·dot(D, N)·N`. `N` must be unit length;
+/// the angle to `N` is preserved.
+#[inline(always)]
+pub fn reflect<T: Real>(d: V3<T>, n: V3<T>) -> V3<T> {
+    let k = T::splat(2.0) * dot(d, n);
+    d - n.scale(k)
+}
+
+/// Refraction by Snell's law with `e = n1/n2`, `c1 = −dot(D, N)`,
+/// `k = 1 − e²(1 − c1²)`; `T = e·D + (e·c1 − √k)·N`.
+/// `N` faces the incident side (`dot(D, N) ≤ 0`). Returns `(T, k)`; where
+/// `k < 0` (total internal reflection) `T` is NaN and must not be used.
+#[inline(always)]
+pub fn refract<T: Real>(d: V3<T>, n: V3<T>, e: T) -> (V3<T>, T) {
+    let c1 = dot(d, n).neg();
+    let k = T::one() - e * e * (T::one() - c1 * c1);
+    let t = d.scale(e) + n.scale(e * c1 - k.sqrt());
+    (t, k)
+}
+
+/// `k = 1 − e²(1 − c1²)`, the discriminant of [`refract`]; `k < 0` is TIR.
+#[inline(always)]
+pub fn refract_discriminant<T: Real>(c1: T, e: T) -> T {
+    T::one() - e * e * (T::one() - c1 * c1)
+}
+
+/// Schlick's approximation: `R0 = ((n1 − n2)/(n1 + n2))²`,
+/// `F = R0 + (1 − R0)(1 − c)^5`, with `c = c1` when `n1 ≤ n2`, else `c = √k`
+/// (the cosine on the thinner side). `F = 1` on TIR (`k < 0`).
+#[inline(always)]
+pub fn fresnel_schlick<T: Real>(n1: T, n2: T, c1: T, k: T) -> T {
+    let r = (n1 - n2) / (n1 + n2);
+    let r0 = r * r;
+    let c = T::select(n1.le(n2), c1, k.max_cs(T::zero()).sqrt());
+    let x = T::one() - c;
+    let x2 = x * x;
+    let f = r0 + (T::one() - r0) * (x2 * x2 * x);
+    T::select(k.lt(T::zero()), T::one(), f)
+}
+
+/// The exact unpolarized Fresnel reflectance `F = (Rs + Rp)/2` with
+/// `Rs = ((n1·ci − n2·ct)/(n1·ci + n2·ct))²`,
+/// `Rp = ((n1·ct − n2·ci)/(n1·ct + n2·ci))²`, `ci = c1`, `ct = √k`.
+/// `F = 1` on TIR (`k < 0`). Returns `(F, Rs, Rp)`.
+#[inline(always)]
+pub fn fresnel_exact_parts<T: Real>(n1: T, n2: T, c1: T, k: T) -> (T, T, T) {
+    let ct = k.max_cs(T::zero()).sqrt();
+    let ci = c1;
+    let s = (n1 * ci - n2 * ct) / (n1 * ci + n2 * ct);
+    let p = (n1 * ct - n2 * ci) / (n1 * ct + n2 * ci);
+    let rs = s * s;
+    let rp = p * p;
+    let f = (rs + rp) * T::splat(0.5);
+    let tir = k.lt(T::zero());
+    (T::select(tir, T::one(), f), T::select(tir, T::one(), rs), T::select(tir, T::one(), rp))
+}
+
+/// Exact unpolarized Fresnel reflectance; see [`fresnel_exact_parts`].
+#[inline(always)]
+pub fn fresnel_exact<T: Real>(n1: T, n2: T, c1: T, k: T) -> T {
+    fresnel_exact_parts(n1, n2, c1, k).0
+}
+
+/// Which Fresnel model a dielectric uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FresnelModel {
+    #[default]
+    Schlick,
+    Exact,
+}
+
+/// Fresnel reflectance by the chosen model.
+#[inline(always)]
+pub fn fresnel<T: Real>(model: FresnelModel, n1: T, n2: T, c1: T, k: T) -> T {
+    match model {
+        FresnelModel::Schlick => fresnel_schlick(n1, n2, c1, k),
+        FresnelModel::Exact => fresnel_exact(n1, n2, c1, k),
+    }
+}
+
+/// Phong's lobe: `0` when `x ≤ 0`, else `x^α` by std's `f32::powf`
+/// (never a SIMD approximation; the 8-wide engine calls this per lane).
+#[inline(always)]
+pub fn phong(x: f32, alpha: f32) -> f32 {
+    if x <= 0.0 {
+        0.0
+    } else {
+        x.powf(alpha)
+    }
+}

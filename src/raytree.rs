@@ -1,0 +1,1 @@
+//! Ray trees (being written).

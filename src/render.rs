@@ -1,0 +1,86 @@
+//! Render options shared by the engines, and the engine dispatch.
+
+use crate::film::Image;
+use crate::scene::Scene;
+use crate::stats::RayCounts;
+
+/// Which engine renders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Engine {
+    #[default]
+    Wavefront,
+    Recursive,
+}
+
+impl Engine {
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Wavefront => "wavefront",
+            Engine::Recursive => "recursive",
+        }
+    }
+}
+
+/// A window of the full frame, in pixels, `x1`, `y1` exclusive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Crop {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+/// Everything that changes an image, beyond the scene.
+#[derive(Clone, Debug)]
+pub struct RenderOptions {
+    /// Full-frame resolution.
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    /// Ray tree depth cap, eye ray = 1 (WHITTED.md §2).
+    pub max_depth: u32,
+    /// Worker threads; 0 = all cores.
+    pub threads: usize,
+    pub seed: u64,
+    pub crop: Option<Crop>,
+    /// Wavefront tile edge in pixels (≥ 32 in normal use).
+    pub tile: u32,
+}
+
+impl RenderOptions {
+    pub fn for_scene(scene: &Scene) -> Self {
+        RenderOptions {
+            width: scene.width,
+            height: scene.height,
+            spp: 1,
+            max_depth: 5,
+            threads: 0,
+            seed: 0,
+            crop: None,
+            tile: 32,
+        }
+    }
+    /// The rendered window (the crop, or the full frame).
+    pub fn window(&self) -> Crop {
+        self.crop.unwrap_or(Crop { x0: 0, y0: 0, x1: self.width, y1: self.height })
+    }
+}
+
+/// An image and what it took.
+#[derive(Clone, Debug)]
+pub struct RenderResult {
+    pub image: Image,
+    pub counts: RayCounts,
+    pub seconds: f64,
+}
+
+/// Render with the chosen engine on a rayon pool of `opts.threads` threads.
+pub fn render(scene: &Scene, opts: &RenderOptions, engine: Engine) -> RenderResult {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.threads).build().expect("thread pool");
+    let start = std::time::Instant::now();
+    let (image, counts) = pool.install(|| match engine {
+        Engine::Recursive => crate::reference::render(scene, opts),
+        Engine::Wavefront => crate::wavefront::render(scene, opts),
+    });
+    RenderResult { image, counts, seconds: start.elapsed().as_secs_f64() }
+}
