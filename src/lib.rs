@@ -6,10 +6,12 @@
 pub mod accel;
 pub mod camera;
 pub mod film;
+pub mod gen;
 pub mod geometry;
 pub mod lanes;
 pub mod optics;
 pub mod output;
+pub mod randscene;
 pub mod raytree;
 pub mod reference;
 pub mod render;

@@ -1,1 +1,88 @@
-//! Ray trees (being written).
+//! The lecture's ray tree of one pixel: every ray a node, with its kind,
+//! depth, what it hit, its throughput weight and what it deposited. Both
+//! engines can record one; [`RayTree::render_text`] prints it in a canonical
+//! order (children by kind, shadow rays by light), so the two engines'
+//! trees print identically when they agree.
+
+use crate::stats::RayKind;
+use crate::vec::Vec3;
+use std::fmt::Write;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct TreeNode {
+    pub parent: Option<u32>,
+    pub kind: RayKind,
+    /// Eye ray = 1; a shadow ray carries its parent's depth.
+    pub depth: u32,
+    /// The light a shadow ray tests.
+    pub light: Option<u32>,
+    /// The primitive hit (closest hit), or the blocker (shadow ray).
+    pub prim: Option<u32>,
+    pub t: f32,
+    /// Throughput `T` the ray carries.
+    pub weight: Vec3,
+    /// What this node deposited on the film (ambient at a hit, sky at a miss,
+    /// the light's share for an unblocked shadow ray).
+    pub contribution: Vec3,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct RayTree {
+    pub nodes: Vec<TreeNode>,
+}
+
+impl RayTree {
+    pub fn push(&mut self, n: TreeNode) -> u32 {
+        self.nodes.push(n);
+        (self.nodes.len() - 1) as u32
+    }
+
+    fn children(&self, parent: Option<u32>) -> Vec<u32> {
+        let mut c: Vec<u32> =
+            (0..self.nodes.len() as u32).filter(|&i| self.nodes[i as usize].parent == parent).collect();
+        c.sort_by_key(|&i| {
+            let n = &self.nodes[i as usize];
+            (n.kind, n.light)
+        });
+        c
+    }
+
+    /// The tree as indented text, one node a line.
+    pub fn render_text(&self) -> String {
+        let mut s = String::new();
+        for root in self.children(None) {
+            self.write_node(&mut s, root, 0);
+        }
+        s
+    }
+
+    fn write_node(&self, s: &mut String, i: u32, indent: usize) {
+        let n = &self.nodes[i as usize];
+        let hit = match (n.kind, n.prim) {
+            (RayKind::Shadow, Some(p)) => format!("blocked by prim {p} at t={:.6}", n.t),
+            (RayKind::Shadow, None) => "unblocked".to_string(),
+            (_, Some(p)) => format!("hit prim {p} at t={:.6}", n.t),
+            (_, None) => "miss (sky)".to_string(),
+        };
+        let light = n.light.map(|l| format!(" light {l}")).unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "{:indent$}{}{} depth {}: {}, weight ({:.6}, {:.6}, {:.6}), contribution ({:.6e}, {:.6e}, {:.6e})",
+            "",
+            n.kind.name(),
+            light,
+            n.depth,
+            hit,
+            n.weight.x,
+            n.weight.y,
+            n.weight.z,
+            n.contribution.x,
+            n.contribution.y,
+            n.contribution.z,
+            indent = indent * 2
+        );
+        for c in self.children(Some(i)) {
+            self.write_node(s, c, indent + 1);
+        }
+    }
+}

@@ -3,6 +3,8 @@
 use crate::film::Image;
 use crate::scene::Scene;
 use crate::stats::RayCounts;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
 
 /// Which engine renders.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -45,6 +47,17 @@ pub struct RenderOptions {
     pub crop: Option<Crop>,
     /// Wavefront tile edge in pixels (≥ 32 in normal use).
     pub tile: u32,
+    /// Progress and cancellation shared with the caller (the CLI's progress
+    /// bar and Ctrl-C handler); touched once per row or tile, never per ray.
+    pub control: Option<Arc<Control>>,
+}
+
+/// Progress counter and cancel flag of a running render.
+#[derive(Debug, Default)]
+pub struct Control {
+    pub pixels_done: AtomicU64,
+    pub rays_done: AtomicU64,
+    pub cancel: AtomicBool,
 }
 
 impl RenderOptions {
@@ -58,6 +71,18 @@ impl RenderOptions {
             seed: 0,
             crop: None,
             tile: 32,
+            control: None,
+        }
+    }
+    #[inline]
+    pub fn is_cancelled(&self) -> bool {
+        self.control.as_ref().is_some_and(|c| c.cancel.load(Ordering::Relaxed))
+    }
+    #[inline]
+    pub fn report_progress(&self, pixels: u64, rays: u64) {
+        if let Some(c) = &self.control {
+            c.pixels_done.fetch_add(pixels, Ordering::Relaxed);
+            c.rays_done.fetch_add(rays, Ordering::Relaxed);
         }
     }
     /// The rendered window (the crop, or the full frame).

@@ -1,8 +1,270 @@
-//! The scalar recursive reference engine (being written).
-use crate::film::Image;
+//! The scalar recursive reference engine: the lecture's `Trace()` and
+//! `DirectIllumination()` made real, one ray at a time, in plain `f32`.
+//!
+//! It shares with the wavefront engine only the scene, the per-primitive
+//! formulas ([`crate::geometry`]), the optics and local shading formulas
+//! ([`crate::optics`], [`crate::shading`]), the camera and the film; it
+//! imports nothing of [`crate::wavefront`]. It passes the throughput `T`
+//! down its recursion and deposits every contribution into the exact film
+//! (WHITTED.md §7), which is why the wavefront engine can match it bit for bit.
+
+mod traverse;
+
+use crate::camera::PrimaryRays;
+use crate::film::{Image, PixelSum};
+use crate::optics::reflect;
+use crate::raytree::{RayTree, TreeNode};
 use crate::render::RenderOptions;
-use crate::scene::Scene;
-use crate::stats::RayCounts;
-pub fn render(_scene: &Scene, opts: &RenderOptions) -> (Image, RayCounts) {
-    (Image::new(opts.width, opts.height), RayCounts::default())
+use crate::scene::{Material, Scene};
+use crate::shading::{self, Dielectric, Oriented};
+use crate::stats::{RayCounts, RayKind};
+use crate::vec::{dot, Vec3};
+use rayon::prelude::*;
+pub use traverse::{ClosestHit, Traverser};
+
+/// A ray of the tree: origin, unit direction, throughput, medium, depth.
+#[derive(Clone, Copy, Debug)]
+pub struct Ray {
+    pub o: Vec3,
+    pub d: Vec3,
+    /// Throughput `T` (WHITTED.md §7).
+    pub weight: Vec3,
+    /// Absorption `σ` of the medium the ray travels in.
+    pub sigma: Vec3,
+    pub depth: u32,
+    pub kind: RayKind,
+}
+
+/// One render's state: the scene, the depth cap and the traversal.
+pub struct Tracer<'a> {
+    pub scene: &'a Scene,
+    pub max_depth: u32,
+    pub accel: Traverser<'a>,
+}
+
+/// Per-pixel scratch: the pixel's film sum, the ray counts, an optional ray tree.
+pub struct PathState<'t> {
+    pub sum: PixelSum,
+    pub counts: RayCounts,
+    pub tree: Option<&'t mut RayTree>,
+}
+
+impl PathState<'_> {
+    fn record(&mut self, node: TreeNode) -> Option<u32> {
+        self.tree.as_mut().map(|t| t.push(node))
+    }
+}
+
+impl<'a> Tracer<'a> {
+    pub fn new(scene: &'a Scene, max_depth: u32) -> Self {
+        Tracer { scene, max_depth: max_depth.max(1), accel: Traverser::new(scene) }
+    }
+
+    /// `Trace(ray)`: closest hit; sky on a miss; otherwise ambient, direct
+    /// illumination, and recursion into the reflected and refracted rays.
+    pub fn trace(&self, ray: Ray, st: &mut PathState, parent: Option<u32>) {
+        match ray.kind {
+            RayKind::Primary => st.counts.primary += 1,
+            RayKind::Reflection => st.counts.reflection += 1,
+            RayKind::Refraction => st.counts.refraction += 1,
+            RayKind::Shadow => unreachable!("shadow rays go through is_visible"),
+        }
+        let scene = self.scene;
+        let Some(hit) = self.accel.closest_hit(ray.o, ray.d, f32::INFINITY) else {
+            let c = ray.weight.hadamard(scene.background.eval(ray.d));
+            st.sum.deposit(c);
+            st.record(node(&ray, parent, None, f32::INFINITY, c));
+            return;
+        };
+        if ray.kind == RayKind::Primary {
+            st.counts.primary_hits += 1;
+        }
+        let m = scene.material_of(hit.prim);
+        let sp = scene.prims[hit.prim as usize].surface_at(ray.o, ray.d, hit.t, hit.u, hit.v);
+        let weight = shading::attenuate(ray.weight, ray.sigma, hit.t);
+        let or = shading::orient(sp.ng, sp.ns, ray.d, m.is_dielectric());
+        let kd = m.kd_at(sp.p);
+
+        // L = A ⊙ kd …
+        let amb = weight.hadamard(shading::ambient(scene.ambient, kd));
+        st.sum.deposit(amb);
+        let me = st.record(node(&ray, parent, Some(hit.prim), hit.t, amb));
+
+        // … + Σ lights …
+        let eps = scene.epsilon(sp.p);
+        self.direct_illumination(sp.p, &or, kd, m, ray.d, weight, eps, ray.depth, st, me);
+
+        if ray.depth + 1 > self.max_depth {
+            return;
+        }
+        // … + (kr + kt·F) ⊙ L(reflected) + kt·(1 − F) ⊙ L(refracted)
+        let de = m.is_dielectric().then(|| fresnel(m, &or, ray.d));
+        let f = de.map_or(0.0, |d| d.fresnel);
+        let w = shading::reflection_weight(m, f);
+        if w.is_nonzero() {
+            let child = Ray {
+                o: shading::offset(sp.p, or.ng, eps, true),
+                d: reflect(ray.d, or.n),
+                weight: weight.hadamard(w),
+                sigma: ray.sigma,
+                depth: ray.depth + 1,
+                kind: RayKind::Reflection,
+            };
+            self.trace(child, st, me);
+        }
+        if let Some(de) = de {
+            if let Some(dir) = refract(ray.d, &or, &de) {
+                let w = shading::refraction_weight(m, f);
+                if w.is_nonzero() {
+                    let child = Ray {
+                        o: shading::offset(sp.p, or.ng, eps, false),
+                        d: dir,
+                        weight: weight.hadamard(w),
+                        sigma: shading::refracted_sigma(m, or.entering),
+                        depth: ray.depth + 1,
+                        kind: RayKind::Refraction,
+                    };
+                    self.trace(child, st, me);
+                }
+            }
+        }
+    }
+
+    /// `DirectIllumination()`: one shadow ray per light with `N·L > 0`, for
+    /// surfaces with a diffuse or glossy part; each unblocked light deposits
+    /// `T ⊙ Eℓ ⊙ (kd·(N·L) + ks·phong)`.
+    #[allow(clippy::too_many_arguments)]
+    fn direct_illumination(
+        &self,
+        p: Vec3,
+        or: &Oriented,
+        kd: Vec3,
+        m: &Material,
+        d: Vec3,
+        weight: Vec3,
+        eps: f32,
+        depth: u32,
+        st: &mut PathState,
+        parent: Option<u32>,
+    ) {
+        if !m.casts_shadow_rays() {
+            return;
+        }
+        for (li, light) in self.scene.lights.iter().enumerate() {
+            let (l, dist, e) = shading::light_sample(light, p);
+            let ndl = dot(or.n, l);
+            if !(ndl > 0.0) {
+                continue;
+            }
+            st.counts.shadow += 1;
+            let origin = shading::offset(p, or.ng, eps, true);
+            let mut blocker = self.is_visible(origin, l, dist - eps);
+            if st.tree.is_some() && blocker.is_some() {
+                // The ray tree shows the nearest blocker, the same in every engine.
+                blocker = self.accel.closest_hit(origin, l, dist - eps).map(|h| (h.prim, h.t));
+            }
+            let c = match blocker {
+                None => {
+                    let c = weight.hadamard(shading::light_contribution(kd, m, or.n, l, ndl, d, e));
+                    st.sum.deposit(c);
+                    c
+                }
+                Some(_) => Vec3::ZERO,
+            };
+            st.record(TreeNode {
+                parent,
+                kind: RayKind::Shadow,
+                depth,
+                light: Some(li as u32),
+                prim: blocker.map(|b| b.0),
+                t: blocker.map_or(dist - eps, |b| b.1),
+                weight,
+                contribution: c,
+            });
+        }
+    }
+
+    /// `IsVisible()`: `None` when nothing lies on `origin + t·l`, `0 < t < t_max`;
+    /// otherwise the first blocker found and its `t` (any hit, not the closest).
+    fn is_visible(&self, origin: Vec3, l: Vec3, t_max: f32) -> Option<(u32, f32)> {
+        self.accel.any_hit(origin, l, t_max)
+    }
+}
+
+/// `Fresnel()` at a dielectric hit: `n1`, `n2` by the side, `c1`, `k`, `F`.
+fn fresnel(m: &Material, or: &Oriented, d: Vec3) -> Dielectric {
+    Dielectric::at(m, or.n, d, or.entering)
+}
+
+/// `Refract()`: the transmitted direction, or `None` on total internal reflection.
+fn refract(d: Vec3, or: &Oriented, de: &Dielectric) -> Option<Vec3> {
+    (!de.tir()).then(|| shading::refracted_direction(d, or.n, de))
+}
+
+fn node(ray: &Ray, parent: Option<u32>, prim: Option<u32>, t: f32, c: Vec3) -> TreeNode {
+    TreeNode {
+        parent,
+        kind: ray.kind,
+        depth: ray.depth,
+        light: None,
+        prim,
+        t,
+        weight: ray.weight,
+        contribution: c,
+    }
+}
+
+/// Trace every sample of one full-frame pixel; returns its exact film sum.
+pub fn trace_pixel(tracer: &Tracer, cam: &PrimaryRays, x: u32, y: u32, spp: u32, st: &mut PathState) {
+    for k in 0..spp {
+        let (o, d) = cam.ray(x, y, k);
+        let ray = Ray { o, d, weight: Vec3::ONE, sigma: Vec3::ZERO, depth: 1, kind: RayKind::Primary };
+        tracer.trace(ray, st, None);
+    }
+}
+
+/// Render the window of `opts` row by row (rows spread over rayon's threads).
+pub fn render(scene: &Scene, opts: &RenderOptions) -> (Image, RayCounts) {
+    let win = opts.window();
+    let tracer = Tracer::new(scene, opts.max_depth);
+    let cam = PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed);
+    let (w, h) = (win.x1 - win.x0, win.y1 - win.y0);
+    let mut image = Image::new(w, h);
+    let counts = image
+        .pixels
+        .par_chunks_mut(w.max(1) as usize)
+        .enumerate()
+        .map(|(row, out)| {
+            let mut counts = RayCounts::default();
+            if opts.is_cancelled() {
+                return counts;
+            }
+            let y = win.y0 + row as u32;
+            for (i, px) in out.iter_mut().enumerate() {
+                let mut st = PathState { sum: PixelSum::default(), counts: RayCounts::default(), tree: None };
+                trace_pixel(&tracer, &cam, win.x0 + i as u32, y, opts.spp, &mut st);
+                *px = st.sum.resolve(opts.spp).to_array();
+                counts += st.counts;
+            }
+            opts.report_progress(w as u64, counts.total());
+            counts
+        })
+        .reduce(RayCounts::default, |mut a, b| {
+            a += b;
+            a
+        });
+    (image, counts)
+}
+
+/// The ray tree of one pixel (all its samples) from the reference.
+pub fn ray_tree(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: Option<u32>) -> (RayTree, Vec3) {
+    let tracer = Tracer::new(scene, opts.max_depth);
+    let cam = PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed);
+    let mut tree = RayTree::default();
+    let mut st = PathState { sum: PixelSum::default(), counts: RayCounts::default(), tree: Some(&mut tree) };
+    let (o, d) = cam.ray(x, y, sample.unwrap_or(0));
+    let ray = Ray { o, d, weight: Vec3::ONE, sigma: Vec3::ZERO, depth: 1, kind: RayKind::Primary };
+    tracer.trace(ray, &mut st, None);
+    let v = st.sum.resolve(1);
+    (tree, v)
 }

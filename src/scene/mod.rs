@@ -7,6 +7,7 @@ pub mod envmap;
 pub mod error;
 pub mod format;
 pub mod nff;
+pub mod obj;
 
 pub use background::{Background, ProceduralSky, UpAxis};
 pub use envmap::EnvMap;
@@ -163,9 +164,16 @@ pub struct Scene {
     /// `S` of WHITTED.md §6: the diagonal of the bounded primitives' box (1 if none).
     pub scene_scale: f32,
     pub bounds: Aabb,
+    /// The BVH, built on first use and shared by both engines.
+    pub bvh: std::sync::OnceLock<crate::accel::Bvh>,
 }
 
 impl Scene {
+    /// The scene's BVH (built on the first call).
+    pub fn bvh(&self) -> &crate::accel::Bvh {
+        self.bvh.get_or_init(|| crate::accel::Bvh::build(self))
+    }
+
     /// Load `.nff` or the project's `.toml` format, chosen by extension.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
@@ -277,6 +285,7 @@ impl SceneBuilder {
             background: self.background,
             scene_scale,
             bounds,
+            bvh: std::sync::OnceLock::new(),
         }
     }
 }

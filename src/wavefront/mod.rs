@@ -1,8 +1,294 @@
-//! The wavefront engine (being written).
-use crate::film::Image;
-use crate::render::RenderOptions;
+//! The wavefront engine: no recursion. A tile's rays live in
+//! structure-of-arrays queues ([`queues`]); each wave runs the stages once
+//! over a whole queue:
+//!
+//! ```text
+//! generate → intersect → shade ─┬─ misses, ambient ──────────────→ film
+//!                               ├─ shadow queue → shadow (any hit) → film
+//!                               └─ reflection + refraction queues → next wave
+//! ```
+//!
+//! until the queues are empty or the depth cap is reached.
+//!
+//! Why its image is bit for bit the reference's: every value a ray carries is
+//! computed by the same shared formula from the same inputs (the camera, the
+//! per-primitive tests evaluated 8-wide over [`crate::lanes::Real`], the
+//! shading formulas, `T_child = T ⊙ w`); the closest hit is the same whatever
+//! the visiting order thanks to the tie rule of WHITTED.md §3; and the film
+//! sums deposits as integers (§7), so the order in which waves deliver them
+//! cannot change a bit. The engine imports nothing of [`crate::reference`].
+
+pub mod generate;
+pub mod intersect;
+pub mod queues;
+pub mod shade;
+pub mod shadow;
+pub mod traverse;
+
+use crate::camera::PrimaryRays;
+use crate::film::{Image, PixelSum};
+use crate::raytree::{RayTree, TreeNode};
+use crate::render::{Crop, RenderOptions};
 use crate::scene::Scene;
-use crate::stats::RayCounts;
-pub fn render(_scene: &Scene, opts: &RenderOptions) -> (Image, RayCounts) {
-    (Image::new(opts.width, opts.height), RayCounts::default())
+use crate::stats::{RayCounts, RayKind};
+use crate::vec::Vec3;
+use queues::{HitQueue, OcclusionQueue, RayQueue, ShadowQueue};
+use rayon::prelude::*;
+use serde::Serialize;
+use traverse::Traverser8;
+
+/// A rectangle of the full frame rendered as one unit.
+#[derive(Clone, Copy, Debug)]
+pub struct Tile {
+    pub x0: u32,
+    pub y0: u32,
+    pub w: u32,
+    pub h: u32,
+}
+
+/// Calls of a kernel and the rays it saw (for mean rays per call and lane occupancy).
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct KernelStats {
+    pub calls: u64,
+    pub rays: u64,
+    /// Lane blocks processed (`rays / (blocks · LANES)` is the lane occupancy).
+    pub blocks: u64,
+    /// Nodes visited and primitives tested, per packet.
+    pub work: traverse::TraversalCounters,
+}
+
+impl KernelStats {
+    fn add(&mut self, o: &KernelStats) {
+        self.calls += o.calls;
+        self.rays += o.rays;
+        self.blocks += o.blocks;
+        self.work.nodes += o.work.nodes;
+        self.work.prims += o.work.prims;
+    }
+}
+
+/// What the wavefront engine measures besides the ray counts.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct WaveStats {
+    pub closest_hit: KernelStats,
+    pub any_hit: KernelStats,
+    pub waves: u64,
+    pub tiles: u64,
+    /// Peak bytes held by one worker's queues.
+    pub queue_bytes: u64,
+}
+
+impl WaveStats {
+    fn add(&mut self, o: &WaveStats) {
+        self.closest_hit.add(&o.closest_hit);
+        self.any_hit.add(&o.any_hit);
+        self.waves += o.waves;
+        self.tiles += o.tiles;
+        self.queue_bytes = self.queue_bytes.max(o.queue_bytes);
+    }
+}
+
+/// A ray tree being recorded, with each node's throughput after absorption
+/// (which its shadow rays carry).
+pub struct Recorder {
+    pub tree: RayTree,
+    pub hit_weight: Vec<Vec3>,
+}
+
+impl Recorder {
+    pub fn push(&mut self, n: TreeNode, hit_weight: Vec3) -> u32 {
+        self.hit_weight.push(hit_weight);
+        self.tree.push(n)
+    }
+}
+
+pub type TreeLog = Option<Recorder>;
+
+/// One worker's queues and film, reused from tile to tile.
+#[derive(Default)]
+struct Workspace {
+    primary: RayQueue,
+    reflection: RayQueue,
+    refraction: RayQueue,
+    next_reflection: RayQueue,
+    next_refraction: RayQueue,
+    hits: HitQueue,
+    shadow: ShadowQueue,
+    occlusion: OcclusionQueue,
+    film: Vec<PixelSum>,
+    stats: WaveStats,
+}
+
+impl Workspace {
+    fn memory_bytes(&self) -> u64 {
+        (self.primary.memory_bytes()
+            + self.reflection.memory_bytes()
+            + self.refraction.memory_bytes()
+            + self.next_reflection.memory_bytes()
+            + self.next_refraction.memory_bytes()
+            + self.hits.memory_bytes()
+            + self.shadow.memory_bytes()
+            + self.occlusion.memory_bytes()
+            + self.film.capacity() * std::mem::size_of::<PixelSum>()) as u64
+    }
+
+    /// Render one tile: the wave loop. Leaves the tile's exact sums in `self.film`.
+    fn render_tile(&mut self, ctx: &Ctx, tile: &Tile, counts: &mut RayCounts, tree: &mut TreeLog) {
+        self.film.clear();
+        self.film.resize((tile.w * tile.h) as usize, PixelSum::default());
+
+        /* generate */
+        generate::generate(&ctx.cam, tile, ctx.spp, &mut self.primary);
+        counts.primary += self.primary.len as u64;
+        self.wave(ctx, RayKind::Primary, counts, tree);
+
+        /* bounce: the reflection and refraction queues become the next wave */
+        while !(self.next_reflection.is_empty() && self.next_refraction.is_empty()) {
+            std::mem::swap(&mut self.reflection, &mut self.next_reflection);
+            std::mem::swap(&mut self.refraction, &mut self.next_refraction);
+            self.next_reflection.clear();
+            self.next_refraction.clear();
+            counts.reflection += self.reflection.len as u64;
+            counts.refraction += self.refraction.len as u64;
+            self.wave(ctx, RayKind::Reflection, counts, tree);
+            self.wave(ctx, RayKind::Refraction, counts, tree);
+        }
+        self.stats.tiles += 1;
+        self.stats.queue_bytes = self.stats.queue_bytes.max(self.memory_bytes());
+    }
+
+    /// intersect → shade → shadow for the queue of `kind`.
+    fn wave(&mut self, ctx: &Ctx, kind: RayKind, counts: &mut RayCounts, tree: &mut TreeLog) {
+        let rays = match kind {
+            RayKind::Primary => &self.primary,
+            RayKind::Reflection => &self.reflection,
+            RayKind::Refraction => &self.refraction,
+            RayKind::Shadow => unreachable!(),
+        };
+        if rays.is_empty() {
+            return;
+        }
+        self.stats.waves += 1;
+
+        /* intersect */
+        intersect::intersect(&ctx.tr, rays, &mut self.hits, &mut self.stats.closest_hit);
+
+        /* shade */
+        self.shadow.clear();
+        let mut out = shade::ShadeOut {
+            film: &mut self.film,
+            shadow: &mut self.shadow,
+            reflection: &mut self.next_reflection,
+            refraction: &mut self.next_refraction,
+        };
+        shade::shade(ctx.scene, ctx.max_depth, kind, rays, &self.hits, &mut out, counts, tree);
+
+        /* shadow */
+        counts.shadow += self.shadow.len as u64;
+        shadow::shadow(&ctx.tr, &self.shadow, &mut self.occlusion, &mut self.film, &mut self.stats.any_hit, tree);
+    }
+}
+
+/// What every tile of one render shares.
+struct Ctx<'a> {
+    scene: &'a Scene,
+    tr: Traverser8<'a>,
+    cam: PrimaryRays,
+    spp: u32,
+    max_depth: u32,
+}
+
+impl<'a> Ctx<'a> {
+    fn new(scene: &'a Scene, opts: &RenderOptions) -> Self {
+        Ctx {
+            scene,
+            tr: Traverser8::new(scene),
+            cam: PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed),
+            spp: opts.spp.max(1),
+            max_depth: opts.max_depth.max(1),
+        }
+    }
+}
+
+/// Render the window of `opts`: rayon over bands of tiles, each worker with its own queues.
+pub fn render(scene: &Scene, opts: &RenderOptions) -> (Image, RayCounts) {
+    let (img, counts, _) = render_with_stats(scene, opts);
+    (img, counts)
+}
+
+/// [`render`], also returning the engine's own statistics.
+pub fn render_with_stats(scene: &Scene, opts: &RenderOptions) -> (Image, RayCounts, WaveStats) {
+    let ctx = Ctx::new(scene, opts);
+    let win: Crop = opts.window();
+    let (w, h) = (win.x1 - win.x0, win.y1 - win.y0);
+    let ts = opts.tile.max(1);
+    let mut image = Image::new(w, h);
+    if w == 0 || h == 0 {
+        return (image, RayCounts::default(), WaveStats::default());
+    }
+    let band_len = (w * ts) as usize;
+    let (counts, stats) = image
+        .pixels
+        .par_chunks_mut(band_len)
+        .enumerate()
+        .map_init(Workspace::default, |ws, (band, out)| {
+            let mut counts = RayCounts::default();
+            ws.stats = WaveStats::default();
+            let y0 = band as u32 * ts;
+            let th = ts.min(h - y0);
+            let mut x0 = 0;
+            while x0 < w {
+                if opts.is_cancelled() {
+                    break;
+                }
+                let tile = Tile { x0: win.x0 + x0, y0: win.y0 + y0, w: ts.min(w - x0), h: th };
+                let before = counts.total();
+                ws.render_tile(&ctx, &tile, &mut counts, &mut None);
+                for ty in 0..tile.h {
+                    for tx in 0..tile.w {
+                        let v = ws.film[(ty * tile.w + tx) as usize].resolve(ctx.spp);
+                        out[(ty * w + x0 + tx) as usize] = v.to_array();
+                    }
+                }
+                opts.report_progress((tile.w * tile.h) as u64, counts.total() - before);
+                x0 += ts;
+            }
+            (counts, ws.stats)
+        })
+        .reduce(
+            || (RayCounts::default(), WaveStats::default()),
+            |(mut c, mut s), (c2, s2)| {
+                c += c2;
+                s.add(&s2);
+                (c, s)
+            },
+        );
+    (image, counts, stats)
+}
+
+/// The ray tree of one sample of one full-frame pixel, recorded by the wavefront engine.
+pub fn ray_tree(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: Option<u32>) -> (RayTree, Vec3) {
+    let mut o = opts.clone();
+    let ctx = Ctx::new(scene, &o);
+    o.spp = 1;
+    let mut ws = Workspace::default();
+    let mut counts = RayCounts::default();
+    let mut log: TreeLog = Some(Recorder { tree: RayTree::default(), hit_weight: Vec::new() });
+    // A one-pixel tile holding only the requested sample.
+    ws.film.clear();
+    ws.film.resize(1, PixelSum::default());
+    let (ro, rd) = ctx.cam.ray(x, y, sample.unwrap_or(0));
+    ws.primary.clear();
+    ws.primary.push(ro.x, ro.y, ro.z, rd.x, rd.y, rd.z, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0, 1, u32::MAX);
+    ws.wave(&ctx, RayKind::Primary, &mut counts, &mut log);
+    while !(ws.next_reflection.is_empty() && ws.next_refraction.is_empty()) {
+        std::mem::swap(&mut ws.reflection, &mut ws.next_reflection);
+        std::mem::swap(&mut ws.refraction, &mut ws.next_refraction);
+        ws.next_reflection.clear();
+        ws.next_refraction.clear();
+        ws.wave(&ctx, RayKind::Reflection, &mut counts, &mut log);
+        ws.wave(&ctx, RayKind::Refraction, &mut counts, &mut log);
+    }
+    let v = ws.film[0].resolve(1);
+    (log.map(|l| l.tree).unwrap_or_default(), v)
 }

@@ -1,0 +1,285 @@
+//! A binned-SAH bounding volume hierarchy over the bounded primitives
+//! (infinite planes are kept aside and tested by every ray), in a flat array
+//! of 32-byte [`Node`]s.
+//!
+//! The pruning rule of WHITTED.md §3: a node is skipped only when the ray
+//! enters its box strictly beyond the best `t` found so far, and the box test
+//! is conservative (boxes are padded, the slab interval widened, and a NaN
+//! slab — a zero direction component with the origin on the slab plane — is
+//! ignored rather than trusted). So every traversal order, scalar or 8-wide,
+//! finds the brute-force answer, ties included.
+
+use crate::geometry::Aabb;
+use crate::lanes::Real;
+use crate::scene::Scene;
+use crate::vec::{Vec3, V3};
+use bytemuck::{Pod, Zeroable};
+
+/// One BVH node, 32 bytes. `count == 0`: interior, children at `first` and
+/// `first + 1`; else a leaf of `count` primitives at `prim_ids[first..]`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct Node {
+    pub min: [f32; 3],
+    pub first: u32,
+    pub max: [f32; 3],
+    /// Leaf primitive count in the low 16 bits; split axis in bits 16..18 (interior).
+    pub count_axis: u32,
+}
+const _: () = assert!(std::mem::size_of::<Node>() == 32);
+
+impl Node {
+    #[inline(always)]
+    pub fn count(&self) -> u32 {
+        self.count_axis & 0xFFFF
+    }
+    #[inline(always)]
+    pub fn axis(&self) -> usize {
+        (self.count_axis >> 16) as usize
+    }
+    #[inline(always)]
+    pub fn is_leaf(&self) -> bool {
+        self.count() > 0
+    }
+    pub fn aabb(&self) -> Aabb {
+        Aabb { min: Vec3::from_array(self.min), max: Vec3::from_array(self.max) }
+    }
+}
+
+/// Largest number of primitives in a leaf.
+pub const MAX_LEAF: usize = 4;
+/// Traversal stack size: the build keeps the tree shallower than this.
+pub const STACK: usize = 128;
+const BINS: usize = 16;
+
+#[derive(Clone, Debug, Default)]
+pub struct Bvh {
+    pub nodes: Vec<Node>,
+    /// Primitive indices in leaf order.
+    pub prim_ids: Vec<u32>,
+    /// Unbounded primitives (planes), tested by every ray.
+    pub unbounded: Vec<u32>,
+    pub build_seconds: f64,
+}
+
+/// The conservative slab test of a box against a ray with reciprocal
+/// direction `inv = 1/D` (per component, exact division): per axis
+/// `t0 = (min − O)·inv`, `t1 = (max − O)·inv`; the entry is the largest
+/// `min(t0, t1)`, the exit the smallest `max(t0, t1)`, each widened by a
+/// relative 2⁻²⁰; an axis whose slab is NaN does not limit. Returns
+/// `(hit, t_enter)` with `hit` when `t_enter ≤ t_exit`, `t_exit > 0` and
+/// `t_enter ≤ t_best`.
+#[inline(always)]
+pub fn slab<T: Real>(min: [f32; 3], max: [f32; 3], o: V3<T>, inv: V3<T>, t_best: T) -> (T::Mask, T) {
+    let mut enter = T::splat(f32::NEG_INFINITY);
+    let mut exit = T::splat(f32::INFINITY);
+    let axes = [(o.x, inv.x), (o.y, inv.y), (o.z, inv.z)];
+    for (k, (oc, ic)) in axes.into_iter().enumerate() {
+        let t0 = (T::splat(min[k]) - oc) * ic;
+        let t1 = (T::splat(max[k]) - oc) * ic;
+        let lo = T::select(t0.lt(t1), t0, t1);
+        let hi = T::select(t0.lt(t1), t1, t0);
+        // A NaN comparison is false, so a NaN bound leaves enter/exit as they are.
+        enter = T::select(lo.gt(enter), lo, enter);
+        exit = T::select(hi.lt(exit), hi, exit);
+    }
+    let widen = T::splat(1.0 / (1u32 << 20) as f32);
+    let enter = enter - enter.abs() * widen;
+    let exit = exit + exit.abs() * widen;
+    let hit = enter.le(exit) & exit.gt(T::zero()) & enter.le(t_best);
+    (hit, enter)
+}
+
+/// Pad a box by a small relative margin so rounding in a primitive test can
+/// never place an accepted hit outside it.
+fn pad(b: Aabb) -> Aabb {
+    let e = b.max - b.min;
+    let m = |lo: f32, hi: f32, ext: f32| {
+        let p = 1e-5 * (ext + lo.abs().max_cs(hi.abs())) + f32::MIN_POSITIVE;
+        (lo - p, hi + p)
+    };
+    let (x0, x1) = m(b.min.x, b.max.x, e.x);
+    let (y0, y1) = m(b.min.y, b.max.y, e.y);
+    let (z0, z1) = m(b.min.z, b.max.z, e.z);
+    Aabb { min: V3::new(x0, y0, z0), max: V3::new(x1, y1, z1) }
+}
+
+struct Item {
+    id: u32,
+    bounds: Aabb,
+    centroid: Vec3,
+}
+
+fn comp(v: Vec3, a: usize) -> f32 {
+    match a {
+        0 => v.x,
+        1 => v.y,
+        _ => v.z,
+    }
+}
+
+impl Bvh {
+    /// Build over every bounded primitive of `scene`.
+    pub fn build(scene: &Scene) -> Bvh {
+        let t0 = std::time::Instant::now();
+        let mut items = Vec::new();
+        let mut unbounded = Vec::new();
+        for (i, p) in scene.prims.iter().enumerate() {
+            match p.bounds() {
+                Some(b) if !b.is_empty() && b.min.is_finite() && b.max.is_finite() => {
+                    let b = pad(b);
+                    items.push(Item { id: i as u32, bounds: b, centroid: b.center() })
+                }
+                _ => unbounded.push(i as u32),
+            }
+        }
+        let mut bvh = Bvh { unbounded, ..Default::default() };
+        if !items.is_empty() {
+            let (nodes, ids) = build_subtree(&mut items, 0);
+            bvh.nodes = nodes;
+            bvh.prim_ids = ids;
+        }
+        bvh.build_seconds = t0.elapsed().as_secs_f64();
+        bvh
+    }
+
+    pub fn leaf_count(&self) -> usize {
+        self.nodes.iter().filter(|n| n.is_leaf()).count()
+    }
+
+    pub fn depth(&self) -> usize {
+        fn d(b: &Bvh, i: usize) -> usize {
+            let n = &b.nodes[i];
+            if n.is_leaf() {
+                1
+            } else {
+                1 + d(b, n.first as usize).max(d(b, n.first as usize + 1))
+            }
+        }
+        if self.nodes.is_empty() {
+            0
+        } else {
+            d(self, 0)
+        }
+    }
+}
+
+/// Build the subtree over `items`; returns its nodes (root first) and the
+/// primitive order. Large halves build in parallel.
+fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
+    let mut bounds = Aabb::EMPTY;
+    let mut cb = Aabb::EMPTY;
+    for it in items.iter() {
+        bounds = bounds.union(&it.bounds);
+        cb.grow(it.centroid);
+    }
+    let leaf = |items: &[Item]| {
+        let node = Node {
+            min: bounds.min.to_array(),
+            first: 0,
+            max: bounds.max.to_array(),
+            count_axis: items.len() as u32,
+        };
+        (vec![node], items.iter().map(|i| i.id).collect())
+    };
+    if items.len() <= MAX_LEAF.min(2) {
+        return leaf(items);
+    }
+    /* binned SAH over the centroid box's longest axis */
+    let ext = cb.max - cb.min;
+    let axis = if ext.x >= ext.y && ext.x >= ext.z {
+        0
+    } else if ext.y >= ext.z {
+        1
+    } else {
+        2
+    };
+    let (lo, span) = (comp(cb.min, axis), comp(ext, axis));
+    let mut mid = items.len() / 2;
+    let mut split_found = false;
+    // Past a depth of 48, object-median splits bound the depth (and the traversal stacks).
+    if span > 0.0 && span.is_finite() && depth < 48 {
+        let bin_of = |c: Vec3| (((comp(c, axis) - lo) / span * BINS as f32) as usize).min(BINS - 1);
+        let mut bins = [(Aabb::EMPTY, 0usize); BINS];
+        for it in items.iter() {
+            let b = &mut bins[bin_of(it.centroid)];
+            b.0 = b.0.union(&it.bounds);
+            b.1 += 1;
+        }
+        let mut best = (f32::INFINITY, 0);
+        for s in 1..BINS {
+            let (mut lb, mut ln, mut rb, mut rn) = (Aabb::EMPTY, 0, Aabb::EMPTY, 0);
+            for b in &bins[..s] {
+                lb = lb.union(&b.0);
+                ln += b.1;
+            }
+            for b in &bins[s..] {
+                rb = rb.union(&b.0);
+                rn += b.1;
+            }
+            if ln == 0 || rn == 0 {
+                continue;
+            }
+            let cost = lb.surface_area() * ln as f32 + rb.surface_area() * rn as f32;
+            if cost < best.0 {
+                best = (cost, s);
+            }
+        }
+        let leaf_cost = bounds.surface_area() * items.len() as f32;
+        if best.0.is_finite() {
+            if items.len() <= MAX_LEAF && best.0 >= leaf_cost {
+                return leaf(items);
+            }
+            // Partition by bin.
+            let s = best.1;
+            let mut i = 0;
+            for j in 0..items.len() {
+                if bin_of(items[j].centroid) < s {
+                    items.swap(i, j);
+                    i += 1;
+                }
+            }
+            mid = i;
+            split_found = mid > 0 && mid < items.len();
+        }
+    }
+    if !split_found {
+        if items.len() <= MAX_LEAF {
+            return leaf(items);
+        }
+        items.sort_by(|a, b| comp(a.centroid, axis).total_cmp(&comp(b.centroid, axis)).then(a.id.cmp(&b.id)));
+        mid = items.len() / 2;
+    }
+    let (l, r) = items.split_at_mut(mid);
+    let ((ln, li), (rn, ri)) =
+        if l.len() + r.len() > 4096 { rayon::join(|| build_subtree(l, depth + 1), || build_subtree(r, depth + 1)) } else { (build_subtree(l, depth + 1), build_subtree(r, depth + 1)) };
+    /* assemble: root, left child, right child, then their subtrees */
+    let mut nodes = Vec::with_capacity(1 + ln.len() + rn.len());
+    nodes.push(Node { min: bounds.min.to_array(), first: 1, max: bounds.max.to_array(), count_axis: (axis as u32) << 16 });
+    let left_at = 1u32;
+    let right_at = 2u32;
+    let left_sub = 3u32; // left subtree's interior nodes start here
+    let right_sub = left_sub + ln.len() as u32 - 1;
+    let fix = |n: &Node, base: u32, id_off: u32| -> Node {
+        let mut m = *n;
+        if m.is_leaf() {
+            m.first += id_off;
+        } else {
+            // Children of subtree node k live at subtree index first, first+1 (k ≥ 1 → base + k − 1).
+            m.first = base + m.first - 1;
+        }
+        m
+    };
+    let _ = (left_at, right_at);
+    nodes.push(fix(&ln[0], left_sub, 0));
+    nodes.push(fix(&rn[0], right_sub, li.len() as u32));
+    for n in &ln[1..] {
+        nodes.push(fix(n, left_sub, 0));
+    }
+    for n in &rn[1..] {
+        nodes.push(fix(n, right_sub, li.len() as u32));
+    }
+    let mut ids = li;
+    ids.extend(ri);
+    (nodes, ids)
+}

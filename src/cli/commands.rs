@@ -1,0 +1,436 @@
+//! The subcommands. Each returns its exit status, or an error message for
+//! bad input (exit 2), already naming the file and line where there is one.
+
+use super::progress::Progress;
+use super::{BenchArgs, EngineArg, GenArgs, InfoArgs, RaytreeArgs, RenderArgs, EXIT_CHECK, EXIT_INTERRUPTED, EXIT_OK};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, OnceLock};
+use std::time::Instant;
+use wavetrace::film::Image;
+use wavetrace::output::{self, PngOptions};
+use wavetrace::render::Control;
+use wavetrace::stats::RayCounts;
+use wavetrace::{Crop, Engine, RenderOptions, RenderResult, Scene};
+
+/// Largest accepted image edge, samples per pixel and depth.
+const MAX_EDGE: u32 = 65_536;
+const MAX_SPP: u32 = 1 << 16;
+const MAX_DEPTH: u32 = 64;
+
+fn engine_of(e: EngineArg) -> Engine {
+    match e {
+        EngineArg::Wavefront => Engine::Wavefront,
+        EngineArg::Recursive => Engine::Recursive,
+    }
+}
+
+fn load_scene(path: &Path) -> Result<(Scene, f64), String> {
+    let t0 = Instant::now();
+    let scene = Scene::load(path).map_err(|e| e.to_string())?;
+    Ok((scene, t0.elapsed().as_secs_f64()))
+}
+
+fn parse_crop(s: &str, w: u32, h: u32) -> Result<Crop, String> {
+    let v: Vec<u32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("--crop '{s}': expected four integers X0,Y0,X1,Y1"))?;
+    if v.len() != 4 {
+        return Err(format!("--crop '{s}': expected four integers X0,Y0,X1,Y1"));
+    }
+    let c = Crop { x0: v[0], y0: v[1], x1: v[2], y1: v[3] };
+    if c.x0 >= c.x1 || c.y0 >= c.y1 || c.x1 > w || c.y1 > h {
+        return Err(format!(
+            "--crop {s}: the window must be non-empty and inside the {w}x{h} frame (X1 and Y1 are exclusive)"
+        ));
+    }
+    Ok(c)
+}
+
+/// Free memory the kernel says is available, in bytes.
+fn available_memory() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = s.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Bytes a render will hold: the f32 framebuffer, per-worker queues and film
+/// of one tile, and the scene's primitives.
+pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u64 {
+    let win = opts.window();
+    let pixels = (win.x1 - win.x0) as u64 * (win.y1 - win.y0) as u64;
+    let frame = pixels * 12;
+    let tile_rays = (opts.tile as u64).pow(2) * opts.spp as u64;
+    // Six ray-sized queues of ~64 bytes a ray, shadows per light, and the tile film.
+    let per_worker = tile_rays * 64 * (6 + scene.lights.len() as u64) + (opts.tile as u64).pow(2) * 48;
+    let prims = scene.prims.len() as u64 * 160;
+    frame + per_worker * threads as u64 + prims
+}
+
+/// Load the scene and turn the arguments into checked render options.
+fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
+    let (scene, load_s) = load_scene(&a.scene)?;
+    let mut o = RenderOptions::for_scene(&scene);
+    o.width = a.width.unwrap_or(scene.width);
+    o.height = a.height.unwrap_or(scene.height);
+    if o.width == 0 || o.height == 0 || o.width > MAX_EDGE || o.height > MAX_EDGE {
+        return Err(format!("image size {}x{} is out of range: each edge must be 1 to {MAX_EDGE}", o.width, o.height));
+    }
+    if a.spp == 0 || a.spp > MAX_SPP {
+        return Err(format!("--spp {} is out of range: use 1 to {MAX_SPP}", a.spp));
+    }
+    if a.max_depth == 0 || a.max_depth > MAX_DEPTH {
+        return Err(format!("--max-depth {} is out of range: use 1 to {MAX_DEPTH} (the eye ray is depth 1)", a.max_depth));
+    }
+    if a.tile == 0 || a.tile > 4096 {
+        return Err(format!("--tile {} is out of range: use 1 to 4096 (32 or more is normal)", a.tile));
+    }
+    if !(a.exposure.is_finite() && a.exposure >= 0.0) {
+        return Err(format!("--exposure {} must be a finite number >= 0", a.exposure));
+    }
+    o.spp = a.spp;
+    o.max_depth = a.max_depth;
+    o.threads = a.threads.unwrap_or(0);
+    o.seed = a.seed;
+    o.tile = a.tile;
+    if let Some(c) = &a.crop {
+        o.crop = Some(parse_crop(c, o.width, o.height)?);
+    }
+    let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
+    if o.threads > 1024 {
+        return Err(format!("--threads {} is out of range: use 1 to 1024", o.threads));
+    }
+    let need = estimate_memory(&scene, &o, threads);
+    let limit = a.max_memory.map(|m| m * 1024 * 1024).or_else(available_memory);
+    if let Some(limit) = limit {
+        if need > limit {
+            return Err(format!(
+                "this render needs about {} MiB but only {} MiB are allowed; lower --width/--height, --spp or --tile, or render in pieces with --crop",
+                need / (1 << 20),
+                limit / (1 << 20)
+            ));
+        }
+    }
+    Ok((scene, o, load_s))
+}
+
+fn default_output(scene: &Path) -> PathBuf {
+    let stem = scene.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
+    PathBuf::from(format!("{stem}.png"))
+}
+
+fn control() -> Arc<Control> {
+    static CONTROL: OnceLock<Arc<Control>> = OnceLock::new();
+    CONTROL
+        .get_or_init(|| {
+            let c = Arc::new(Control::default());
+            let h = c.clone();
+            let _ = ctrlc::set_handler(move || h.cancel.store(true, Ordering::SeqCst));
+            c
+        })
+        .clone()
+}
+
+fn run_render(scene: &Scene, opts: &RenderOptions, engine: Engine, quiet: bool) -> (RenderResult, bool) {
+    let ctl = control();
+    ctl.pixels_done.store(0, Ordering::Relaxed);
+    ctl.rays_done.store(0, Ordering::Relaxed);
+    let mut o = opts.clone();
+    o.control = Some(ctl.clone());
+    let win = o.window();
+    let total = (win.x1 - win.x0) as u64 * (win.y1 - win.y0) as u64;
+    let bar = Progress::start(ctl.clone(), total, quiet, engine.name());
+    let r = wavetrace::render(scene, &o, engine);
+    bar.finish();
+    (r, ctl.cancel.load(Ordering::SeqCst))
+}
+
+pub fn stats_json(scene_path: &Path, engine: Engine, o: &RenderOptions, load: f64, render_s: f64, c: &RayCounts) -> serde_json::Value {
+    let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
+    let win = o.window();
+    json!({
+        "engine": engine.name(),
+        "scene": scene_path.display().to_string(),
+        "width": win.x1 - win.x0, "height": win.y1 - win.y0,
+        "spp": o.spp, "max_depth": o.max_depth, "threads": threads,
+        "seconds": { "load": load, "build": 0.0, "render": render_s },
+        "rays": {
+            "primary": c.primary, "primary_hits": c.primary_hits, "shadow": c.shadow,
+            "reflection": c.reflection, "refraction": c.refraction, "total": c.total()
+        },
+        "mrays_per_second": c.total() as f64 / render_s.max(1e-12) / 1e6,
+    })
+}
+
+fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), String> {
+    let text = serde_json::to_string_pretty(v).map_err(|e| e.to_string())?;
+    output::write_bytes_atomic(path, text.as_bytes()).map_err(|e| e.to_string())
+}
+
+fn report_non_finite(img: &Image, opts: &RenderOptions) -> bool {
+    if let Some((x, y, v)) = img.first_non_finite() {
+        let win = opts.window();
+        eprintln!(
+            "non-finite pixel at ({}, {}): {:?}; see its ray tree with `wavetrace raytree SCENE --pixel {},{}`",
+            x + win.x0,
+            y + win.y0,
+            v,
+            x + win.x0,
+            y + win.y0
+        );
+        return true;
+    }
+    false
+}
+
+pub fn render(a: &RenderArgs) -> Result<i32, String> {
+    let out = a.output.clone().unwrap_or_else(|| default_output(&a.scene));
+    output::format_for(&out).map_err(|e| e.to_string())?;
+    let (scene, o, load_s) = prepare(a)?;
+    output::check_writable(&out).map_err(|e| e.to_string())?;
+    let engine = engine_of(a.engine);
+    let (r, interrupted) = run_render(&scene, &o, engine, a.quiet);
+    let png = PngOptions { exposure: a.exposure, tonemap: a.tonemap };
+    if interrupted {
+        eprintln!("interrupted: no image written");
+        if a.save_partial {
+            let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
+            let ext = out.extension().and_then(|s| s.to_str()).unwrap_or("png");
+            let partial = out.with_file_name(format!("{stem}.partial.{ext}"));
+            output::write_image(&r.image, &partial, &png).map_err(|e| e.to_string())?;
+            eprintln!("partial image (unfinished tiles black) written to {}", partial.display());
+        }
+        return Ok(EXIT_INTERRUPTED);
+    }
+    if a.check_finite && report_non_finite(&r.image, &o) {
+        return Ok(EXIT_CHECK);
+    }
+    output::write_image(&r.image, &out, &png).map_err(|e| e.to_string())?;
+    if let Some(s) = &a.stats {
+        write_json(s, &stats_json(&a.scene, engine, &o, load_s, r.seconds, &r.counts))?;
+    }
+    if !a.quiet {
+        eprintln!(
+            "{}: {} in {:.3} s, {} rays, {:.2} Mrays/s ({})",
+            out.display(),
+            engine.name(),
+            r.seconds,
+            r.counts.total(),
+            r.counts.total() as f64 / r.seconds.max(1e-12) / 1e6,
+            scene.name
+        );
+    }
+    Ok(EXIT_OK)
+}
+
+pub fn compare(a: &RenderArgs) -> Result<i32, String> {
+    let (scene, o, _) = prepare(a)?;
+    let (r, i1) = run_render(&scene, &o, Engine::Recursive, a.quiet);
+    if i1 {
+        eprintln!("interrupted");
+        return Ok(EXIT_INTERRUPTED);
+    }
+    let (w, i2) = run_render(&scene, &o, Engine::Wavefront, a.quiet);
+    if i2 {
+        eprintln!("interrupted");
+        return Ok(EXIT_INTERRUPTED);
+    }
+    let c = (&r.counts, &w.counts);
+    println!(
+        "rays    recursive: primary {} (hits {}), shadow {}, reflection {}, refraction {}, total {}",
+        c.0.primary, c.0.primary_hits, c.0.shadow, c.0.reflection, c.0.refraction, c.0.total()
+    );
+    println!(
+        "rays    wavefront: primary {} (hits {}), shadow {}, reflection {}, refraction {}, total {}",
+        c.1.primary, c.1.primary_hits, c.1.shadow, c.1.reflection, c.1.refraction, c.1.total()
+    );
+    println!("time    recursive {:.3} s, wavefront {:.3} s, ratio {:.2}x", r.seconds, w.seconds, r.seconds / w.seconds.max(1e-12));
+    let diffs = r.image.diff_pixels(&w.image);
+    let win = o.window();
+    for &(x, y) in diffs.iter().take(10) {
+        let (p, q) = (r.image.get(x, y), w.image.get(x, y));
+        println!(
+            "differ  pixel ({}, {}): recursive {:?} bits {:08x?}, wavefront {:?} bits {:08x?}",
+            x + win.x0,
+            y + win.y0,
+            p,
+            p.map(f32::to_bits),
+            q,
+            q.map(f32::to_bits)
+        );
+    }
+    if diffs.is_empty() && r.counts == w.counts {
+        println!("identical: {}x{} pixels, bit for bit, and identical ray counts", r.image.width, r.image.height);
+        Ok(EXIT_OK)
+    } else {
+        println!("DIFFERENT: {} pixels differ; ray counts {}", diffs.len(), if r.counts == w.counts { "agree" } else { "differ" });
+        Ok(EXIT_CHECK)
+    }
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n == 0 {
+        0.0
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+pub fn bench(a: &BenchArgs) -> Result<i32, String> {
+    let (scene, o, load_s) = prepare(&a.render)?;
+    let engines: Vec<Engine> = match a.engines.as_str() {
+        "both" => vec![Engine::Recursive, Engine::Wavefront],
+        "wavefront" => vec![Engine::Wavefront],
+        "recursive" => vec![Engine::Recursive],
+        e => return Err(format!("--engines '{e}': expected wavefront, recursive or both")),
+    };
+    if a.runs == 0 || a.runs > 1000 {
+        return Err(format!("--runs {} is out of range: use 1 to 1000", a.runs));
+    }
+    let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
+    let mut results = Vec::new();
+    let mut reference: Option<Image> = None;
+    for &engine in &engines {
+        // Warm-up, which is also the correctness check against the other engine.
+        let warm = wavetrace::render(&scene, &o, engine);
+        match &reference {
+            None => reference = Some(warm.image.clone()),
+            Some(img) if !img.bits_equal(&warm.image) => {
+                eprintln!("error: {} differs from the first engine's image; not timing it", engine.name());
+                return Ok(EXIT_CHECK);
+            }
+            _ => {}
+        }
+        let mut secs = Vec::new();
+        for _ in 0..a.runs {
+            let r = wavetrace::render(&scene, &o, engine);
+            secs.push(r.seconds);
+        }
+        let c = warm.counts;
+        let per_run: Vec<f64> = secs.clone();
+        let med = median(&mut secs);
+        let (min, max) = (secs[0], secs[secs.len() - 1]);
+        let mr = |n: u64, s: f64| n as f64 / s.max(1e-12) / 1e6;
+        println!(
+            "{:<9} {} threads: median {:.4} s (min {:.4}, max {:.4}) over {} runs; {:.2} Mrays/s [{:.2} .. {:.2}]",
+            engine.name(),
+            threads,
+            med,
+            min,
+            max,
+            a.runs,
+            mr(c.total(), med),
+            mr(c.total(), max),
+            mr(c.total(), min)
+        );
+        let mut v = stats_json(&a.render.scene, engine, &o, load_s, med, &c);
+        v["runs"] = json!(per_run);
+        v["seconds_min"] = json!(min);
+        v["seconds_max"] = json!(max);
+        results.push(v);
+    }
+    if let (Some(r), Some(w)) = (
+        results.iter().find(|v| v["engine"] == "recursive"),
+        results.iter().find(|v| v["engine"] == "wavefront"),
+    ) {
+        let ratio = r["seconds"]["render"].as_f64().unwrap_or(0.0) / w["seconds"]["render"].as_f64().unwrap_or(1.0).max(1e-12);
+        println!("wavefront / recursive speed-up (median): {ratio:.2}x");
+    }
+    if let Some(p) = &a.json {
+        write_json(p, &json!({ "results": results }))?;
+    }
+    Ok(EXIT_OK)
+}
+
+fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
+    let v: Vec<&str> = s.split(',').collect();
+    if v.len() != 2 {
+        return Err(format!("--pixel '{s}': expected X,Y"));
+    }
+    let p = |t: &str| t.trim().parse::<u32>().map_err(|_| format!("--pixel '{s}': expected two integers X,Y"));
+    Ok((p(v[0])?, p(v[1])?))
+}
+
+pub fn raytree(a: &RaytreeArgs) -> Result<i32, String> {
+    let (scene, _) = load_scene(&a.scene)?;
+    let mut o = RenderOptions::for_scene(&scene);
+    o.width = a.width.unwrap_or(scene.width);
+    o.height = a.height.unwrap_or(scene.height);
+    o.spp = a.spp.clamp(1, MAX_SPP);
+    o.max_depth = a.max_depth.clamp(1, MAX_DEPTH);
+    o.seed = a.seed;
+    let (x, y) = parse_pixel(&a.pixel)?;
+    if x >= o.width || y >= o.height {
+        return Err(format!("--pixel {x},{y} is outside the {}x{} frame", o.width, o.height));
+    }
+    if let Some(k) = a.sample {
+        if k >= o.spp {
+            return Err(format!("--sample {k} must be below --spp {}", o.spp));
+        }
+    }
+    let (tree, v) = match engine_of(a.engine) {
+        Engine::Recursive => wavetrace::reference::ray_tree(&scene, &o, x, y, a.sample),
+        Engine::Wavefront => wavetrace::wavefront::ray_tree(&scene, &o, x, y, a.sample),
+    };
+    println!("ray tree of pixel ({x}, {y}), sample {}, {} engine, {} rays:", a.sample.unwrap_or(0), engine_of(a.engine).name(), tree.nodes.len());
+    print!("{}", tree.render_text());
+    println!("sample value: ({:e}, {:e}, {:e})", v.x, v.y, v.z);
+    Ok(EXIT_OK)
+}
+
+pub fn info(a: &InfoArgs) -> Result<i32, String> {
+    let (scene, load_s) = load_scene(&a.scene)?;
+    println!("scene       {}", a.scene.display());
+    println!("resolution  {}x{}", scene.width, scene.height);
+    println!("primitives  {}", scene.prims.len());
+    for (k, n) in scene.counts() {
+        println!("  {:<16}{}", k.name(), n);
+    }
+    let b = scene.bounds;
+    if b.is_empty() {
+        println!("bounds      (no bounded primitives)");
+    } else {
+        println!(
+            "bounds      ({:.4}, {:.4}, {:.4}) .. ({:.4}, {:.4}, {:.4}), diagonal {:.4}",
+            b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z, scene.scene_scale
+        );
+    }
+    println!("lights      {}", scene.lights.len());
+    println!("materials   {}", scene.materials.len());
+    println!("load        {load_s:.4} s");
+    Ok(EXIT_OK)
+}
+
+pub fn gen(a: &GenArgs) -> Result<i32, String> {
+    let text = match a.kind.as_str() {
+        "sphereflake" => {
+            if a.level > 7 {
+                return Err(format!("--level {} is too deep for a sphereflake: use 0 to 7", a.level));
+            }
+            wavetrace::gen::sphereflake(a.level)
+        }
+        "spheres" => {
+            if a.count == 0 || a.count > 10_000_000 {
+                return Err(format!("--count {} is out of range: use 1 to 10000000", a.count));
+            }
+            wavetrace::gen::random_spheres(a.count, a.seed)
+        }
+        "terrain" => {
+            if a.level > 10 {
+                return Err(format!("--level {} is too deep for a terrain: use 0 to 10", a.level));
+            }
+            wavetrace::gen::terrain(a.level, a.seed)
+        }
+        k => return Err(format!("unknown generator '{k}': use sphereflake, spheres or terrain")),
+    };
+    output::write_bytes_atomic(&a.output, text.as_bytes()).map_err(|e| e.to_string())?;
+    Ok(EXIT_OK)
+}

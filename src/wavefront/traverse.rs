@@ -1,0 +1,172 @@
+//! The wavefront engine's 8-wide traversal of the scene's BVH: Wald-style
+//! packet traversal with an active mask. Eight rays descend together; a node
+//! is visited when any active lane enters its box no later than that lane's
+//! best `t`; at a leaf each primitive is tested against all eight rays at
+//! once. The tie rule of WHITTED.md §3 is applied per lane, so each lane's
+//! answer equals the reference's single-ray traversal and brute force.
+
+use crate::accel::bvh::{slab, Bvh, STACK};
+use crate::lanes::{Real, F8, I8};
+use crate::scene::Scene;
+use crate::vec::{Vec3x8, V3};
+use wide::CmpLt;
+
+/// Closest hits of eight rays: `prim = −1` (as u32: `u32::MAX`) on a miss.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit8 {
+    pub t: F8,
+    pub u: F8,
+    pub v: F8,
+    pub prim: I8,
+}
+
+/// Work counters of the traversal kernels (for profiling).
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct TraversalCounters {
+    /// Node visits (box tests of a packet).
+    pub nodes: u64,
+    /// Primitive tests of a packet (each one is eight ray tests).
+    pub prims: u64,
+}
+
+pub struct Traverser8<'a> {
+    scene: &'a Scene,
+    bvh: &'a Bvh,
+}
+
+#[inline(always)]
+fn imask(m: I8) -> F8 {
+    bytemuck::cast(m)
+}
+
+#[inline(always)]
+fn recip8(d: Vec3x8) -> Vec3x8 {
+    let one = F8::splat(1.0);
+    V3::new(one / d.x, one / d.y, one / d.z)
+}
+
+impl<'a> Traverser8<'a> {
+    pub fn new(scene: &'a Scene) -> Self {
+        Traverser8 { scene, bvh: scene.bvh() }
+    }
+
+    /// Test primitive `i` against the packet and keep, per active lane, the
+    /// closer hit (`t < t_best`, or `t == t_best` with a lower index).
+    #[inline(always)]
+    fn test8(&self, i: u32, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, best: &mut Hit8) {
+        let h = self.scene.prims[i as usize].intersect::<F8>(o, d, t_max);
+        let id = I8::splat(i as i32);
+        let closer = h.t.lt(best.t) | (h.t.eq(best.t) & imask(id.cmp_lt(best.prim)));
+        let take = h.mask & active & closer;
+        if take.any() {
+            best.t = F8::select(take, h.t, best.t);
+            best.u = F8::select(take, h.u, best.u);
+            best.v = F8::select(take, h.v, best.v);
+            best.prim = bytemuck::cast::<F8, I8>(take).blend(id, best.prim);
+        }
+    }
+
+    /// Closest hit per active lane, `0 < t < t_max`.
+    #[inline]
+    pub fn closest8(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, ctr: &mut TraversalCounters) -> Hit8 {
+        let mut best = Hit8 { t: t_max, u: F8::ZERO, v: F8::ZERO, prim: I8::splat(-1) };
+        for &i in &self.bvh.unbounded {
+            self.test8(i, o, d, t_max, active, &mut best);
+        }
+        ctr.prims += self.bvh.unbounded.len() as u64;
+        if self.bvh.nodes.is_empty() {
+            return best;
+        }
+        let inv = recip8(d);
+        let mut stack = [0u32; STACK];
+        let mut sp = 1;
+        while sp > 0 {
+            sp -= 1;
+            let node = &self.bvh.nodes[stack[sp] as usize];
+            ctr.nodes += 1;
+            let (hit, _) = slab::<F8>(node.min, node.max, o, inv, best.t);
+            let hit = hit & active;
+            if hit.none() {
+                continue;
+            }
+            if node.is_leaf() {
+                let f = node.first as usize;
+                let n = node.count() as usize;
+                for &i in &self.bvh.prim_ids[f..f + n] {
+                    self.test8(i, o, d, t_max, hit, &mut best);
+                }
+                ctr.prims += n as u64;
+            } else {
+                // Order by the direction sign of the packet's first entering lane.
+                let lane = hit.move_mask().trailing_zeros() as usize;
+                let dir = match node.axis() {
+                    0 => d.x,
+                    1 => d.y,
+                    _ => d.z,
+                };
+                let neg = dir.to_array()[lane] < 0.0;
+                let (near, far) = if neg { (node.first + 1, node.first) } else { (node.first, node.first + 1) };
+                stack[sp] = far;
+                stack[sp + 1] = near;
+                sp += 2;
+            }
+        }
+        best
+    }
+
+    /// Per active lane: is anything hit at `0 < t < t_max`? Lanes drop out
+    /// of the packet as soon as they are blocked.
+    #[inline]
+    pub fn occluded8(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, ctr: &mut TraversalCounters) -> F8 {
+        let mut blocked = F8::ZERO;
+        let mut live = active;
+        for &i in &self.bvh.unbounded {
+            let h = self.scene.prims[i as usize].intersect::<F8>(o, d, t_max);
+            blocked = blocked | (h.mask & live);
+            live = live & !blocked;
+        }
+        ctr.prims += self.bvh.unbounded.len() as u64;
+        if self.bvh.nodes.is_empty() || live.none() {
+            return blocked;
+        }
+        let inv = recip8(d);
+        let mut stack = [0u32; STACK];
+        let mut sp = 1;
+        while sp > 0 {
+            sp -= 1;
+            let node = &self.bvh.nodes[stack[sp] as usize];
+            ctr.nodes += 1;
+            let hit = slab::<F8>(node.min, node.max, o, inv, t_max).0 & live;
+            if hit.none() {
+                continue;
+            }
+            if node.is_leaf() {
+                let f = node.first as usize;
+                let n = node.count() as usize;
+                for &i in &self.bvh.prim_ids[f..f + n] {
+                    let h = self.scene.prims[i as usize].intersect::<F8>(o, d, t_max);
+                    blocked = blocked | (h.mask & hit);
+                }
+                ctr.prims += n as u64;
+                live = live & !blocked;
+                if live.none() {
+                    break;
+                }
+            } else {
+                stack[sp] = node.first;
+                stack[sp + 1] = node.first + 1;
+                sp += 2;
+            }
+        }
+        blocked
+    }
+
+    /// One ray's closest hit below `t_max` through the 8-wide kernel (lane 0),
+    /// for the ray tree's display of a shadow ray's nearest blocker.
+    pub fn closest1(&self, o: crate::vec::Vec3, d: crate::vec::Vec3, t_max: f32) -> Option<(u32, f32)> {
+        let mut ctr = TraversalCounters::default();
+        let h = self.closest8(Vec3x8::splat(o), Vec3x8::splat(d), F8::splat(t_max), crate::lanes::mask_first(1), &mut ctr);
+        let p = h.prim.to_array()[0];
+        (p >= 0).then(|| (p as u32, h.t.to_array()[0]))
+    }
+}
