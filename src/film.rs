@@ -30,41 +30,53 @@ pub fn to_fixed(c: f32) -> i128 {
     } else {
         x
     };
-    x as i128
+    // Most deposits fit an i64; its conversion is one instruction, i128's a libcall.
+    if x.abs() < 9.2e18 {
+        x as i64 as i128
+    } else {
+        x as i128
+    }
 }
 
 /// `n / (spp · 2^32)` correctly rounded to f32 (round to nearest, ties to even).
+///
+/// With `a = |n|` shifted left by `s` bits, `q = ⌊a·2^s / spp⌋` is brought to
+/// between 2^25 and 2^53 (extra low bits fold into a sticky bit); then
+/// `x = 2q + sticky` is exact in f64 and has the same f32 rounding as the
+/// true quotient, because the true value lies strictly between `2q` and
+/// `2q + 2` exactly when the sticky bit is set and `q ≥ 2^24`. Scaling by a
+/// power of two is exact, so the final `as f32` is the one rounding.
 pub fn fixed_to_f32(n: i128, spp: u32) -> f32 {
     if n == 0 {
         return 0.0;
     }
-    let neg = n < 0;
     let a = n.unsigned_abs();
     let d = spp.max(1) as u128;
-    // Shift left so the quotient has well over 24 significant bits.
-    let shift = 127u32.saturating_sub(128 - a.leading_zeros());
-    let num = a << shift;
-    let q = num / d;
-    let sticky = num % d != 0;
-    let bits = 128 - q.leading_zeros();
-    let (mut m, mut exp) = if bits > 24 {
-        let drop = bits - 24;
-        let m = q >> drop;
-        let rem = q & ((1u128 << drop) - 1);
-        let half = 1u128 << (drop - 1);
-        let up = rem > half || (rem == half && (sticky || (m & 1) == 1));
-        (m + up as u128, drop as i32)
+    let a_bits = 128 - a.leading_zeros() as i32;
+    let d_bits = 128 - d.leading_zeros() as i32;
+    // Shift so that the quotient has at least 26 bits (and at most 28 + a few).
+    let s = (26 + d_bits - a_bits).max(0);
+    let num = a << s; // a_bits + s ≤ max(a_bits, 26 + 17) < 128
+    let (mut q, r) = if num <= u64::MAX as u128 {
+        let (nu, du) = (num as u64, d as u64);
+        ((nu / du) as u128, nu % du != 0)
     } else {
-        (q, 0)
+        (num / d, num % d != 0)
     };
-    if m == 1 << 24 {
-        m >>= 1;
-        exp += 1;
+    let mut sticky = r;
+    let mut e = -(s + FRAC_BITS as i32);
+    let q_bits = 128 - q.leading_zeros() as i32;
+    if q_bits > 52 {
+        let k = q_bits - 52;
+        sticky |= q & ((1u128 << k) - 1) != 0;
+        q >>= k;
+        e += k;
     }
-    let e = exp - shift as i32 - FRAC_BITS as i32;
-    // m < 2^24 is exact in f64, and scaling by a power of two is exact.
-    let v = (m as f64 * 2f64.powi(e)) as f32;
-    if neg {
+    let x = (2 * q as u64 + sticky as u64) as f64;
+    // 2^(e−1) built from its bits (e stays far inside the normal range).
+    let scale = f64::from_bits(((1023 + e - 1) as u64) << 52);
+    let v = (x * scale) as f32;
+    if n < 0 {
         -v
     } else {
         v

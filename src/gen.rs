@@ -164,10 +164,13 @@ fn flake(out: &mut String, dirs: &[V; 9], depth: u32, centre: V, radius: f64, di
     if depth == 0 {
         return;
     }
-    // The rotation taking +Z to `dir`.
-    let m = if dir[2] >= 1.0 {
+    // The rotation taking +Z to `dir`. Near ±Z the axis Z × dir is rounding
+    // noise, so those cases are exact (SPD's arithmetic lands on exactly ±1
+    // there; ours may be an ulp off).
+    const NEAR: f64 = 1e-9;
+    let m = if dir[2] >= 1.0 - NEAR {
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-    } else if dir[2] <= -1.0 {
+    } else if dir[2] <= -1.0 + NEAR {
         axis_rotation([0.0, 1.0, 0.0], PI)
     } else {
         axis_rotation(normalize([-dir[1], dir[0], 0.0]), dir[2].acos()) // about Z × dir
@@ -198,10 +201,7 @@ pub fn sphereflake(level: u32) -> String {
         &[[4.0, 3.0, 2.0], [1.0, -4.0, 4.0], [-3.0, 1.0, 5.0]],
     );
     material(&mut out, [1.0, 0.75, 0.33], 0.8, 0.0, 100000.0, 0.0, 1.0);
-    polygon(
-        &mut out,
-        &[[12.0, 12.0, -0.5], [-12.0, 12.0, -0.5], [-12.0, -12.0, -0.5], [12.0, -12.0, -0.5]],
-    );
+    polygon(&mut out, &[[12.0, 12.0, -0.5], [-12.0, 12.0, -0.5], [-12.0, -12.0, -0.5], [12.0, -12.0, -0.5]]);
     material(&mut out, [1.0, 0.9, 0.7], 0.5, 0.5, 3.0827, 0.0, 1.0);
     let dirs = flake_directions();
     flake(&mut out, &dirs, level, [0.0, 0.0, 0.0], 0.5, [0.0, 0.0, 1.0]);
@@ -220,7 +220,7 @@ pub fn sphereflake(level: u32) -> String {
 /// south-east. Output: the ground polygon and exactly `n` `s` lines, each
 /// sphere preceded by its `f`.
 pub fn random_spheres(n: u32, seed: u64) -> String {
-    let mut rng = SplitMix64(seed ^ 0x5EED_0F_5FE7E5);
+    let mut rng = SplitMix64(seed ^ 0x5EED_0F5F_E7E5);
     let side = ((n as f64).sqrt().ceil() as u64).max(1);
     let gs = side as f64;
     let half = gs / 2.0;
@@ -284,7 +284,7 @@ pub fn random_spheres(n: u32, seed: u64) -> String {
 /// materials are mount's. Deterministic from `seed`.
 pub fn terrain(level: u32, seed: u64) -> String {
     assert!(level <= 14, "terrain level {level} is too large (2·4^level triangles)");
-    let mut rng = SplitMix64(seed ^ 0x7E44_A1_5EED);
+    let mut rng = SplitMix64(seed ^ 0x007E_44A1_5EED);
     let n = 1usize << level;
     let w = n + 1;
     let mut h = vec![0.0f64; w * w];
@@ -307,7 +307,7 @@ pub fn terrain(level: u32, seed: u64) -> String {
         }
         // Square step: the midpoint of each edge, from its 3 or 4 neighbours.
         for y in (0..=n).step_by(half) {
-            let x0 = if (y / half) % 2 == 0 { half } else { 0 };
+            let x0 = if (y / half).is_multiple_of(2) { half } else { 0 };
             for x in (x0..=n).step_by(step) {
                 let mut sum = 0.0;
                 let mut cnt = 0.0;
@@ -343,7 +343,12 @@ pub fn terrain(level: u32, seed: u64) -> String {
     // reach of each.
     material(&mut out, [1.0, 1.0, 1.0], 0.1, 0.1, 101.148, 0.9, 1.5);
     let r = 0.17;
-    for c in [[-0.8, 0.8, 1.20821], [-0.661196, 0.661196, 0.930598], [-0.749194, 0.98961, 0.930598], [-0.98961, 0.749194, 0.930598]] {
+    for c in [
+        [-0.8, 0.8, 1.20821],
+        [-0.661196, 0.661196, 0.930598],
+        [-0.749194, 0.98961, 0.930598],
+        [-0.98961, 0.749194, 0.930598],
+    ] {
         let reach = r + 2.0 / n as f64;
         let mut top = f64::NEG_INFINITY;
         for y in 0..w {

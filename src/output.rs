@@ -245,16 +245,9 @@ pub fn encode_exr(img: &Image, path: &Path) -> Result<Vec<u8>, OutputError> {
         let p = img.pixels[y * w + x];
         (p[0], p[1], p[2])
     });
-    let image = exr::image::Image::from_encoded_channels(
-        (w, img.height as usize),
-        Encoding::SMALL_LOSSLESS,
-        channels,
-    );
+    let image = exr::image::Image::from_encoded_channels((w, img.height as usize), Encoding::SMALL_LOSSLESS, channels);
     let mut cursor = Cursor::new(Vec::new());
-    image
-        .write()
-        .to_buffered(&mut cursor)
-        .map_err(|e| encode_err(path, format!("EXR encoding failed: {e}")))?;
+    image.write().to_buffered(&mut cursor).map_err(|e| encode_err(path, format!("EXR encoding failed: {e}")))?;
     Ok(cursor.into_inner())
 }
 
@@ -308,7 +301,8 @@ fn classify(path: &Path) -> Result<Target, OutputError> {
         Ok(_) => {
             let is_link = fs::symlink_metadata(path).map(|m| m.file_type().is_symlink()).unwrap_or(false);
             if is_link {
-                let real = fs::canonicalize(path).map_err(|e| OutputError::Write { path: path.to_path_buf(), source: e })?;
+                let real =
+                    fs::canonicalize(path).map_err(|e| OutputError::Write { path: path.to_path_buf(), source: e })?;
                 Ok(Target::Atomic(real))
             } else {
                 Ok(Target::Atomic(path.to_path_buf()))
@@ -329,7 +323,10 @@ fn classify(path: &Path) -> Result<Target, OutputError> {
                         }
                         if let Ok(m) = fs::metadata(p) {
                             if !m.is_dir() {
-                                return Err(OutputError::NotADirectory { path: path.to_path_buf(), dir: p.to_path_buf() });
+                                return Err(OutputError::NotADirectory {
+                                    path: path.to_path_buf(),
+                                    dir: p.to_path_buf(),
+                                });
                             }
                             break;
                         }
@@ -415,11 +412,9 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> 
         Ok(f) => f,
         Err(e) => {
             return Err(match e.kind() {
-                io::ErrorKind::PermissionDenied => OutputError::NotWritable {
-                    path: path.to_path_buf(),
-                    dir: parent_dir(&real),
-                    source: e,
-                },
+                io::ErrorKind::PermissionDenied => {
+                    OutputError::NotWritable { path: path.to_path_buf(), dir: parent_dir(&real), source: e }
+                }
                 _ => OutputError::TempFile { path: path.to_path_buf(), temp, source: e },
             })
         }
@@ -858,7 +853,11 @@ pub fn write_heatmap(values: &[f32], width: u32, height: u32, path: &Path, label
     if values.len() != width as usize * height as usize {
         return Err(encode_err(
             path,
-            format!("heat map has {} values, expected {width}x{height} = {}", values.len(), width as usize * height as usize),
+            format!(
+                "heat map has {} values, expected {width}x{height} = {}",
+                values.len(),
+                width as usize * height as usize
+            ),
         ));
     }
     let img = heatmap_image(values, width, height, label);

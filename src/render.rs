@@ -96,16 +96,31 @@ impl RenderOptions {
 pub struct RenderResult {
     pub image: Image,
     pub counts: RayCounts,
+    /// Render time, excluding the BVH build.
     pub seconds: f64,
+    /// BVH build time (0 when an earlier render of the scene built it).
+    pub build_seconds: f64,
+    /// The wavefront engine's kernel statistics.
+    pub wave: Option<crate::wavefront::WaveStats>,
 }
 
 /// Render with the chosen engine on a rayon pool of `opts.threads` threads.
 pub fn render(scene: &Scene, opts: &RenderOptions, engine: Engine) -> RenderResult {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.threads).build().expect("thread pool");
+    let build_start = std::time::Instant::now();
+    let built = scene.bvh.get().is_none();
+    pool.install(|| scene.bvh());
+    let build_seconds = if built { build_start.elapsed().as_secs_f64() } else { 0.0 };
     let start = std::time::Instant::now();
-    let (image, counts) = pool.install(|| match engine {
-        Engine::Recursive => crate::reference::render(scene, opts),
-        Engine::Wavefront => crate::wavefront::render(scene, opts),
+    let (image, counts, wave) = pool.install(|| match engine {
+        Engine::Recursive => {
+            let (i, c) = crate::reference::render(scene, opts);
+            (i, c, None)
+        }
+        Engine::Wavefront => {
+            let (i, c, w) = crate::wavefront::render_with_stats(scene, opts);
+            (i, c, Some(w))
+        }
     });
-    RenderResult { image, counts, seconds: start.elapsed().as_secs_f64() }
+    RenderResult { image, counts, seconds: start.elapsed().as_secs_f64(), build_seconds, wave }
 }

@@ -33,7 +33,7 @@ fn check_nff(text: &str) -> Counts {
     while i < toks.len() {
         match toks[i] {
             "b" => {
-                (1..=3).for_each(|k| drop(num(i + k)));
+                (1..=3).for_each(|k| _ = num(i + k));
                 c.backgrounds += 1;
                 i += 4;
             }
@@ -41,27 +41,27 @@ fn check_nff(text: &str) -> Counts {
                 i += 1;
                 for (kw, n) in [("from", 3), ("at", 3), ("up", 3), ("angle", 1), ("hither", 1), ("resolution", 2)] {
                     assert_eq!(toks[i], kw, "v block: expected {kw}");
-                    (1..=n).for_each(|k| drop(num(i + k)));
+                    (1..=n).for_each(|k| _ = num(i + k));
                     i += 1 + n;
                 }
                 c.views += 1;
             }
             "l" => {
-                (1..=3).for_each(|k| drop(num(i + k)));
+                (1..=3).for_each(|k| _ = num(i + k));
                 i += 4;
                 if is_num(i) {
-                    (0..3).for_each(|k| drop(num(i + k)));
+                    (0..3).for_each(|k| _ = num(i + k));
                     i += 3;
                 }
                 c.lights += 1;
             }
             "f" => {
-                (1..=8).for_each(|k| drop(num(i + k)));
+                (1..=8).for_each(|k| _ = num(i + k));
                 c.materials += 1;
                 i += 9;
             }
             "s" => {
-                (1..=4).for_each(|k| drop(num(i + k)));
+                (1..=4).for_each(|k| _ = num(i + k));
                 assert!(num(i + 4) > 0.0, "sphere radius must be positive");
                 c.spheres += 1;
                 i += 5;
@@ -70,7 +70,7 @@ fn check_nff(text: &str) -> Counts {
                 let n = num(i + 1);
                 assert!(n >= 3.0 && n.fract() == 0.0, "polygon vertex count {n}");
                 let n = n as usize;
-                (0..3 * n).for_each(|k| drop(num(i + 2 + k)));
+                (0..3 * n).for_each(|k| _ = num(i + 2 + k));
                 c.polygons += 1;
                 if n == 3 {
                     c.triangles += 1;
@@ -122,7 +122,7 @@ fn sphereflake_has_sum_of_powers_of_nine_spheres() {
 
 #[test]
 fn sphereflake_matches_the_spd_balls_files() {
-    for level in 1..=3 {
+    for level in 1..=5 {
         let name = format!("balls_s{level}.nff");
         let Some(spd_text) = spd(&name) else {
             eprintln!("skipped: {name} not found");
@@ -130,16 +130,12 @@ fn sphereflake_matches_the_spd_balls_files() {
         };
         let ours = sphereflake(level);
         assert_eq!(count_lines(&ours, "s "), count_lines(&spd_text, "s "), "{name}: sphere count");
-        // Everything but the spheres is the same text.
-        let rest = |t: &str| t.lines().filter(|l| !l.starts_with("s ")).map(str::to_owned).collect::<Vec<_>>();
-        assert_eq!(rest(&ours), rest(&spd_text), "{name}: header, lights, materials, ground");
-        // Sphere by sphere, to printing precision (6 significant digits).
-        let (a, b) = (spheres_of(&ours), spheres_of(&spd_text));
-        for (k, (p, q)) in a.iter().zip(&b).enumerate() {
-            for j in 0..4 {
-                assert!((p[j] - q[j]).abs() <= 2e-6 * q[j].abs().max(1.0), "{name} sphere {k}: {p:?} vs {q:?}");
-            }
+        // The very same text: header, lights, materials, ground, and every
+        // sphere in the same order, printed the same way.
+        for (k, (a, b)) in ours.lines().zip(spd_text.lines()).enumerate() {
+            assert_eq!(a, b, "{name} line {}", k + 1);
         }
+        assert_eq!(ours, spd_text, "{name}");
     }
 }
 
@@ -244,5 +240,28 @@ fn generated_text_is_ascii_lines_nff_keywords() {
         assert!(text.ends_with('\n'));
         assert!(text.starts_with("b "));
         assert!(!text.contains("NaN") && !text.contains("inf"));
+    }
+}
+
+#[test]
+fn generated_scenes_load_with_the_nff_loader() {
+    use std::path::Path;
+    use wavetrace::geometry::Kind;
+    let cases = [
+        ("sphereflake(3)", sphereflake(3), 820, 0, 1, 3),
+        ("random_spheres(200)", random_spheres(200, 5), 200, 0, 1, 3),
+        ("random_spheres(0)", random_spheres(0, 5), 0, 0, 1, 3),
+        ("terrain(4)", terrain(4, 5), 4, 2 * 4usize.pow(4), 0, 1),
+    ];
+    for (name, text, spheres, triangles, quads, lights) in cases {
+        let scene = wavetrace::scene::nff::parse(&text, Path::new(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let counts = scene.counts();
+        let n = |k: Kind| counts.get(&k).copied().unwrap_or(0);
+        assert_eq!(n(Kind::Sphere), spheres, "{name}: spheres");
+        assert_eq!(n(Kind::Triangle), triangles, "{name}: triangles");
+        assert_eq!(n(Kind::Polygon), quads, "{name}: ground quad");
+        assert_eq!(scene.prims.len(), spheres + triangles + quads, "{name}: nothing else");
+        assert_eq!(scene.lights.len(), lights, "{name}: lights");
+        assert_eq!((scene.width, scene.height), (512, 512), "{name}: resolution");
     }
 }

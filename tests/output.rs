@@ -210,8 +210,9 @@ fn pfm_round_trip_is_bit_exact() {
     let back = read_pfm(&path).unwrap();
     assert!(back.bits_equal(&img), "PFM round trip changed bits: {:?}", img.diff_pixels(&back));
     // Negative zero and the smallest subnormal survive.
-    assert_eq!(back.get(1, 0)[1].to_bits(), (-0.0f32).to_bits());
-    assert_eq!(back.get(0, 1)[0].to_bits(), 1);
+    assert_eq!(back.get(0, 0)[1].to_bits(), (-0.0f32).to_bits());
+    assert_eq!(back.get(1, 0)[0].to_bits(), 1);
+    assert_eq!(back.get(1, 0)[1].to_bits(), 0x8000_0001);
     let via_read_image = read_image(&path).unwrap();
     assert!(via_read_image.bits_equal(&img));
 }
@@ -260,7 +261,8 @@ fn read_pfm_rejects_truncated_files_with_the_file_name() {
 
 #[test]
 fn exr_round_trip_is_bit_exact() {
-    use exr::prelude::*;
+    use exr::prelude::traits::*;
+    use exr::prelude::{RgbChannels, Vec2};
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("x.exr");
     let img = test_image();
@@ -577,8 +579,7 @@ fn heatmap_maps_min_to_dark_and_max_to_light_with_a_legend() {
     assert_eq!(img.get(bx + bw - 1, by + bh / 2), viridis(1.0));
     // Text: white pixels in the label row, on both sides (min and max).
     let white = |x0: u32, x1: u32| {
-        (lay.text_y..lay.text_y + 7 * lay.scale)
-            .any(|y| (x0..x1).any(|x| img.get(x, y) == [255, 255, 255]))
+        (lay.text_y..lay.text_y + 7 * lay.scale).any(|y| (x0..x1).any(|x| img.get(x, y) == [255, 255, 255]))
     };
     assert!(white(0, img.width / 4), "no min label");
     assert!(white(3 * img.width / 4, img.width), "no max label");

@@ -11,7 +11,6 @@ use std::time::Instant;
 use wavetrace::film::Image;
 use wavetrace::output::{self, PngOptions};
 use wavetrace::render::Control;
-use wavetrace::stats::RayCounts;
 use wavetrace::{Crop, Engine, RenderOptions, RenderResult, Scene};
 
 /// Largest accepted image edge, samples per pixel and depth.
@@ -149,20 +148,54 @@ fn run_render(scene: &Scene, opts: &RenderOptions, engine: Engine, quiet: bool) 
     (r, ctl.cancel.load(Ordering::SeqCst))
 }
 
-pub fn stats_json(scene_path: &Path, engine: Engine, o: &RenderOptions, load: f64, render_s: f64, c: &RayCounts) -> serde_json::Value {
+pub fn stats_json(scene_path: &Path, engine: Engine, o: &RenderOptions, load: f64, r: &RenderResult, scene: &Scene) -> serde_json::Value {
+    let render_s = r.seconds;
+    let c = &r.counts;
     let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
     let win = o.window();
-    json!({
+    let bvh = scene.bvh();
+    let mut v = json!({
         "engine": engine.name(),
         "scene": scene_path.display().to_string(),
         "width": win.x1 - win.x0, "height": win.y1 - win.y0,
         "spp": o.spp, "max_depth": o.max_depth, "threads": threads,
-        "seconds": { "load": load, "build": 0.0, "render": render_s },
+        "seconds": { "load": load, "build": r.build_seconds, "render": render_s },
         "rays": {
             "primary": c.primary, "primary_hits": c.primary_hits, "shadow": c.shadow,
             "reflection": c.reflection, "refraction": c.refraction, "total": c.total()
         },
         "mrays_per_second": c.total() as f64 / render_s.max(1e-12) / 1e6,
+        "bvh": { "nodes": bvh.nodes.len(), "leaves": bvh.leaf_count(), "depth": bvh.depth(),
+                 "unbounded": bvh.unbounded.len(), "build_seconds": bvh.build_seconds },
+    });
+    if let Some(w) = &r.wave {
+        v["wavefront"] = wave_json(w);
+    }
+    v
+}
+
+/// Per-kernel figures of the wavefront engine: mean rays per kernel call,
+/// lane occupancy of the ray blocks and of traversal, nodes and primitive
+/// tests per ray.
+fn wave_json(w: &wavetrace::wavefront::WaveStats) -> serde_json::Value {
+    let k = |s: &wavetrace::wavefront::KernelStats| {
+        let lanes = wavetrace::lanes::LANES as f64;
+        json!({
+            "kernel_calls": s.calls,
+            "rays": s.rays,
+            "mean_rays_per_call": s.rays as f64 / (s.calls.max(1)) as f64,
+            "block_occupancy": s.rays as f64 / (s.blocks.max(1) as f64 * lanes),
+            "traversal_lane_occupancy": s.work.active_lanes as f64 / (s.work.nodes.max(1) as f64 * lanes),
+            "node_visits_per_ray": s.work.active_lanes as f64 / s.rays.max(1) as f64,
+            "packet_nodes_per_ray": s.work.nodes as f64 / s.rays.max(1) as f64,
+            "packet_prim_tests_per_ray": s.work.prims as f64 / s.rays.max(1) as f64,
+            "single_ray_nodes_per_ray": s.work.single_nodes as f64 / s.rays.max(1) as f64,
+        })
+    };
+    json!({
+        "primary": k(&w.primary), "reflection": k(&w.reflection),
+        "refraction": k(&w.refraction), "shadow": k(&w.shadow),
+        "waves": w.waves, "tiles": w.tiles, "queue_bytes_per_worker": w.queue_bytes,
     })
 }
 
@@ -211,7 +244,7 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
     }
     output::write_image(&r.image, &out, &png).map_err(|e| e.to_string())?;
     if let Some(s) = &a.stats {
-        write_json(s, &stats_json(&a.scene, engine, &o, load_s, r.seconds, &r.counts))?;
+        write_json(s, &stats_json(&a.scene, engine, &o, load_s, &r, &scene))?;
     }
     if !a.quiet {
         eprintln!(
@@ -331,7 +364,9 @@ pub fn bench(a: &BenchArgs) -> Result<i32, String> {
             mr(c.total(), max),
             mr(c.total(), min)
         );
-        let mut v = stats_json(&a.render.scene, engine, &o, load_s, med, &c);
+        let mut timed = warm.clone();
+        timed.seconds = med;
+        let mut v = stats_json(&a.render.scene, engine, &o, load_s, &timed, &scene);
         v["runs"] = json!(per_run);
         v["seconds_min"] = json!(min);
         v["seconds_max"] = json!(max);

@@ -25,15 +25,15 @@ type R<T> = Result<T, SceneError>;
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileDef {
-    camera: Option<S<CameraDef>>,
+    camera: Option<CameraDef>,
     ambient: Option<S<[f32; 3]>>,
-    background: Option<S<BackgroundDef>>,
+    background: Option<BackgroundDef>,
     #[serde(default)]
-    light: Vec<S<LightDef>>,
+    light: Vec<LightDef>,
     #[serde(default)]
-    materials: BTreeMap<String, S<MaterialDef>>,
+    materials: BTreeMap<String, MaterialDef>,
     #[serde(default)]
-    object: Vec<S<ObjectDef>>,
+    object: Vec<ObjectDef>,
 }
 
 #[derive(Deserialize)]
@@ -78,7 +78,7 @@ struct MaterialDef {
     ior: Option<S<f32>>,
     sigma: Option<S<[f32; 3]>>,
     fresnel: Option<S<FresnelModel>>,
-    checker: Option<S<CheckerDef>>,
+    checker: Option<CheckerDef>,
 }
 
 #[derive(Deserialize)]
@@ -113,7 +113,7 @@ struct BackgroundDef {
     intensity: Option<S<f32>>,
     up: Option<S<UpAxis>>,
     rotation: Option<S<f32>>,
-    sky: Option<S<SkyDef>>,
+    sky: Option<SkyDef>,
 }
 
 #[derive(Deserialize)]
@@ -207,14 +207,15 @@ impl Cx<'_> {
         let mut b = SceneBuilder::new(self.path.display().to_string());
 
         /* camera */
-        let cam = def.camera.as_ref().ok_or_else(|| SceneError::new(self.path, None, "no [camera] table"))?;
-        let c = cam.get_ref();
+        let c = def.camera.as_ref().ok_or_else(|| SceneError::new(self.path, None, "no [camera] table"))?;
         b.camera.from = self.vec3(&c.from, "from")?;
         b.camera.at = self.vec3(&c.at, "at")?;
         if let Some(up) = &c.up {
             b.camera.up = self.vec3(up, "up")?;
         }
-        super::nff::check_camera(b.camera.from, b.camera.at, b.camera.up).map_err(|m| self.err(cam.span(), m))?;
+        // A bad frame is blamed on 'up' when given, else on 'at'.
+        let frame_span = c.up.as_ref().map(|u| u.span()).unwrap_or(c.at.span());
+        super::nff::check_camera(b.camera.from, b.camera.at, b.camera.up).map_err(|m| self.err(frame_span, m))?;
         let fov = self.num(&c.fov, "fov")?;
         if !(fov > 0.0 && fov < 180.0) {
             return Err(self.err(c.fov.span(), format!("'fov' must be between 0 and 180 degrees, found {fov}")));
@@ -238,11 +239,10 @@ impl Cx<'_> {
         }
 
         /* lights */
-        for l in &def.light {
+        for d in &def.light {
             if b.lights.len() == super::nff::MAX_LIGHTS {
-                return Err(self.err(l.span(), format!("light count exceeds {}", super::nff::MAX_LIGHTS)));
+                return Err(self.err(d.position.span(), format!("light count exceeds {}", super::nff::MAX_LIGHTS)));
             }
-            let d = l.get_ref();
             let color = match &d.color {
                 Some(c) => self.colour(c, "color")?,
                 None => Vec3::ONE,
@@ -259,7 +259,7 @@ impl Cx<'_> {
             };
             let color = color.scale(k);
             if !color.is_finite() {
-                return Err(self.err(l.span(), "light colour times intensity overflows"));
+                return Err(self.err(d.position.span(), "light colour times intensity overflows"));
             }
             b.lights.push(Light {
                 position: self.vec3(&d.position, "position")?,
@@ -286,8 +286,7 @@ impl Cx<'_> {
         Ok(b.build())
     }
 
-    fn material(&self, def: &S<MaterialDef>) -> R<Material> {
-        let d = def.get_ref();
+    fn material(&self, d: &MaterialDef) -> R<Material> {
         let col = |v: &Option<S<[f32; 3]>>, what: &str| v.as_ref().map(|v| self.colour(v, what)).transpose();
         let c = col(&d.color, "color")?.unwrap_or(Vec3::ONE);
         let mut m = Material {
@@ -372,8 +371,7 @@ impl Cx<'_> {
         if let Some(f) = &d.fresnel {
             m.fresnel = *f.get_ref();
         }
-        if let Some(ch) = &d.checker {
-            let cd = ch.get_ref();
+        if let Some(cd) = &d.checker {
             let scale = self.num(&cd.scale, "scale")?;
             if !(scale > 0.0) {
                 return Err(self.err(cd.scale.span(), "checker 'scale' must be positive"));
@@ -383,8 +381,8 @@ impl Cx<'_> {
         Ok(m)
     }
 
-    fn object(&self, o: &S<ObjectDef>, materials: &BTreeMap<&str, Material>, b: &mut SceneBuilder) -> R<()> {
-        let d = o.get_ref();
+    /// Errors about the object as a whole name the line of its `type`.
+    fn object(&self, d: &ObjectDef, materials: &BTreeMap<&str, Material>, b: &mut SceneBuilder) -> R<()> {
         let kind = d.kind.get_ref().as_str();
         let allowed: &[&str] = match kind {
             "sphere" => &["center", "radius"],
@@ -427,7 +425,7 @@ impl Cx<'_> {
                 return Err(self.err(span, format!("'{name}' does not apply to a '{kind}' object")));
             }
         }
-        let need = |name: &str| self.err(o.span(), format!("a '{kind}' object needs '{name}'"));
+        let need = |name: &str| self.err(d.kind.span(), format!("a '{kind}' object needs '{name}'"));
 
         /* its material */
         let material = match &d.material {
@@ -501,7 +499,8 @@ impl Cx<'_> {
                         self.num(d.apex_radius.as_ref().ok_or_else(|| need("apex_radius"))?, "apex_radius")?,
                     )
                 };
-                let cone = super::nff::check_cone(base, r0, apex, r1).map_err(|m| self.err(o.span(), m))?;
+                let span = d.base.as_ref().unwrap().span();
+                let cone = super::nff::check_cone(base, r0, apex, r1).map_err(|m| self.err(span, m))?;
                 push(Shape::Cone(cone));
             }
             _ => {
@@ -541,11 +540,15 @@ impl Cx<'_> {
         Ok(pts.iter().map(|a| Vec3::from_array(*a)).collect())
     }
 
-    fn background(&self, bg: &S<BackgroundDef>) -> R<Background> {
-        let d = bg.get_ref();
-        let chosen = [d.color.is_some(), d.envmap.is_some(), d.sky.is_some()].iter().filter(|&&x| x).count();
-        if chosen != 1 {
-            return Err(self.err(bg.span(), "background needs exactly one of 'color', 'envmap' or 'sky'"));
+    fn background(&self, d: &BackgroundDef) -> R<Background> {
+        let chosen = [d.color.as_ref().map(|c| c.span()), d.envmap.as_ref().map(|e| e.span()), d.sky.as_ref().map(|s| s.zenith.span())];
+        let mut chosen = chosen.into_iter().flatten();
+        let msg = "background needs exactly one of 'color', 'envmap' or 'sky'";
+        if chosen.next().is_none() {
+            return Err(SceneError::new(self.path, None, msg));
+        }
+        if let Some(second) = chosen.next() {
+            return Err(self.err(second, msg));
         }
         if d.envmap.is_none() {
             let extra = [
@@ -579,8 +582,7 @@ impl Cx<'_> {
             let map = EnvMap::load(&self.dir.join(e.get_ref())).map_err(|m| self.err(e.span(), m))?;
             return Ok(Background::EnvMap { map: Arc::new(map), intensity, up, rotation_deg });
         }
-        let sky = d.sky.as_ref().unwrap();
-        let s = sky.get_ref();
+        let s = d.sky.as_ref().unwrap();
         let up = s.up.as_ref().map(|u| *u.get_ref()).unwrap_or_default();
         let sun_dir = match &s.sun_dir {
             Some(v) => self.unit(v, "sun_dir")?,

@@ -21,6 +21,7 @@
 pub mod generate;
 pub mod intersect;
 pub mod queues;
+pub mod reorder;
 pub mod shade;
 pub mod shadow;
 pub mod traverse;
@@ -64,14 +65,22 @@ impl KernelStats {
         self.blocks += o.blocks;
         self.work.nodes += o.work.nodes;
         self.work.prims += o.work.prims;
+        self.work.active_lanes += o.work.active_lanes;
+        self.work.single_nodes += o.work.single_nodes;
     }
 }
 
 /// What the wavefront engine measures besides the ray counts.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct WaveStats {
-    pub closest_hit: KernelStats,
-    pub any_hit: KernelStats,
+    /// Closest-hit kernel on primary rays.
+    pub primary: KernelStats,
+    /// Closest-hit kernel on reflection rays.
+    pub reflection: KernelStats,
+    /// Closest-hit kernel on refraction rays.
+    pub refraction: KernelStats,
+    /// Any-hit kernel on shadow rays.
+    pub shadow: KernelStats,
     pub waves: u64,
     pub tiles: u64,
     /// Peak bytes held by one worker's queues.
@@ -80,8 +89,10 @@ pub struct WaveStats {
 
 impl WaveStats {
     fn add(&mut self, o: &WaveStats) {
-        self.closest_hit.add(&o.closest_hit);
-        self.any_hit.add(&o.any_hit);
+        self.primary.add(&o.primary);
+        self.reflection.add(&o.reflection);
+        self.refraction.add(&o.refraction);
+        self.shadow.add(&o.shadow);
         self.waves += o.waves;
         self.tiles += o.tiles;
         self.queue_bytes = self.queue_bytes.max(o.queue_bytes);
@@ -115,6 +126,9 @@ struct Workspace {
     hits: HitQueue,
     shadow: ShadowQueue,
     occlusion: OcclusionQueue,
+    scratch_rays: RayQueue,
+    scratch_shadow: ShadowQueue,
+    reorder: reorder::Reorder,
     film: Vec<PixelSum>,
     stats: WaveStats,
 }
@@ -150,6 +164,9 @@ impl Workspace {
             self.next_refraction.clear();
             counts.reflection += self.reflection.len as u64;
             counts.refraction += self.refraction.len as u64;
+            /* reorder */
+            self.reorder.rays(&mut self.reflection, &mut self.scratch_rays, &ctx.scene.bounds);
+            self.reorder.rays(&mut self.refraction, &mut self.scratch_rays, &ctx.scene.bounds);
             self.wave(ctx, RayKind::Reflection, counts, tree);
             self.wave(ctx, RayKind::Refraction, counts, tree);
         }
@@ -171,7 +188,12 @@ impl Workspace {
         self.stats.waves += 1;
 
         /* intersect */
-        intersect::intersect(&ctx.tr, rays, &mut self.hits, &mut self.stats.closest_hit);
+        let kstats = match kind {
+            RayKind::Primary => &mut self.stats.primary,
+            RayKind::Reflection => &mut self.stats.reflection,
+            _ => &mut self.stats.refraction,
+        };
+        intersect::intersect(&ctx.tr, rays, &mut self.hits, kstats);
 
         /* shade */
         self.shadow.clear();
@@ -185,7 +207,8 @@ impl Workspace {
 
         /* shadow */
         counts.shadow += self.shadow.len as u64;
-        shadow::shadow(&ctx.tr, &self.shadow, &mut self.occlusion, &mut self.film, &mut self.stats.any_hit, tree);
+        self.reorder.shadows(&mut self.shadow, &mut self.scratch_shadow, ctx.scene.lights.len());
+        shadow::shadow(&ctx.tr, &self.shadow, &mut self.occlusion, &mut self.film, &mut self.stats.shadow, tree);
     }
 }
 

@@ -127,6 +127,13 @@ macro_rules! soa_queue {
                 $(self.$field.resize(n);)*
                 self.len = n;
             }
+            /// Fill `self` with `src`'s entries in the order `order` (indices into `src`).
+            pub fn gather_from(&mut self, src: &Self, order: &[u32]) {
+                self.resize(order.len());
+                for (i, &j) in order.iter().enumerate() {
+                    $(self.$field.set(i, src.$field.get(j as usize));)*
+                }
+            }
             pub fn memory_bytes(&self) -> usize {
                 0 $(+ self.$field.capacity_bytes())*
             }

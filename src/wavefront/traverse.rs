@@ -27,7 +27,16 @@ pub struct TraversalCounters {
     pub nodes: u64,
     /// Primitive tests of a packet (each one is eight ray tests).
     pub prims: u64,
+    /// Sum over node visits of the lanes that entered the node (lane occupancy
+    /// of traversal = `active_lanes / (LANES · nodes)`).
+    pub active_lanes: u64,
+    /// Node visits of rays finished one at a time (hybrid traversal).
+    pub single_nodes: u64,
 }
+
+/// A packet with this many lanes or fewer entering an interior node finishes
+/// that subtree ray by ray.
+pub const HYBRID_LANES: u32 = 2;
 
 pub struct Traverser8<'a> {
     scene: &'a Scene,
@@ -86,7 +95,13 @@ impl<'a> Traverser8<'a> {
             ctr.nodes += 1;
             let (hit, _) = slab::<F8>(node.min, node.max, o, inv, best.t);
             let hit = hit & active;
-            if hit.none() {
+            let bits = hit.move_mask();
+            ctr.active_lanes += bits.count_ones() as u64;
+            if bits == 0 {
+                continue;
+            }
+            if !node.is_leaf() && bits.count_ones() <= HYBRID_LANES {
+                self.finish_closest_by_ray(stack[sp], bits, o, d, inv, t_max, &mut best, ctr);
                 continue;
             }
             if node.is_leaf() {
@@ -98,7 +113,7 @@ impl<'a> Traverser8<'a> {
                 ctr.prims += n as u64;
             } else {
                 // Order by the direction sign of the packet's first entering lane.
-                let lane = hit.move_mask().trailing_zeros() as usize;
+                let lane = bits.trailing_zeros() as usize;
                 let dir = match node.axis() {
                     0 => d.x,
                     1 => d.y,
@@ -137,7 +152,17 @@ impl<'a> Traverser8<'a> {
             let node = &self.bvh.nodes[stack[sp] as usize];
             ctr.nodes += 1;
             let hit = slab::<F8>(node.min, node.max, o, inv, t_max).0 & live;
-            if hit.none() {
+            let bits = hit.move_mask();
+            ctr.active_lanes += bits.count_ones() as u64;
+            if bits == 0 {
+                continue;
+            }
+            if !node.is_leaf() && bits.count_ones() <= HYBRID_LANES {
+                blocked = blocked | self.finish_occluded_by_ray(stack[sp], bits, o, d, inv, t_max, ctr);
+                live = live & !blocked;
+                if live.none() {
+                    break;
+                }
                 continue;
             }
             if node.is_leaf() {
@@ -159,6 +184,92 @@ impl<'a> Traverser8<'a> {
             }
         }
         blocked
+    }
+
+    /// Hybrid traversal: when few lanes of a packet enter a subtree, finish
+    /// the subtree one ray at a time (as Embree's hybrid mode does), with the
+    /// same box test, primitive tests and tie rule at `f32`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn finish_closest_by_ray(&self, root: u32, bits: i32, o: Vec3x8, d: Vec3x8, inv: Vec3x8, t_max: F8, best: &mut Hit8, ctr: &mut TraversalCounters) {
+        let (mut bt, mut bu, mut bv, mut bp) = (best.t.to_array(), best.u.to_array(), best.v.to_array(), best.prim.to_array());
+        let tm = t_max.to_array();
+        let mut m = bits;
+        while m != 0 {
+            let l = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let (ol, dl, il) = (o.lane(l), d.lane(l), inv.lane(l));
+            let mut stack = [0u32; STACK];
+            stack[0] = root;
+            let mut sp = 1;
+            while sp > 0 {
+                sp -= 1;
+                let node = &self.bvh.nodes[stack[sp] as usize];
+                ctr.single_nodes += 1;
+                if !slab::<f32>(node.min, node.max, ol, il, bt[l]).0 {
+                    continue;
+                }
+                if node.is_leaf() {
+                    let f = node.first as usize;
+                    for &i in &self.bvh.prim_ids[f..f + node.count() as usize] {
+                        let h = self.scene.prims[i as usize].intersect::<f32>(ol, dl, tm[l]);
+                        if h.mask && (h.t < bt[l] || (h.t == bt[l] && (i as i32) < bp[l])) {
+                            (bt[l], bu[l], bv[l], bp[l]) = (h.t, h.u, h.v, i as i32);
+                        }
+                    }
+                } else {
+                    let neg = match node.axis() {
+                        0 => dl.x < 0.0,
+                        1 => dl.y < 0.0,
+                        _ => dl.z < 0.0,
+                    };
+                    let (near, far) = if neg { (node.first + 1, node.first) } else { (node.first, node.first + 1) };
+                    stack[sp] = far;
+                    stack[sp + 1] = near;
+                    sp += 2;
+                }
+            }
+        }
+        *best = Hit8 { t: F8::from(bt), u: F8::from(bu), v: F8::from(bv), prim: I8::from(bp) };
+    }
+
+    /// The any-hit form of [`Self::finish_closest_by_ray`]; returns the lanes found blocked.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn finish_occluded_by_ray(&self, root: u32, bits: i32, o: Vec3x8, d: Vec3x8, inv: Vec3x8, t_max: F8, ctr: &mut TraversalCounters) -> F8 {
+        let tm = t_max.to_array();
+        let mut out = [0.0f32; crate::lanes::LANES];
+        let mut m = bits;
+        while m != 0 {
+            let l = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let (ol, dl, il) = (o.lane(l), d.lane(l), inv.lane(l));
+            let mut stack = [0u32; STACK];
+            stack[0] = root;
+            let mut sp = 1;
+            'ray: while sp > 0 {
+                sp -= 1;
+                let node = &self.bvh.nodes[stack[sp] as usize];
+                ctr.single_nodes += 1;
+                if !slab::<f32>(node.min, node.max, ol, il, tm[l]).0 {
+                    continue;
+                }
+                if node.is_leaf() {
+                    let f = node.first as usize;
+                    for &i in &self.bvh.prim_ids[f..f + node.count() as usize] {
+                        if self.scene.prims[i as usize].intersect::<f32>(ol, dl, tm[l]).mask {
+                            out[l] = f32::from_bits(u32::MAX);
+                            break 'ray;
+                        }
+                    }
+                } else {
+                    stack[sp] = node.first;
+                    stack[sp + 1] = node.first + 1;
+                    sp += 2;
+                }
+            }
+        }
+        F8::from(out)
     }
 
     /// One ray's closest hit below `t_max` through the 8-wide kernel (lane 0),

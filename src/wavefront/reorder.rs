@@ -1,0 +1,85 @@
+//! Queue reordering: before traversal, sort a queue so that each packet of
+//! eight holds similar rays. Shadow rays are grouped by light (they then share
+//! a target and run nearly parallel from neighbouring points); reflection and
+//! refraction rays by direction octant, then by a Morton code of their origin.
+//! The order changes no bit of the image: the film sums deposits exactly.
+
+use super::queues::{RayQueue, ShadowQueue};
+use crate::geometry::Aabb;
+
+/// Spread the low 10 bits of `v` to every third bit.
+#[inline]
+fn spread3(v: u32) -> u32 {
+    let mut x = v & 0x3FF;
+    x = (x | (x << 16)) & 0x0300_00FF;
+    x = (x | (x << 8)) & 0x0300_F00F;
+    x = (x | (x << 4)) & 0x030C_30C3;
+    x = (x | (x << 2)) & 0x0924_9249;
+    x
+}
+
+/// A 30-bit Morton code of `p` within `b` (10 bits per axis).
+#[inline]
+fn morton(p: [f32; 3], b: &Aabb) -> u32 {
+    let q = |v: f32, lo: f32, hi: f32| {
+        let t = if hi > lo { (v - lo) / (hi - lo) } else { 0.0 };
+        let t = if t > 0.0 { t } else { 0.0 };
+        ((t * 1023.0) as u32).min(1023)
+    };
+    spread3(q(p[0], b.min.x, b.max.x)) | spread3(q(p[1], b.min.y, b.max.y)) << 1 | spread3(q(p[2], b.min.z, b.max.z)) << 2
+}
+
+/// Reusable buffers of the reordering stage.
+#[derive(Default)]
+pub struct Reorder {
+    keys: Vec<(u64, u32)>,
+    order: Vec<u32>,
+}
+
+impl Reorder {
+    /// Sort `q` by (direction octant, origin Morton code), via `scratch`.
+    pub fn rays(&mut self, q: &mut RayQueue, scratch: &mut RayQueue, bounds: &Aabb) {
+        if q.len <= crate::lanes::LANES {
+            return;
+        }
+        self.keys.clear();
+        for i in 0..q.len {
+            let oct = (q.dx.get(i) < 0.0) as u64 | ((q.dy.get(i) < 0.0) as u64) << 1 | ((q.dz.get(i) < 0.0) as u64) << 2;
+            let m = morton([q.ox.get(i), q.oy.get(i), q.oz.get(i)], bounds) as u64;
+            self.keys.push((oct << 32 | m, i as u32));
+        }
+        self.apply(q, scratch);
+    }
+
+    fn apply(&mut self, q: &mut RayQueue, scratch: &mut RayQueue) {
+        self.keys.sort_unstable();
+        self.order.clear();
+        self.order.extend(self.keys.iter().map(|k| k.1));
+        scratch.gather_from(q, &self.order);
+        std::mem::swap(q, scratch);
+    }
+
+    /// Group `q` by light, keeping the hit order within a light (a stable
+    /// counting sort), via `scratch`.
+    pub fn shadows(&mut self, q: &mut ShadowQueue, scratch: &mut ShadowQueue, lights: usize) {
+        if lights <= 1 || q.len <= crate::lanes::LANES {
+            return;
+        }
+        let mut start = vec![0u32; lights + 1];
+        for &l in &q.light.as_slice()[..q.len] {
+            start[l as usize + 1] += 1;
+        }
+        for i in 0..lights {
+            start[i + 1] += start[i];
+        }
+        self.order.clear();
+        self.order.resize(q.len, 0);
+        for (i, &l) in q.light.as_slice()[..q.len].iter().enumerate() {
+            let slot = &mut start[l as usize];
+            self.order[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        scratch.gather_from(q, &self.order);
+        std::mem::swap(q, scratch);
+    }
+}
