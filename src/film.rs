@@ -15,7 +15,8 @@ use crate::vec::{Vec3, V3};
 pub const FRAC_BITS: u32 = 32;
 const SCALE: f64 = (1u64 << FRAC_BITS) as f64;
 /// Deposits are clamped to ±2^94 (in fixed point) so no sum can overflow.
-const LIMIT: f64 = 1.9807040628566084e28 * SCALE; // 2^94 / 2^32 · 2^32
+/// 2^94, in fixed-point units (so 2^62 in radiance): 2^33 such deposits still fit an i128.
+const LIMIT: f64 = 19_807_040_628_566_084_398_385_987_584.0;
 
 /// One channel value as a fixed-point integer: `round(c · 2^32)`, clamped;
 /// NaN becomes 0 (the finite checks report NaN separately).
@@ -107,7 +108,11 @@ impl PixelSum {
     }
     /// The pixel value: the sum over `spp` samples divided by `spp`.
     pub fn resolve(&self, spp: u32) -> Vec3 {
-        V3::new(fixed_to_f32(self.r, spp), fixed_to_f32(self.g, spp), fixed_to_f32(self.b, spp))
+        V3::new(
+            fixed_to_f32(self.r, spp),
+            fixed_to_f32(self.g, spp),
+            fixed_to_f32(self.b, spp),
+        )
     }
 }
 
@@ -121,7 +126,11 @@ pub struct Image {
 
 impl Image {
     pub fn new(width: u32, height: u32) -> Self {
-        Image { width, height, pixels: vec![[0.0; 3]; width as usize * height as usize] }
+        Image {
+            width,
+            height,
+            pixels: vec![[0.0; 3]; width as usize * height as usize],
+        }
     }
     #[inline]
     pub fn get(&self, x: u32, y: u32) -> [f32; 3] {
@@ -159,6 +168,12 @@ impl Image {
         self.pixels
             .iter()
             .position(|p| p.iter().any(|c| !c.is_finite()))
-            .map(|i| ((i as u32) % self.width, (i as u32) / self.width, self.pixels[i]))
+            .map(|i| {
+                (
+                    (i as u32) % self.width,
+                    (i as u32) / self.width,
+                    self.pixels[i],
+                )
+            })
     }
 }

@@ -14,7 +14,11 @@ pub const EXIT_INPUT: i32 = 2;
 pub const EXIT_INTERRUPTED: i32 = 130;
 
 #[derive(Parser, Debug)]
-#[command(name = "wavetrace", version, about = "A data-oriented Whitted ray tracer: a recursive reference and a bit-identical 8-wide wavefront engine")]
+#[command(
+    name = "wavetrace",
+    version,
+    about = "A data-oriented Whitted ray tracer: a recursive reference and a bit-identical 8-wide wavefront engine"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -23,22 +27,32 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Render one image.
-    #[command(after_help = "Example:\n  wavetrace render scenes/whitted1980.toml -o whitted.png --width 640 --height 480")]
+    #[command(
+        after_help = "Example:\n  wavetrace render scenes/whitted1980.toml -o whitted.png --width 640 --height 480"
+    )]
     Render(RenderArgs),
     /// Render with both engines and compare the f32 framebuffers bit for bit.
-    #[command(after_help = "Example:\n  wavetrace compare ../shared/spd/balls_s2.nff --width 128 --height 128\nExit status 1 when any pixel or ray count differs.")]
+    #[command(
+        after_help = "Example:\n  wavetrace compare ../shared/spd/balls_s2.nff --width 128 --height 128\nExit status 1 when any pixel or ray count differs."
+    )]
     Compare(RenderArgs),
     /// Rays per second, by ray kind, over repeated renders.
-    #[command(after_help = "Example:\n  wavetrace bench scenes/spheres_mirror.toml --runs 5 --engine both --json bench.json")]
+    #[command(
+        after_help = "Example:\n  wavetrace bench scenes/spheres_mirror.toml --runs 5 --engine both --json bench.json"
+    )]
     Bench(BenchArgs),
     /// Print one pixel's ray tree.
-    #[command(after_help = "Example:\n  wavetrace raytree scenes/glass_and_mirror.toml --pixel 320,240 --engine recursive")]
+    #[command(
+        after_help = "Example:\n  wavetrace raytree scenes/glass_and_mirror.toml --pixel 320,240 --engine recursive"
+    )]
     Raytree(RaytreeArgs),
     /// Primitive counts, bounds, lights, materials.
     #[command(after_help = "Example:\n  wavetrace info ../shared/spd/gears_s1.nff")]
     Info(InfoArgs),
     /// Write a procedural benchmark scene as NFF.
-    #[command(after_help = "Examples:\n  wavetrace gen sphereflake --level 4 -o flake4.nff\n  wavetrace gen spheres --count 1000 --seed 7 -o field.nff\n  wavetrace gen terrain --level 6 -o terrain.nff")]
+    #[command(
+        after_help = "Examples:\n  wavetrace gen sphereflake --level 4 -o flake4.nff\n  wavetrace gen spheres --count 1000 --seed 7 -o field.nff\n  wavetrace gen terrain --level 6 -o terrain.nff"
+    )]
     Gen(GenArgs),
 }
 
@@ -182,7 +196,11 @@ pub fn run() -> i32 {
     match r {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e}");
+            if e.starts_with("error") {
+                eprintln!("{e}");
+            } else {
+                eprintln!("error: {e}");
+            }
             EXIT_INPUT
         }
     }

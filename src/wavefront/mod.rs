@@ -63,10 +63,7 @@ impl KernelStats {
         self.calls += o.calls;
         self.rays += o.rays;
         self.blocks += o.blocks;
-        self.work.nodes += o.work.nodes;
-        self.work.prims += o.work.prims;
-        self.work.active_lanes += o.work.active_lanes;
-        self.work.single_nodes += o.work.single_nodes;
+        self.work.add(&o.work);
     }
 }
 
@@ -149,7 +146,8 @@ impl Workspace {
     /// Render one tile: the wave loop. Leaves the tile's exact sums in `self.film`.
     fn render_tile(&mut self, ctx: &Ctx, tile: &Tile, counts: &mut RayCounts, tree: &mut TreeLog) {
         self.film.clear();
-        self.film.resize((tile.w * tile.h) as usize, PixelSum::default());
+        self.film
+            .resize((tile.w * tile.h) as usize, PixelSum::default());
 
         /* generate */
         generate::generate(&ctx.cam, tile, ctx.spp, &mut self.primary);
@@ -165,8 +163,16 @@ impl Workspace {
             counts.reflection += self.reflection.len as u64;
             counts.refraction += self.refraction.len as u64;
             /* reorder */
-            self.reorder.rays(&mut self.reflection, &mut self.scratch_rays, &ctx.scene.bounds);
-            self.reorder.rays(&mut self.refraction, &mut self.scratch_rays, &ctx.scene.bounds);
+            self.reorder.rays(
+                &mut self.reflection,
+                &mut self.scratch_rays,
+                &ctx.scene.bounds,
+            );
+            self.reorder.rays(
+                &mut self.refraction,
+                &mut self.scratch_rays,
+                &ctx.scene.bounds,
+            );
             self.wave(ctx, RayKind::Reflection, counts, tree);
             self.wave(ctx, RayKind::Refraction, counts, tree);
         }
@@ -203,12 +209,32 @@ impl Workspace {
             reflection: &mut self.next_reflection,
             refraction: &mut self.next_refraction,
         };
-        shade::shade(ctx.scene, ctx.max_depth, kind, rays, &self.hits, &mut out, counts, tree);
+        shade::shade(
+            ctx.scene,
+            ctx.max_depth,
+            kind,
+            rays,
+            &self.hits,
+            &mut out,
+            counts,
+            tree,
+        );
 
         /* shadow */
         counts.shadow += self.shadow.len as u64;
-        self.reorder.shadows(&mut self.shadow, &mut self.scratch_shadow, ctx.scene.lights.len());
-        shadow::shadow(&ctx.tr, &self.shadow, &mut self.occlusion, &mut self.film, &mut self.stats.shadow, tree);
+        self.reorder.shadows(
+            &mut self.shadow,
+            &mut self.scratch_shadow,
+            ctx.scene.lights.len(),
+        );
+        shadow::shadow(
+            &ctx.tr,
+            &self.shadow,
+            &mut self.occlusion,
+            &mut self.film,
+            &mut self.stats.shadow,
+            tree,
+        );
     }
 }
 
@@ -226,7 +252,13 @@ impl<'a> Ctx<'a> {
         Ctx {
             scene,
             tr: Traverser8::new(scene),
-            cam: PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed),
+            cam: PrimaryRays::new(
+                scene.camera.frame(),
+                opts.width,
+                opts.height,
+                opts.spp,
+                opts.seed,
+            ),
             spp: opts.spp.max(1),
             max_depth: opts.max_depth.max(1),
         }
@@ -264,7 +296,12 @@ pub fn render_with_stats(scene: &Scene, opts: &RenderOptions) -> (Image, RayCoun
                 if opts.is_cancelled() {
                     break;
                 }
-                let tile = Tile { x0: win.x0 + x0, y0: win.y0 + y0, w: ts.min(w - x0), h: th };
+                let tile = Tile {
+                    x0: win.x0 + x0,
+                    y0: win.y0 + y0,
+                    w: ts.min(w - x0),
+                    h: th,
+                };
                 let before = counts.total();
                 ws.render_tile(&ctx, &tile, &mut counts, &mut None);
                 for ty in 0..tile.h {
@@ -290,19 +327,44 @@ pub fn render_with_stats(scene: &Scene, opts: &RenderOptions) -> (Image, RayCoun
 }
 
 /// The ray tree of one sample of one full-frame pixel, recorded by the wavefront engine.
-pub fn ray_tree(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: Option<u32>) -> (RayTree, Vec3) {
+pub fn ray_tree(
+    scene: &Scene,
+    opts: &RenderOptions,
+    x: u32,
+    y: u32,
+    sample: Option<u32>,
+) -> (RayTree, Vec3) {
     let mut o = opts.clone();
     let ctx = Ctx::new(scene, &o);
     o.spp = 1;
     let mut ws = Workspace::default();
     let mut counts = RayCounts::default();
-    let mut log: TreeLog = Some(Recorder { tree: RayTree::default(), hit_weight: Vec::new() });
+    let mut log: TreeLog = Some(Recorder {
+        tree: RayTree::default(),
+        hit_weight: Vec::new(),
+    });
     // A one-pixel tile holding only the requested sample.
     ws.film.clear();
     ws.film.resize(1, PixelSum::default());
     let (ro, rd) = ctx.cam.ray(x, y, sample.unwrap_or(0));
     ws.primary.clear();
-    ws.primary.push(ro.x, ro.y, ro.z, rd.x, rd.y, rd.z, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0, 1, u32::MAX);
+    ws.primary.push(
+        ro.x,
+        ro.y,
+        ro.z,
+        rd.x,
+        rd.y,
+        rd.z,
+        1.0,
+        1.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0,
+        1,
+        u32::MAX,
+    );
     ws.wave(&ctx, RayKind::Primary, &mut counts, &mut log);
     while !(ws.next_reflection.is_empty() && ws.next_refraction.is_empty()) {
         std::mem::swap(&mut ws.reflection, &mut ws.next_reflection);

@@ -26,7 +26,9 @@ fn morton(p: [f32; 3], b: &Aabb) -> u32 {
         let t = if t > 0.0 { t } else { 0.0 };
         ((t * 1023.0) as u32).min(1023)
     };
-    spread3(q(p[0], b.min.x, b.max.x)) | spread3(q(p[1], b.min.y, b.max.y)) << 1 | spread3(q(p[2], b.min.z, b.max.z)) << 2
+    spread3(q(p[0], b.min.x, b.max.x))
+        | spread3(q(p[1], b.min.y, b.max.y)) << 1
+        | spread3(q(p[2], b.min.z, b.max.z)) << 2
 }
 
 /// Reusable buffers of the reordering stage.
@@ -44,7 +46,9 @@ impl Reorder {
         }
         self.keys.clear();
         for i in 0..q.len {
-            let oct = (q.dx.get(i) < 0.0) as u64 | ((q.dy.get(i) < 0.0) as u64) << 1 | ((q.dz.get(i) < 0.0) as u64) << 2;
+            let oct = (q.dx.get(i) < 0.0) as u64
+                | ((q.dy.get(i) < 0.0) as u64) << 1
+                | ((q.dz.get(i) < 0.0) as u64) << 2;
             let m = morton([q.ox.get(i), q.oy.get(i), q.oz.get(i)], bounds) as u64;
             self.keys.push((oct << 32 | m, i as u32));
         }

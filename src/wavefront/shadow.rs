@@ -47,20 +47,28 @@ pub fn shadow(
             let d = V3::new(q.dx.get(i), q.dy.get(i), q.dz.get(i));
             let tmax = q.tmax.get(i);
             // The nearest blocker, as the reference's tree shows it.
-            let (prim, t) = if blocked { tr.closest1(o, d, tmax).map_or((None, tmax), |(p, t)| (Some(p), t)) } else { (None, tmax) };
+            let (prim, t) = if blocked {
+                tr.closest1(o, d, tmax)
+                    .map_or((None, tmax), |(p, t)| (Some(p), t))
+            } else {
+                (None, tmax)
+            };
             let parent = q.parent.get(i);
             let depth = log.tree.nodes[parent as usize].depth;
             let weight = log.hit_weight[parent as usize];
-            log.push(TreeNode {
-                parent: Some(parent),
-                kind: RayKind::Shadow,
-                depth,
-                light: Some(q.light.get(i)),
-                prim,
-                t,
+            log.push(
+                TreeNode {
+                    parent: Some(parent),
+                    kind: RayKind::Shadow,
+                    depth,
+                    light: Some(q.light.get(i)),
+                    prim,
+                    t,
+                    weight,
+                    contribution: if blocked { Vec3::ZERO } else { c },
+                },
                 weight,
-                contribution: if blocked { Vec3::ZERO } else { c },
-            }, weight);
+            );
         }
     }
 }
