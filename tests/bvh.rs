@@ -1,0 +1,449 @@
+//! The BVH's structural invariants, and WHITTED.md §3's guarantee that every
+//! traversal (the reference's single ray, the wavefront's 8-wide packets)
+//! finds exactly the brute-force answer, ties included.
+
+use std::path::Path;
+use wavetrace::accel::bvh::{Bvh, MAX_LEAF, STACK};
+use wavetrace::geometry::{Aabb, Cone, Plane, Polygon, Shape, Sphere, Triangle};
+use wavetrace::lanes::{mask_first, mask_lane, F8, LANES};
+use wavetrace::randscene::{random_scene, Rng};
+use wavetrace::reference::{ClosestHit, Traverser};
+use wavetrace::scene::{Material, Scene, SceneBuilder};
+use wavetrace::vec::{normalize, Vec3, Vec3x8, V3};
+use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
+
+// ---------------------------------------------------------------- scenes
+
+fn scene_of(name: &str, shapes: Vec<Shape>) -> Scene {
+    let mut b = SceneBuilder::new(name);
+    let m = b.material(Material::default());
+    for s in shapes {
+        b.push(s, m);
+    }
+    b.build()
+}
+
+fn many_spheres(n: usize, seed: u64) -> Scene {
+    let mut r = Rng::new(seed);
+    let shapes = (0..n).map(|_| Shape::Sphere(Sphere::new(r.v3(-20.0, 20.0), r.range(0.05, 1.5)))).collect();
+    scene_of("spheres", shapes)
+}
+
+fn triangle_soup(n: usize, seed: u64) -> Scene {
+    let mut r = Rng::new(seed);
+    let shapes = (0..n)
+        .map(|_| {
+            let c = r.v3(-10.0, 10.0);
+            Shape::Triangle(Triangle::new(c + r.v3(-1.0, 1.0), c + r.v3(-1.0, 1.0), c + r.v3(-1.0, 1.0), None))
+        })
+        .collect();
+    scene_of("triangles", shapes)
+}
+
+/// Degenerate distributions: all centroids equal (identical spheres, exact
+/// ties), centroids on a line, exponentially spaced (deep SAH chains), flat
+/// axis-aligned triangles (zero-thickness boxes), mixed with planes.
+fn awkward_scenes() -> Vec<Scene> {
+    let mut v = Vec::new();
+    v.push(scene_of("identical", (0..300).map(|_| Shape::Sphere(Sphere::new(V3::new(1.0, 2.0, 3.0), 0.5))).collect()));
+    v.push(scene_of("line", (0..500).map(|i| Shape::Sphere(Sphere::new(V3::new(i as f32 * 0.3, 0.0, 0.0), 0.2))).collect()));
+    v.push(scene_of(
+        "exponential",
+        (0..120).map(|i| Shape::Sphere(Sphere::new(V3::new(1.3f32.powi(i), 0.0, 0.0), 0.1 * 1.3f32.powi(i / 2)))).collect(),
+    ));
+    let mut flat = Vec::new();
+    for i in 0..20 {
+        for j in 0..20 {
+            let (x, y) = (i as f32, j as f32);
+            flat.push(Shape::Triangle(Triangle::new(V3::new(x, y, 0.0), V3::new(x + 1.0, y, 0.0), V3::new(x, y + 1.0, 0.0), None)));
+            flat.push(Shape::Triangle(Triangle::new(V3::new(x + 1.0, y, 0.0), V3::new(x + 1.0, y + 1.0, 0.0), V3::new(x, y + 1.0, 0.0), None)));
+        }
+    }
+    flat.push(Shape::Plane(Plane { normal: V3::new(0.0, 0.0, 1.0), d: -1.0 }));
+    flat.push(Shape::Plane(Plane { normal: normalize(V3::new(1.0, 1.0, 0.0)), d: 30.0 }));
+    v.push(scene_of("flat", flat));
+    let mut mixed = Vec::new();
+    let mut r = Rng::new(4242);
+    for i in 0..200 {
+        let c = r.v3(-5.0, 5.0);
+        mixed.push(match i % 5 {
+            0 => Shape::Sphere(Sphere::new(c, r.range(0.1, 1.0))),
+            1 => Shape::Cone(Cone::new(c, r.range(0.0, 0.5), c + r.v3(-1.0, 1.0), r.range(0.05, 0.5))),
+            2 => Shape::Polygon(Polygon::new(vec![c, c + V3::new(1.0, 0.0, 0.0), c + V3::new(1.0, 1.0, 0.0), c + V3::new(0.5, 0.3, 0.0), c + V3::new(0.0, 1.0, 0.0)])),
+            3 => Shape::Triangle(Triangle::new(c, c + r.v3(-1.0, 1.0), c + r.v3(-1.0, 1.0), Some([V3::new(0.0, 0.0, 1.0); 3]))),
+            _ => Shape::Plane(Plane { normal: normalize(r.v3(-1.0, 1.0)), d: r.range(-8.0, -6.0) }),
+        });
+    }
+    v.push(scene_of("mixed", mixed));
+    v
+}
+
+fn nff(text: &str, name: &str) -> Scene {
+    wavetrace::scene::nff::parse(text, Path::new(name)).expect("generated NFF parses")
+}
+
+// ---------------------------------------------------------------- invariants
+
+fn padded(b: &Aabb) -> (Vec3, Vec3) {
+    // pad() of bvh.rs: p = 1e-5·(extent + max(|lo|, |hi|)) + MIN_POSITIVE per
+    // axis; allow 1% and one f32 rounding of slack on top.
+    let f = |lo: f32, hi: f32| {
+        let p = 1e-5 * ((hi - lo) as f64 + (lo.abs() as f64).max(hi.abs() as f64)) * 1.01 + f32::MIN_POSITIVE as f64;
+        let slack = (lo.abs() as f64).max(hi.abs() as f64) * 2f64.powi(-23);
+        (lo as f64 - p - slack, hi as f64 + p + slack)
+    };
+    let (x0, x1) = f(b.min.x, b.max.x);
+    let (y0, y1) = f(b.min.y, b.max.y);
+    let (z0, z1) = f(b.min.z, b.max.z);
+    (V3::new(x0 as f32, y0 as f32, z0 as f32), V3::new(x1 as f32, y1 as f32, z1 as f32))
+}
+
+fn within(outer: (Vec3, Vec3), b: &Aabb) -> bool {
+    b.min.x >= outer.0.x && b.min.y >= outer.0.y && b.min.z >= outer.0.z && b.max.x <= outer.1.x && b.max.y <= outer.1.y && b.max.z <= outer.1.z
+}
+
+/// Checks every structural invariant; returns (leaves, depth).
+fn check_bvh(scene: &Scene, label: &str) -> (usize, usize) {
+    let bvh: &Bvh = scene.bvh();
+    // Unbounded: exactly the primitives without finite bounds, in order.
+    let want_unbounded: Vec<u32> = (0..scene.prims.len() as u32)
+        .filter(|&i| match scene.prims[i as usize].bounds() {
+            None => true,
+            Some(b) => b.is_empty() || !b.min.is_finite() || !b.max.is_finite(),
+        })
+        .collect();
+    assert_eq!(bvh.unbounded, want_unbounded, "{label}: unbounded primitives");
+    for &i in &bvh.unbounded {
+        if let Shape::Sphere(_) | Shape::Triangle(_) | Shape::Cone(_) | Shape::Polygon(_) = scene.prims[i as usize] {
+            panic!("{label}: bounded primitive {i} listed as unbounded");
+        }
+    }
+    let n_bounded = scene.prims.len() - want_unbounded.len();
+    if n_bounded == 0 {
+        assert!(bvh.nodes.is_empty() && bvh.prim_ids.is_empty(), "{label}: empty tree");
+        return (0, 0);
+    }
+    assert_eq!(bvh.prim_ids.len(), n_bounded, "{label}: prim_ids holds every bounded primitive once");
+    let mut seen_in_leaf = vec![0u32; scene.prims.len()];
+    let mut node_visits = vec![0u32; bvh.nodes.len()];
+    let mut ids_covered = vec![0u32; bvh.prim_ids.len()];
+    // Walk from the root: (node, parent box, depth).
+    let mut stack = vec![(0usize, None::<Aabb>, 1usize)];
+    let mut max_depth = 0;
+    let mut leaves = 0;
+    while let Some((ni, parent, depth)) = stack.pop() {
+        max_depth = max_depth.max(depth);
+        node_visits[ni] += 1;
+        let node = &bvh.nodes[ni];
+        let bx = node.aabb();
+        assert!(!bx.is_empty(), "{label}: node {ni} has an empty box");
+        if let Some(p) = parent {
+            assert!(p.contains(&bx), "{label}: node {ni} box {bx:?} not inside its parent's {p:?}");
+        }
+        if node.is_leaf() {
+            leaves += 1;
+            let (f, c) = (node.first as usize, node.count() as usize);
+            assert!(c >= 1 && c <= MAX_LEAF, "{label}: leaf {ni} holds {c}");
+            assert!(f + c <= bvh.prim_ids.len(), "{label}: leaf {ni} range {f}..{} out of bounds", f + c);
+            let mut union = Aabb::EMPTY;
+            for (k, &pid) in bvh.prim_ids[f..f + c].iter().enumerate() {
+                ids_covered[f + k] += 1;
+                seen_in_leaf[pid as usize] += 1;
+                let pb = scene.prims[pid as usize].bounds().expect("leaf primitives are bounded");
+                assert!(bx.contains(&pb), "{label}: leaf {ni} box {bx:?} does not contain primitive {pid} bounds {pb:?}");
+                union = union.union(&pb);
+            }
+            assert!(within(padded(&union), &bx), "{label}: leaf {ni} box {bx:?} bigger than the padded union {union:?} of its primitives");
+        } else {
+            let a = node.first as usize;
+            assert!(a + 1 < bvh.nodes.len(), "{label}: node {ni} children {a}, {} out of range", a + 1);
+            assert!(a > ni, "{label}: node {ni} child {a} before it (cycle)");
+            assert!(node.axis() < 3, "{label}: node {ni} axis {}", node.axis());
+            let (l, r) = (bvh.nodes[a].aabb(), bvh.nodes[a + 1].aabb());
+            let u = l.union(&r);
+            assert_eq!(u, bx, "{label}: node {ni} box is not the union of its children's boxes");
+            stack.push((a, Some(bx), depth + 1));
+            stack.push((a + 1, Some(bx), depth + 1));
+        }
+    }
+    assert!(node_visits.iter().all(|&v| v == 1), "{label}: every node reachable exactly once");
+    assert!(ids_covered.iter().all(|&v| v == 1), "{label}: every prim_ids slot in exactly one leaf");
+    for (i, p) in scene.prims.iter().enumerate() {
+        let want = if want_unbounded.contains(&(i as u32)) { 0 } else { 1 };
+        assert_eq!(seen_in_leaf[i], want, "{label}: primitive {i} ({:?}) in {} leaves", p.kind(), seen_in_leaf[i]);
+    }
+    assert_eq!(bvh.nodes.len(), 2 * leaves - 1, "{label}: binary tree");
+    assert!(max_depth + 1 < STACK, "{label}: depth {max_depth} overflows the traversal stacks");
+    assert_eq!(bvh.depth(), max_depth, "{label}: Bvh::depth");
+    assert_eq!(bvh.leaf_count(), leaves);
+    // The root box covers the scene bounds (all bounded primitives).
+    assert!(bvh.nodes[0].aabb().contains(&scene.bounds), "{label}: root box covers the scene bounds");
+    (leaves, max_depth)
+}
+
+#[test]
+fn bvh_random_scenes_structure_invariants_hold() {
+    for seed in 0..400 {
+        let s = random_scene(seed, 8, 8);
+        check_bvh(&s, &format!("random_scene({seed})"));
+    }
+}
+
+#[test]
+fn bvh_large_sets_structure_invariants_hold() {
+    let (_, d) = check_bvh(&many_spheres(10_000, 1), "10k spheres");
+    assert!(d > 5);
+    check_bvh(&many_spheres(5, 2), "5 spheres");
+    check_bvh(&many_spheres(1, 3), "1 sphere");
+    check_bvh(&triangle_soup(6_000, 4), "6k triangles");
+    check_bvh(&nff(&wavetrace::gen::sphereflake(3), "sf3.nff"), "sphereflake 3");
+    check_bvh(&nff(&wavetrace::gen::terrain(5, 7), "t5.nff"), "terrain 5");
+    check_bvh(&nff(&wavetrace::gen::random_spheres(500, 9), "rs.nff"), "random_spheres 500");
+    for s in awkward_scenes() {
+        let name = s.name.clone();
+        check_bvh(&s, &name);
+    }
+    // Only planes: no tree at all.
+    let planes = scene_of("planes", vec![Shape::Plane(Plane { normal: V3::new(0.0, 1.0, 0.0), d: 0.0 }); 3]);
+    check_bvh(&planes, "planes only");
+    assert_eq!(planes.bvh().unbounded, vec![0, 1, 2]);
+}
+
+#[test]
+fn bvh_build_is_deterministic() {
+    for s in [many_spheres(9_000, 11), triangle_soup(3_000, 12)] {
+        let a = Bvh::build(&s);
+        let b = Bvh::build(&s);
+        assert_eq!(a.nodes, b.nodes);
+        assert_eq!(a.prim_ids, b.prim_ids);
+    }
+}
+
+// ---------------------------------------------------------------- rays
+
+fn rand_dir(r: &mut Rng) -> Vec3 {
+    let mut d = normalize(r.v3(-1.0, 1.0));
+    match r.below(8) {
+        0 => d.x = 0.0,
+        1 => d.y = -0.0,
+        2 => d.z = 0.0,
+        3 => {
+            let s = if r.below(2) == 0 { 1.0 } else { -1.0 };
+            d = match r.below(3) {
+                0 => V3::new(s, 0.0, 0.0),
+                1 => V3::new(0.0, s, -0.0),
+                _ => V3::new(0.0, 0.0, s),
+            };
+        }
+        _ => {}
+    }
+    d
+}
+
+/// Rays of every awkward kind for `scene`: from the camera, from random
+/// points, from inside node boxes (centres, corners, on box faces), from
+/// points on surfaces (hit points of earlier rays), axis-parallel and with
+/// zero direction components; each with a `t_max`.
+fn rays_for(scene: &Scene, r: &mut Rng, n: usize) -> Vec<(Vec3, Vec3, f32)> {
+    let bvh = scene.bvh();
+    let tr = Traverser::new(scene);
+    let b = if scene.bounds.is_empty() { Aabb { min: V3::new(-5.0, -5.0, -5.0), max: V3::new(5.0, 5.0, 5.0) } } else { scene.bounds };
+    let ext = b.max - b.min;
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let tmax = match r.below(4) {
+            0 => r.range(0.0, ext.max_abs() + 1.0),
+            _ => f32::INFINITY,
+        };
+        let o = match r.below(6) {
+            0 => scene.camera.from,
+            1 if !bvh.nodes.is_empty() => {
+                let node = &bvh.nodes[r.below(bvh.nodes.len() as u32) as usize];
+                let bx = node.aabb();
+                match r.below(3) {
+                    0 => bx.center(),
+                    1 => bx.min,
+                    _ => V3::new(bx.max.x, bx.min.y + (bx.max.y - bx.min.y) * r.f(), bx.center().z),
+                }
+            }
+            2 => {
+                // A point on a surface: where some ray hits.
+                let o = b.min + V3::new(ext.x * r.f(), ext.y * r.f(), ext.z * r.f()) + r.v3(-3.0, 3.0);
+                let d = rand_dir(r);
+                match tr.closest_hit_brute(o, d, f32::INFINITY) {
+                    Some(h) => wavetrace::geometry::hit_point(o, d, h.t),
+                    None => o,
+                }
+            }
+            _ => b.min - ext.scale(0.25) + V3::new(ext.x * 1.5 * r.f(), ext.y * 1.5 * r.f(), ext.z * 1.5 * r.f()),
+        };
+        let d = if r.below(4) == 0 {
+            // Aim at a primitive's box centre (likely hit).
+            let i = r.below(scene.prims.len() as u32) as usize;
+            match scene.prims[i].bounds() {
+                Some(pb) => {
+                    let v = pb.center() - o;
+                    if v == Vec3::ZERO {
+                        rand_dir(r)
+                    } else {
+                        normalize(v)
+                    }
+                }
+                None => rand_dir(r),
+            }
+        } else {
+            rand_dir(r)
+        };
+        out.push((o, d, tmax));
+    }
+    out
+}
+
+fn same_hit(a: Option<ClosestHit>, b: Option<ClosestHit>) -> bool {
+    match (a, b) {
+        (None, None) => true,
+        (Some(a), Some(b)) => a.prim == b.prim && a.t.to_bits() == b.t.to_bits() && a.u.to_bits() == b.u.to_bits() && a.v.to_bits() == b.v.to_bits(),
+        _ => false,
+    }
+}
+
+fn pack(v: &[Vec3; LANES]) -> Vec3x8 {
+    V3::new(F8::from(v.map(|p| p.x)), F8::from(v.map(|p| p.y)), F8::from(v.map(|p| p.z)))
+}
+
+/// Reference traversal == brute force; 8-wide packets == scalar per lane;
+/// any_hit and occluded8 == "brute force finds something below t_max".
+fn check_traversal(scene: &Scene, label: &str, n: usize, seed: u64) -> (usize, usize) {
+    let mut r = Rng::new(seed);
+    let tr = Traverser::new(scene);
+    let t8 = Traverser8::new(scene);
+    let rays = rays_for(scene, &mut r, n);
+    let mut hits = 0;
+    let mut blocked_count = 0;
+    let mut ctr = TraversalCounters::default();
+    for (bi, block) in rays.chunks(LANES).enumerate() {
+        let get = |i: usize| block.get(i).copied().unwrap_or(block[0]);
+        let os: [Vec3; LANES] = std::array::from_fn(|i| get(i).0);
+        let ds: [Vec3; LANES] = std::array::from_fn(|i| get(i).1);
+        let ts: [f32; LANES] = std::array::from_fn(|i| get(i).2);
+        let mut brute = Vec::new();
+        for i in 0..LANES {
+            let (o, d, t) = (os[i], ds[i], ts[i]);
+            let want = tr.closest_hit_brute(o, d, t);
+            let got = tr.closest_hit(o, d, t);
+            assert!(same_hit(got, want), "{label} ray {}: o={o:?} d={d:?} t_max={t}: closest_hit {got:?} != brute {want:?}", bi * LANES + i);
+            // any_hit: blocked iff brute force finds a hit below t_max; the
+            // blocker it names is a real hit.
+            let any = tr.any_hit(o, d, t);
+            assert_eq!(any.is_some(), want.is_some(), "{label} ray {}: o={o:?} d={d:?} t_max={t}: any_hit {any:?} vs brute {want:?}", bi * LANES + i);
+            if let Some((p, at)) = any {
+                let h = scene.prims[p as usize].intersect::<f32>(o, d, t);
+                assert!(h.mask && h.t.to_bits() == at.to_bits(), "{label}: any_hit names primitive {p} at {at} but it is not hit there");
+            }
+            hits += want.is_some() as usize;
+            brute.push(want);
+        }
+        // Random active subsets, sometimes all, sometimes a prefix.
+        let active = match r.below(3) {
+            0 => mask_first(LANES),
+            1 => mask_first(block.len()),
+            _ => {
+                let bits: [f32; LANES] = std::array::from_fn(|_| f32::from_bits(if r.below(3) == 0 { 0 } else { u32::MAX }));
+                F8::from(bits)
+            }
+        };
+        let h8 = t8.closest8(pack(&os), pack(&ds), F8::from(ts), active, &mut ctr);
+        let occ = t8.occluded8(pack(&os), pack(&ds), F8::from(ts), active, &mut ctr);
+        let (prim, t, u, v) = (h8.prim.to_array(), h8.t.to_array(), h8.u.to_array(), h8.v.to_array());
+        for i in 0..LANES {
+            let what = format!("{label} packet {bi} lane {i}: o={:?} d={:?} t_max={}", os[i], ds[i], ts[i]);
+            if !mask_lane(active, i) {
+                assert_eq!(prim[i], -1, "{what}: inactive lane got a hit");
+                assert!(!mask_lane(occ, i), "{what}: inactive lane reported blocked");
+                continue;
+            }
+            match brute[i] {
+                None => {
+                    assert_eq!(prim[i] as u32, u32::MAX, "{what}: 8-wide hit {} at {} where brute force misses", prim[i], t[i]);
+                    assert_eq!(t[i].to_bits(), ts[i].to_bits(), "{what}: a miss keeps t_max");
+                }
+                Some(h) => {
+                    assert_eq!(prim[i] as u32, h.prim, "{what}: 8-wide prim {} (t {}) vs scalar {} (t {})", prim[i], t[i], h.prim, h.t);
+                    assert_eq!(t[i].to_bits(), h.t.to_bits(), "{what}: t {} vs {}", t[i], h.t);
+                    assert_eq!(u[i].to_bits(), h.u.to_bits(), "{what}: u");
+                    assert_eq!(v[i].to_bits(), h.v.to_bits(), "{what}: v");
+                }
+            }
+            assert_eq!(mask_lane(occ, i), brute[i].is_some(), "{what}: occluded8 vs brute force {:?}", brute[i]);
+            blocked_count += mask_lane(occ, i) as usize;
+        }
+    }
+    (hits, blocked_count)
+}
+
+#[test]
+fn traversal_random_scenes_equal_brute_force_exactly() {
+    let mut hits = 0;
+    let mut total = 0;
+    for seed in 0..300 {
+        let s = random_scene(seed, 8, 8);
+        let (h, _) = check_traversal(&s, &format!("random_scene({seed})"), 400, seed ^ 0xABCD);
+        hits += h;
+        total += 400;
+    }
+    assert!(hits > total / 5, "rays must hit often: {hits} of {total}");
+}
+
+#[test]
+fn traversal_large_sets_equal_brute_force_exactly() {
+    let scenes = vec![
+        (many_spheres(3_000, 21), 3000),
+        (triangle_soup(2_000, 22), 3000),
+        (nff(&wavetrace::gen::sphereflake(2), "sf2.nff"), 3000),
+        (nff(&wavetrace::gen::terrain(4, 3), "t4.nff"), 3000),
+    ];
+    for (i, (s, n)) in scenes.iter().enumerate() {
+        let (h, _) = check_traversal(s, &format!("large set {i} ({})", s.name), *n, 77 + i as u64);
+        assert!(h > n / 20, "large set {i}: {h} hits of {n}");
+    }
+    for (i, s) in awkward_scenes().iter().enumerate() {
+        check_traversal(s, &format!("awkward {}", s.name), 3000, 99 + i as u64);
+    }
+}
+
+/// Exact ties: identical primitives at the same place; the lowest index
+/// must win in every traversal, whatever the tree order.
+#[test]
+fn traversal_exact_ties_lowest_index_wins() {
+    let mut shapes = Vec::new();
+    let mut r = Rng::new(5);
+    while shapes.len() < 50 {
+        let c = r.v3(-10.0, 10.0);
+        // Keep the z axis clear, so the rays below meet only the duplicates.
+        if c.x * c.x + c.y * c.y > 9.0 {
+            shapes.push(Shape::Sphere(Sphere::new(c, 0.7)));
+        }
+    }
+    let dup = Shape::Sphere(Sphere::new(V3::new(0.0, 0.0, 0.0), 1.0));
+    for _ in 0..9 {
+        shapes.push(dup.clone());
+    }
+    let tri = Shape::Triangle(Triangle::new(V3::new(-3.0, -3.0, 5.0), V3::new(3.0, -3.0, 5.0), V3::new(0.0, 3.0, 5.0), None));
+    shapes.push(tri.clone());
+    shapes.push(tri.clone());
+    let s = scene_of("ties", shapes);
+    let tr = Traverser::new(&s);
+    let t8 = Traverser8::new(&s);
+    let mut ctr = TraversalCounters::default();
+    let o = V3::new(0.0, 0.0, -10.0);
+    let d = V3::new(0.0, 0.0, 1.0);
+    let h = tr.closest_hit(o, d, f32::INFINITY).unwrap();
+    assert_eq!(h.prim, 50, "the first duplicate sphere wins");
+    let h8 = t8.closest8(Vec3x8::splat(o), Vec3x8::splat(d), F8::splat(f32::INFINITY), mask_first(LANES), &mut ctr);
+    assert!(h8.prim.to_array().iter().all(|&p| p == 50));
+    // From inside the duplicate spheres, beyond them: the triangle pair.
+    let o2 = V3::new(0.1, 0.1, 2.0);
+    let h = tr.closest_hit(o2, d, f32::INFINITY).unwrap();
+    assert_eq!(h.prim, 59, "first of the duplicate triangles");
+    check_traversal(&s, "ties", 4000, 6);
+}
