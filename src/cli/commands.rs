@@ -274,10 +274,15 @@ fn report_non_finite(img: &Image, opts: &RenderOptions) -> bool {
 }
 
 pub fn render(a: &RenderArgs) -> Result<i32, String> {
+    let ctl = control(); // Ctrl-C is ours from here on, loading included.
     let out = a.output.clone().unwrap_or_else(|| default_output(&a.scene));
     output::format_for(&out).map_err(|e| e.to_string())?;
     let (scene, o, load_s) = prepare(a)?;
     output::check_writable(&out).map_err(|e| e.to_string())?;
+    if ctl.cancel.load(Ordering::SeqCst) {
+        eprintln!("interrupted: no image written");
+        return Ok(EXIT_INTERRUPTED);
+    }
     let engine = engine_of(a.engine);
     let (r, interrupted) = run_render(&scene, &o, engine, a.quiet);
     let png = PngOptions {
@@ -320,6 +325,7 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
 }
 
 pub fn compare(a: &RenderArgs) -> Result<i32, String> {
+    let _ = control();
     let (scene, o, _) = prepare(a)?;
     let (r, i1) = run_render(&scene, &o, Engine::Recursive, a.quiet);
     if i1 {
@@ -540,6 +546,15 @@ pub fn info(a: &InfoArgs) -> Result<i32, String> {
     println!("lights      {}", scene.lights.len());
     println!("materials   {}", scene.materials.len());
     println!("load        {load_s:.4} s");
+    let bvh = scene.bvh();
+    println!(
+        "bvh         {} nodes, {} leaves, depth {}, {} unbounded primitives, built in {:.4} s (binned SAH)",
+        bvh.nodes.len(),
+        bvh.leaf_count(),
+        bvh.depth(),
+        bvh.unbounded.len(),
+        bvh.build_seconds
+    );
     Ok(EXIT_OK)
 }
 
