@@ -195,6 +195,30 @@ impl Real for F8 {
     fn mask_splat(b: bool) -> F8 {
         F8::splat(f32::from_bits(if b { u32::MAX } else { 0 }))
     }
+    /// `vminps(a, b)` is by definition `a < b ? a : b` (it returns `b` when
+    /// either is NaN or both are zero), so it is exactly the
+    /// compare-and-select of the scalar `min_cs`, in one instruction.
+    #[cfg(target_feature = "avx")]
+    #[inline(always)]
+    fn min_cs(self, o: Self) -> Self {
+        use core::arch::x86_64::{__m256, _mm256_min_ps};
+        // SAFETY: f32x8 is a 32-byte, 32-aligned wrapper of one __m256 under AVX.
+        unsafe {
+            let (a, b): (__m256, __m256) = (core::mem::transmute(self), core::mem::transmute(o));
+            core::mem::transmute(_mm256_min_ps(a, b))
+        }
+    }
+    /// `vmaxps(a, b)` is `a > b ? a : b`, exactly the scalar `max_cs`.
+    #[cfg(target_feature = "avx")]
+    #[inline(always)]
+    fn max_cs(self, o: Self) -> Self {
+        use core::arch::x86_64::{__m256, _mm256_max_ps};
+        // SAFETY: as in `min_cs`.
+        unsafe {
+            let (a, b): (__m256, __m256) = (core::mem::transmute(self), core::mem::transmute(o));
+            core::mem::transmute(_mm256_max_ps(a, b))
+        }
+    }
 }
 
 /// Lane `i` of a mask as a bool.

@@ -23,6 +23,16 @@ impl Engine {
     }
 }
 
+/// How rays find their hits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Accel {
+    /// The binned-SAH BVH.
+    #[default]
+    Bvh,
+    /// Brute force over every primitive (to measure what the BVH buys).
+    None,
+}
+
 /// A window of the full frame, in pixels, `x1`, `y1` exclusive.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Crop {
@@ -50,6 +60,8 @@ pub struct RenderOptions {
     /// Progress and cancellation shared with the caller (the CLI's progress
     /// bar and Ctrl-C handler); touched once per row or tile, never per ray.
     pub control: Option<Arc<Control>>,
+    /// The acceleration structure both engines traverse.
+    pub accel: Accel,
 }
 
 /// Progress counter and cancel flag of a running render.
@@ -72,6 +84,7 @@ impl RenderOptions {
             crop: None,
             tile: 32,
             control: None,
+            accel: Accel::Bvh,
         }
     }
     #[inline]
@@ -109,8 +122,8 @@ pub fn render(scene: &Scene, opts: &RenderOptions, engine: Engine) -> RenderResu
     let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.threads).build().expect("thread pool");
     let build_start = std::time::Instant::now();
     let built = scene.bvh.get().is_none();
-    pool.install(|| scene.bvh());
-    let build_seconds = if built { build_start.elapsed().as_secs_f64() } else { 0.0 };
+    pool.install(|| scene.accel(opts.accel));
+    let build_seconds = if built && opts.accel == Accel::Bvh { build_start.elapsed().as_secs_f64() } else { 0.0 };
     let start = std::time::Instant::now();
     let (image, counts, wave) = pool.install(|| match engine {
         Engine::Recursive => {

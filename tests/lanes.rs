@@ -532,9 +532,9 @@ fn lanes_polygon_concave_every_lane_equals_scalar_bits() {
 
 /// The polygon kernel's `(u, v)` on rays that miss: the scalar kernel
 /// returns `(0, 0)` early when its one ray is out of range, the 8-wide one
-/// only when all eight are, so misses may differ there. They must agree on
-/// every hit (checked above); this records the miss behaviour so a change
-/// is noticed. Only hits are consumed by the engines.
+/// only when all eight are, so on misses `u, v` may differ (which is why the
+/// polygon checks above compare `u, v` on hits only; the engines read `u, v`
+/// of hits only). Mask and `t` agree on misses too.
 #[test]
 fn lanes_polygon_miss_lanes_uv_documented() {
     let p = make_polygon(

@@ -77,11 +77,13 @@ pub fn slab<T: Real>(min: [f32; 3], max: [f32; 3], o: V3<T>, inv: V3<T>, t_best:
     for (k, (oc, ic)) in axes.into_iter().enumerate() {
         let t0 = (T::splat(min[k]) - oc) * ic;
         let t1 = (T::splat(max[k]) - oc) * ic;
-        let lo = T::select(t0.lt(t1), t0, t1);
-        let hi = T::select(t0.lt(t1), t1, t0);
-        // A NaN comparison is false, so a NaN bound leaves enter/exit as they are.
-        enter = T::select(lo.gt(enter), lo, enter);
-        exit = T::select(hi.lt(exit), hi, exit);
+        // Compare-and-select: `lo = t0 < t1 ? t0 : t1`, `hi = t1 > t0 ? t1 : t0`.
+        let lo = t0.min_cs(t1);
+        let hi = t1.max_cs(t0);
+        // `lo > enter ? lo : enter`: a NaN bound compares false and leaves
+        // enter (and likewise exit) as it is.
+        enter = lo.max_cs(enter);
+        exit = hi.min_cs(exit);
     }
     let widen = T::splat(1.0 / (1u32 << 20) as f32);
     let enter = enter - enter.abs() * widen;
@@ -141,6 +143,12 @@ impl Bvh {
         }
         bvh.build_seconds = t0.elapsed().as_secs_f64();
         bvh
+    }
+
+    /// No hierarchy: every primitive in the unbounded list, tested by every
+    /// ray in index order. Brute force, for measuring what the BVH buys.
+    pub fn flat(scene: &Scene) -> Bvh {
+        Bvh { unbounded: (0..scene.prims.len() as u32).collect(), ..Default::default() }
     }
 
     pub fn leaf_count(&self) -> usize {

@@ -120,6 +120,10 @@ fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
     o.threads = a.threads.unwrap_or(0);
     o.seed = a.seed;
     o.tile = a.tile;
+    o.accel = match a.accel {
+        super::AccelArg::Bvh => wavetrace::render::Accel::Bvh,
+        super::AccelArg::None => wavetrace::render::Accel::None,
+    };
     if let Some(c) = &a.crop {
         o.crop = Some(parse_crop(c, o.width, o.height)?);
     }
@@ -413,36 +417,33 @@ pub fn bench(a: &BenchArgs) -> Result<i32, String> {
     if a.runs == 0 || a.runs > 1000 {
         return Err(format!("--runs {} is out of range: use 1 to 1000", a.runs));
     }
-    let threads = if o.threads == 0 {
-        rayon::current_num_threads()
-    } else {
-        o.threads
-    };
-    let mut results = Vec::new();
-    let mut reference: Option<Image> = None;
+    let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
+    // Warm-up, which is also the correctness check: every engine's image and
+    // ray counts must equal the first one's before anything is timed.
+    let mut warm: Vec<RenderResult> = Vec::new();
     for &engine in &engines {
-        // Warm-up, which is also the correctness check against the other engine.
-        let warm = wavetrace::render(&scene, &o, engine);
-        match &reference {
-            None => reference = Some(warm.image.clone()),
-            Some(img) if !img.bits_equal(&warm.image) => {
-                eprintln!(
-                    "error: {} differs from the first engine's image; not timing it",
-                    engine.name()
-                );
+        let r = wavetrace::render(&scene, &o, engine);
+        if let Some(first) = warm.first() {
+            if !first.image.bits_equal(&r.image) || first.counts != r.counts {
+                eprintln!("error: {} differs from {}; not timing it", engine.name(), engines[0].name());
                 return Ok(EXIT_CHECK);
             }
-            _ => {}
         }
-        let mut secs = Vec::new();
-        for _ in 0..a.runs {
-            let r = wavetrace::render(&scene, &o, engine);
-            secs.push(r.seconds);
+        warm.push(r);
+    }
+    // Timed runs interleave the engines, so machine noise falls on both alike.
+    let mut secs = vec![Vec::new(); engines.len()];
+    for _ in 0..a.runs {
+        for (k, &engine) in engines.iter().enumerate() {
+            secs[k].push(wavetrace::render(&scene, &o, engine).seconds);
         }
-        let c = warm.counts;
-        let per_run: Vec<f64> = secs.clone();
-        let med = median(&mut secs);
-        let (min, max) = (secs[0], secs[secs.len() - 1]);
+    }
+    let mut results = Vec::new();
+    for (k, &engine) in engines.iter().enumerate() {
+        let c = warm[k].counts;
+        let per_run = secs[k].clone();
+        let med = median(&mut secs[k]);
+        let (min, max) = (secs[k][0], secs[k][secs[k].len() - 1]);
         let mr = |n: u64, s: f64| n as f64 / s.max(1e-12) / 1e6;
         println!(
             "{:<9} {} threads: median {:.4} s (min {:.4}, max {:.4}) over {} runs; {:.2} Mrays/s [{:.2} .. {:.2}]",
@@ -456,7 +457,7 @@ pub fn bench(a: &BenchArgs) -> Result<i32, String> {
             mr(c.total(), max),
             mr(c.total(), min)
         );
-        let mut timed = warm.clone();
+        let mut timed = warm[k].clone();
         timed.seconds = med;
         let mut v = stats_json(&a.render.scene, engine, &o, load_s, &timed, &scene);
         v["runs"] = json!(per_run);

@@ -62,6 +62,12 @@ pub enum EngineArg {
     Recursive,
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum AccelArg {
+    Bvh,
+    None,
+}
+
 #[derive(Args, Debug, Clone)]
 pub struct RenderArgs {
     /// Scene file: .nff or .toml.
@@ -113,6 +119,9 @@ pub struct RenderArgs {
     /// On Ctrl-C, write what is done to OUTPUT-stem.partial.EXT.
     #[arg(long = "save-partial")]
     pub save_partial: bool,
+    /// Acceleration: the BVH, or none (brute force over every primitive).
+    #[arg(long, value_enum, default_value = "bvh")]
+    pub accel: AccelArg,
     /// Refuse renders whose estimated memory exceeds this many MiB.
     #[arg(long = "max-memory")]
     pub max_memory: Option<u64>,

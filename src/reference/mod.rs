@@ -56,8 +56,8 @@ impl PathState<'_> {
 }
 
 impl<'a> Tracer<'a> {
-    pub fn new(scene: &'a Scene, max_depth: u32) -> Self {
-        Tracer { scene, max_depth: max_depth.max(1), accel: Traverser::new(scene) }
+    pub fn new(scene: &'a Scene, opts: &RenderOptions) -> Self {
+        Tracer { scene, max_depth: opts.max_depth.max(1), accel: Traverser::with_accel(scene, opts.accel) }
     }
 
     /// `Trace(ray)`: closest hit; sky on a miss; otherwise ambient, direct
@@ -226,7 +226,7 @@ pub fn trace_pixel(tracer: &Tracer, cam: &PrimaryRays, x: u32, y: u32, spp: u32,
 /// Render the window of `opts` row by row (rows spread over rayon's threads).
 pub fn render(scene: &Scene, opts: &RenderOptions) -> (Image, RayCounts) {
     let win = opts.window();
-    let tracer = Tracer::new(scene, opts.max_depth);
+    let tracer = Tracer::new(scene, opts);
     let cam = PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed);
     let (w, h) = (win.x1 - win.x0, win.y1 - win.y0);
     let mut image = Image::new(w, h);
@@ -258,7 +258,7 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> (Image, RayCounts) {
 
 /// The ray tree of one pixel (all its samples) from the reference.
 pub fn ray_tree(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: Option<u32>) -> (RayTree, Vec3) {
-    let tracer = Tracer::new(scene, opts.max_depth);
+    let tracer = Tracer::new(scene, opts);
     let cam = PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed);
     let mut tree = RayTree::default();
     let mut st = PathState { sum: PixelSum::default(), counts: RayCounts::default(), tree: Some(&mut tree) };

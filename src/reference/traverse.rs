@@ -31,6 +31,11 @@ impl<'a> Traverser<'a> {
         Traverser { scene, bvh: scene.bvh() }
     }
 
+    /// Traverse the structure `accel` selects (the BVH, or brute force).
+    pub fn with_accel(scene: &'a Scene, accel: crate::render::Accel) -> Self {
+        Traverser { scene, bvh: scene.accel(accel) }
+    }
+
     #[inline(always)]
     fn test(&self, i: u32, o: Vec3, d: Vec3, t_max: f32, best: &mut Option<ClosestHit>) {
         let h = self.scene.prims[i as usize].intersect::<f32>(o, d, t_max);

@@ -166,12 +166,22 @@ pub struct Scene {
     pub bounds: Aabb,
     /// The BVH, built on first use and shared by both engines.
     pub bvh: std::sync::OnceLock<crate::accel::Bvh>,
+    /// The brute-force "hierarchy" ([`crate::accel::Bvh::flat`]), built on first use.
+    pub flat: std::sync::OnceLock<crate::accel::Bvh>,
 }
 
 impl Scene {
     /// The scene's BVH (built on the first call).
     pub fn bvh(&self) -> &crate::accel::Bvh {
         self.bvh.get_or_init(|| crate::accel::Bvh::build(self))
+    }
+
+    /// The acceleration structure for `accel`.
+    pub fn accel(&self, accel: crate::render::Accel) -> &crate::accel::Bvh {
+        match accel {
+            crate::render::Accel::Bvh => self.bvh(),
+            crate::render::Accel::None => self.flat.get_or_init(|| crate::accel::Bvh::flat(self)),
+        }
     }
 
     /// Load `.nff` or the project's `.toml` format, chosen by extension.
@@ -286,6 +296,7 @@ impl SceneBuilder {
             scene_scale,
             bounds,
             bvh: std::sync::OnceLock::new(),
+            flat: std::sync::OnceLock::new(),
         }
     }
 }

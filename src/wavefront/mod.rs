@@ -251,7 +251,7 @@ impl<'a> Ctx<'a> {
     fn new(scene: &'a Scene, opts: &RenderOptions) -> Self {
         Ctx {
             scene,
-            tr: Traverser8::new(scene),
+            tr: Traverser8::with_accel(scene, opts.accel),
             cam: PrimaryRays::new(
                 scene.camera.frame(),
                 opts.width,

@@ -65,10 +65,12 @@ fn recip8(d: Vec3x8) -> Vec3x8 {
 
 impl<'a> Traverser8<'a> {
     pub fn new(scene: &'a Scene) -> Self {
-        Traverser8 {
-            scene,
-            bvh: scene.bvh(),
-        }
+        Traverser8 { scene, bvh: scene.bvh() }
+    }
+
+    /// Traverse the structure `accel` selects (the BVH, or brute force).
+    pub fn with_accel(scene: &'a Scene, accel: crate::render::Accel) -> Self {
+        Traverser8 { scene, bvh: scene.accel(accel) }
     }
 
     /// Test primitive `i` against the packet and keep, per active lane, the
