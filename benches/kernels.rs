@@ -52,7 +52,12 @@ fn shapes() -> Vec<(&'static str, Shape)> {
         ("plane", Shape::Plane(Plane { normal: V3::new(0.0, 0.0, 1.0), d: 0.0 })),
         (
             "triangle",
-            Shape::Triangle(Triangle::new(V3::new(-1.0, -1.0, 0.0), V3::new(1.0, -1.0, 0.0), V3::new(0.0, 1.0, 0.0), None)),
+            Shape::Triangle(Triangle::new(
+                V3::new(-1.0, -1.0, 0.0),
+                V3::new(1.0, -1.0, 0.0),
+                V3::new(0.0, 1.0, 0.0),
+                None,
+            )),
         ),
         ("polygon16", Shape::Polygon(Polygon::new(star))),
         ("cone", Shape::Cone(Cone::new(V3::new(0.0, -1.0, 0.0), 0.8, V3::new(0.0, 1.0, 0.0), 0.2))),

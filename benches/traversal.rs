@@ -43,45 +43,28 @@ fn incoherent(scene: &Scene, n: usize) -> Rays {
     let b = scene.bounds;
     let (mut o, mut d) = (Vec::new(), Vec::new());
     for _ in 0..n {
-        o.push(V3::new(
-            r.range(b.min.x, b.max.x),
-            r.range(b.min.y, b.max.y),
-            r.range(b.min.z, b.max.z),
-        ));
+        o.push(V3::new(r.range(b.min.x, b.max.x), r.range(b.min.y, b.max.y), r.range(b.min.z, b.max.z)));
         d.push(normalize(r.v3(-1.0, 1.0)));
     }
     Rays { o, d }
 }
 
 fn pack(v: &[Vec3], b: usize) -> Vec3x8 {
-    let f = |k: fn(&Vec3) -> f32| {
-        F8::from(std::array::from_fn::<f32, LANES, _>(|i| {
-            k(&v[b * LANES + i])
-        }))
-    };
+    let f = |k: fn(&Vec3) -> f32| F8::from(std::array::from_fn::<f32, LANES, _>(|i| k(&v[b * LANES + i])));
     V3::new(f(|p| p.x), f(|p| p.y), f(|p| p.z))
 }
 
 fn bench_scene(c: &mut Criterion, name: &str, scene: &Scene) {
     let t1 = Traverser::new(scene);
     let t8 = Traverser8::new(scene);
-    for (kind, rays) in [
-        ("coherent", primary(scene, 128, 128)),
-        ("incoherent", incoherent(scene, 16384)),
-    ] {
+    for (kind, rays) in [("coherent", primary(scene, 128, 128)), ("incoherent", incoherent(scene, 16384))] {
         let n = rays.o.len() / LANES * LANES;
         let o8: Vec<_> = (0..n / LANES).map(|b| pack(&rays.o, b)).collect();
         let d8: Vec<_> = (0..n / LANES).map(|b| pack(&rays.d, b)).collect();
         // Validate: the packet's lanes equal single rays.
         let mut ctr = TraversalCounters::default();
         for b in 0..n / LANES {
-            let h = t8.closest8(
-                o8[b],
-                d8[b],
-                F8::splat(f32::INFINITY),
-                mask_first(LANES),
-                &mut ctr,
-            );
+            let h = t8.closest8(o8[b], d8[b], F8::splat(f32::INFINITY), mask_first(LANES), &mut ctr);
             for l in 0..LANES {
                 let i = b * LANES + l;
                 let r = t1.closest_hit(rays.o[i], rays.d[i], f32::INFINITY);
@@ -97,9 +80,7 @@ fn bench_scene(c: &mut Criterion, name: &str, scene: &Scene) {
             b.iter(|| {
                 let mut s = 0u32;
                 for i in 0..n {
-                    s += t1
-                        .closest_hit(rays.o[i], rays.d[i], f32::INFINITY)
-                        .map_or(0, |h| h.prim);
+                    s += t1.closest_hit(rays.o[i], rays.d[i], f32::INFINITY).map_or(0, |h| h.prim);
                 }
                 black_box(s)
             })
@@ -110,13 +91,7 @@ fn bench_scene(c: &mut Criterion, name: &str, scene: &Scene) {
                 let mut s = 0i32;
                 for k in 0..n / LANES {
                     s += t8
-                        .closest8(
-                            o8[k],
-                            d8[k],
-                            F8::splat(f32::INFINITY),
-                            mask_first(LANES),
-                            &mut ctr,
-                        )
+                        .closest8(o8[k], d8[k], F8::splat(f32::INFINITY), mask_first(LANES), &mut ctr)
                         .prim
                         .to_array()[0];
                 }
@@ -137,9 +112,7 @@ fn bench_scene(c: &mut Criterion, name: &str, scene: &Scene) {
                 let mut ctr = TraversalCounters::default();
                 let mut s = 0i32;
                 for k in 0..n / LANES {
-                    s += t8
-                        .occluded8(o8[k], d8[k], F8::splat(10.0), mask_first(LANES), &mut ctr)
-                        .move_mask();
+                    s += t8.occluded8(o8[k], d8[k], F8::splat(10.0), mask_first(LANES), &mut ctr).move_mask();
                 }
                 black_box(s)
             })
@@ -149,14 +122,9 @@ fn bench_scene(c: &mut Criterion, name: &str, scene: &Scene) {
 }
 
 fn traversal(c: &mut Criterion) {
-    let flake = nff::parse(
-        &wavetrace::gen::sphereflake(4),
-        Path::new("sphereflake4.nff"),
-    )
-    .expect("sphereflake");
+    let flake = nff::parse(&wavetrace::gen::sphereflake(4), Path::new("sphereflake4.nff")).expect("sphereflake");
     bench_scene(c, "sphereflake4", &flake);
-    let terrain =
-        nff::parse(&wavetrace::gen::terrain(6, 1), Path::new("terrain6.nff")).expect("terrain");
+    let terrain = nff::parse(&wavetrace::gen::terrain(6, 1), Path::new("terrain6.nff")).expect("terrain");
     bench_scene(c, "terrain6", &terrain);
 }
 

@@ -108,11 +108,7 @@ impl PixelSum {
     }
     /// The pixel value: the sum over `spp` samples divided by `spp`.
     pub fn resolve(&self, spp: u32) -> Vec3 {
-        V3::new(
-            fixed_to_f32(self.r, spp),
-            fixed_to_f32(self.g, spp),
-            fixed_to_f32(self.b, spp),
-        )
+        V3::new(fixed_to_f32(self.r, spp), fixed_to_f32(self.g, spp), fixed_to_f32(self.b, spp))
     }
 }
 
@@ -126,11 +122,7 @@ pub struct Image {
 
 impl Image {
     pub fn new(width: u32, height: u32) -> Self {
-        Image {
-            width,
-            height,
-            pixels: vec![[0.0; 3]; width as usize * height as usize],
-        }
+        Image { width, height, pixels: vec![[0.0; 3]; width as usize * height as usize] }
     }
     #[inline]
     pub fn get(&self, x: u32, y: u32) -> [f32; 3] {
@@ -144,11 +136,7 @@ impl Image {
     pub fn bits_equal(&self, o: &Image) -> bool {
         self.width == o.width
             && self.height == o.height
-            && self
-                .pixels
-                .iter()
-                .zip(&o.pixels)
-                .all(|(a, b)| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()))
+            && self.pixels.iter().zip(&o.pixels).all(|(a, b)| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()))
     }
     /// Pixels whose bits differ, as `(x, y)`, in scan order.
     pub fn diff_pixels(&self, o: &Image) -> Vec<(u32, u32)> {
@@ -168,12 +156,6 @@ impl Image {
         self.pixels
             .iter()
             .position(|p| p.iter().any(|c| !c.is_finite()))
-            .map(|i| {
-                (
-                    (i as u32) % self.width,
-                    (i as u32) / self.width,
-                    self.pixels[i],
-                )
-            })
+            .map(|i| ((i as u32) % self.width, (i as u32) / self.width, self.pixels[i]))
     }
 }

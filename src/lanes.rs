@@ -25,13 +25,7 @@ pub type I8 = wide::i32x8;
 
 /// A real number of some lane width. See the module docs for why every
 /// implementation must round exactly like the scalar one.
-pub trait Real:
-    Copy
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Div<Output = Self>
-{
+pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> {
     /// Per-lane boolean.
     type Mask: Copy
         + BitAnd<Output = Self::Mask>

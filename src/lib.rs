@@ -4,6 +4,7 @@
 //! ARCHITECTURE.md for the data flow and for why the two agree.
 
 pub mod accel;
+pub mod aov;
 pub mod camera;
 pub mod film;
 pub mod gen;
@@ -11,6 +12,7 @@ pub mod geometry;
 pub mod lanes;
 pub mod optics;
 pub mod output;
+pub mod plot;
 pub mod randscene;
 pub mod raytree;
 pub mod reference;

@@ -136,7 +136,8 @@ pub fn random_scene(seed: u64, w: u32, h: u32) -> Scene {
             3 => {
                 let c = r.v3(-3.0, 3.0);
                 let smooth = r.below(2) == 0;
-                let normals = smooth.then(|| [normalize(r.v3(-1.0, 1.0)), normalize(r.v3(-1.0, 1.0)), normalize(r.v3(-1.0, 1.0))]);
+                let normals = smooth
+                    .then(|| [normalize(r.v3(-1.0, 1.0)), normalize(r.v3(-1.0, 1.0)), normalize(r.v3(-1.0, 1.0))]);
                 Shape::Triangle(Triangle::new(c + r.v3(-2.0, 2.0), c + r.v3(-2.0, 2.0), c + r.v3(-2.0, 2.0), normals))
             }
             4 => Shape::Polygon(random_polygon(&mut r)),

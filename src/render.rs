@@ -62,6 +62,10 @@ pub struct RenderOptions {
     pub control: Option<Arc<Control>>,
     /// The acceleration structure both engines traverse.
     pub accel: Accel,
+    /// Record a timeline of the wavefront engine's stages (Chrome trace).
+    pub trace: bool,
+    /// Sort secondary and shadow queues for coherent packets (wavefront).
+    pub reorder: bool,
 }
 
 /// Progress counter and cancel flag of a running render.
@@ -85,6 +89,8 @@ impl RenderOptions {
             tile: 32,
             control: None,
             accel: Accel::Bvh,
+            trace: false,
+            reorder: true,
         }
     }
     #[inline]
@@ -115,6 +121,8 @@ pub struct RenderResult {
     pub build_seconds: f64,
     /// The wavefront engine's kernel statistics.
     pub wave: Option<crate::wavefront::WaveStats>,
+    /// The wavefront engine's stage timeline, when `opts.trace` was set.
+    pub trace: Vec<crate::wavefront::profile::TraceEvent>,
 }
 
 /// Render with the chosen engine on a rayon pool of `opts.threads` threads.
@@ -125,15 +133,15 @@ pub fn render(scene: &Scene, opts: &RenderOptions, engine: Engine) -> RenderResu
     pool.install(|| scene.accel(opts.accel));
     let build_seconds = if built && opts.accel == Accel::Bvh { build_start.elapsed().as_secs_f64() } else { 0.0 };
     let start = std::time::Instant::now();
-    let (image, counts, wave) = pool.install(|| match engine {
+    let (image, counts, wave, trace) = pool.install(|| match engine {
         Engine::Recursive => {
             let (i, c) = crate::reference::render(scene, opts);
-            (i, c, None)
+            (i, c, None, Vec::new())
         }
         Engine::Wavefront => {
-            let (i, c, w) = crate::wavefront::render_with_stats(scene, opts);
-            (i, c, Some(w))
+            let (i, c, w, t) = crate::wavefront::render_with_stats(scene, opts);
+            (i, c, Some(w), t)
         }
     });
-    RenderResult { image, counts, seconds: start.elapsed().as_secs_f64(), build_seconds, wave }
+    RenderResult { image, counts, seconds: start.elapsed().as_secs_f64(), build_seconds, wave, trace }
 }

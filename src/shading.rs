@@ -70,11 +70,7 @@ pub fn attenuate(t_in: Vec3, sigma: Vec3, t: f32) -> Vec3 {
     if !sigma.is_nonzero() {
         return t_in;
     }
-    V3::new(
-        t_in.x * (-(sigma.x * t)).exp(),
-        t_in.y * (-(sigma.y * t)).exp(),
-        t_in.z * (-(sigma.z * t)).exp(),
-    )
+    V3::new(t_in.x * (-(sigma.x * t)).exp(), t_in.y * (-(sigma.y * t)).exp(), t_in.z * (-(sigma.z * t)).exp())
 }
 
 /// Offset origin `I ± ε·Ng` (§6): `+` for reflection and shadow rays (the

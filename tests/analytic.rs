@@ -72,7 +72,15 @@ fn camera_on_z(z: f32) -> Camera {
     Camera { from: V3::new(0.0, 0.0, z), at: Vec3::ZERO, up: V3::new(0.0, 1.0, 0.0), fov_deg: 45.0 }
 }
 
-fn sphere_scene(name: &str, m: Material, radius: f32, cam: Camera, lights: Vec<Light>, sky: Vec3, ambient: Vec3) -> Scene {
+fn sphere_scene(
+    name: &str,
+    m: Material,
+    radius: f32,
+    cam: Camera,
+    lights: Vec<Light>,
+    sky: Vec3,
+    ambient: Vec3,
+) -> Scene {
     let mut b = SceneBuilder::new(name);
     b.width = RES;
     b.height = RES;
@@ -106,7 +114,11 @@ fn diffuse_sphere_centre_pixel_equals_kd_e_cos_theta() {
         let s = sphere_scene("diffuse", diffuse(kd), 1.0, camera_on_z(5.0), vec![light], Vec3::ZERO, Vec3::ZERO);
         let (img, counts) = render_both(&s, &opts(&s, 5));
         let p = img.get(MID, MID);
-        let want = [kd.x as f64 * col.x as f64 / d2 * cos, kd.y as f64 * col.y as f64 / d2 * cos, kd.z as f64 * col.z as f64 / d2 * cos];
+        let want = [
+            kd.x as f64 * col.x as f64 / d2 * cos,
+            kd.y as f64 * col.y as f64 / d2 * cos,
+            kd.z as f64 * col.z as f64 / d2 * cos,
+        ];
         for c in 0..3 {
             if want[c] == 0.0 {
                 assert_eq!(p[c].to_bits(), 0, "light {pos:?}: channel {c} must be exactly 0, got {}", p[c]);
@@ -189,11 +201,16 @@ fn mirror_floor(max_light: bool, ambient: Vec3) -> Scene {
     let mut b = SceneBuilder::new("mirror floor");
     b.width = RES;
     b.height = RES;
-    b.camera = Camera { from: V3::new(0.0, 1.0, 5.0), at: V3::new(0.0, -1.0, 0.0), up: V3::new(0.0, 1.0, 0.0), fov_deg: 60.0 };
+    b.camera =
+        Camera { from: V3::new(0.0, 1.0, 5.0), at: V3::new(0.0, -1.0, 0.0), up: V3::new(0.0, 1.0, 0.0), fov_deg: 60.0 };
     b.background = Background::Constant(SKY);
     b.ambient = ambient;
     if max_light {
-        b.lights.push(Light { position: V3::new(0.0, 5.0, 0.0), color: V3::new(10.0, 10.0, 10.0), falloff: Falloff::InverseSquare });
+        b.lights.push(Light {
+            position: V3::new(0.0, 5.0, 0.0),
+            color: V3::new(10.0, 10.0, 10.0),
+            falloff: Falloff::InverseSquare,
+        });
     }
     let m = b.material(mirror(KR));
     b.push(Shape::Plane(Plane { normal: V3::new(0.0, 1.0, 0.0), d: -1.0 }), m);
@@ -293,7 +310,8 @@ fn glass_sphere_camera_off_centre_conserves_energy_and_engines_agree() {
     // with kt = 1, kr = 0 the weights of each event sum to 1, so no pixel
     // exceeds the sky, and rays still inside at max_depth lose the rest.
     let sky = V3::new(0.5, 0.25, 1.0);
-    let cam = Camera { from: V3::new(1.5, 0.3, 0.0), at: V3::new(1.5, 0.3, -1.0), up: V3::new(0.0, 1.0, 0.0), fov_deg: 90.0 };
+    let cam =
+        Camera { from: V3::new(1.5, 0.3, 0.0), at: V3::new(1.5, 0.3, -1.0), up: V3::new(0.0, 1.0, 0.0), fov_deg: 90.0 };
     let s = sphere_scene("glass off centre", glass(Vec3::ZERO), 2.0, cam, vec![], sky, Vec3::ZERO);
     let (img, counts) = render_both(&s, &opts(&s, 5));
     let mut darker = 0;
@@ -338,7 +356,11 @@ fn absorption_darkens_as_exp_minus_sigma_t() {
                 let (sig, sk) = ([sg.x, sg.y, sg.z][c] as f64, [sky.x, sky.y, sky.z][c] as f64);
                 let want = absorption_expected(r as f64, sig, sk);
                 let rel = (p[c] as f64 - want).abs() / want;
-                assert!(rel < 2e-6, "r {r} σ {sig} channel {c}: {} vs F·sky + (1−F)²·exp(−σt)·sky = {want} (rel {rel:e})", p[c]);
+                assert!(
+                    rel < 2e-6,
+                    "r {r} σ {sig} channel {c}: {} vs F·sky + (1−F)²·exp(−σt)·sky = {want} (rel {rel:e})",
+                    p[c]
+                );
                 // The absorbed part is measurably exp(−σ·t), not exp(−σ·2r).
                 if sig * r as f64 >= 1.0 {
                     let wrong = 0.04 * sk + 0.96 * 0.96 * (-sig * 2.0 * r as f64).exp() * sk;

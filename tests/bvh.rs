@@ -46,7 +46,10 @@ fn triangle_soup(n: usize, seed: u64) -> Scene {
 fn awkward_scenes() -> Vec<Scene> {
     let mut v = Vec::new();
     v.push(scene_of("identical", (0..300).map(|_| Shape::Sphere(Sphere::new(V3::new(1.0, 2.0, 3.0), 0.5))).collect()));
-    v.push(scene_of("line", (0..500).map(|i| Shape::Sphere(Sphere::new(V3::new(i as f32 * 0.3, 0.0, 0.0), 0.2))).collect()));
+    v.push(scene_of(
+        "line",
+        (0..500).map(|i| Shape::Sphere(Sphere::new(V3::new(i as f32 * 0.3, 0.0, 0.0), 0.2))).collect(),
+    ));
     v.push(scene_of(
         "exponential",
         (0..120).map(|i| Shape::Sphere(Sphere::new(V3::new(1.3f32.powi(i), 0.0, 0.0), 0.1 * 1.3f32.powi(i)))).collect(),
@@ -55,8 +58,18 @@ fn awkward_scenes() -> Vec<Scene> {
     for i in 0..20 {
         for j in 0..20 {
             let (x, y) = (i as f32, j as f32);
-            flat.push(Shape::Triangle(Triangle::new(V3::new(x, y, 0.0), V3::new(x + 1.0, y, 0.0), V3::new(x, y + 1.0, 0.0), None)));
-            flat.push(Shape::Triangle(Triangle::new(V3::new(x + 1.0, y, 0.0), V3::new(x + 1.0, y + 1.0, 0.0), V3::new(x, y + 1.0, 0.0), None)));
+            flat.push(Shape::Triangle(Triangle::new(
+                V3::new(x, y, 0.0),
+                V3::new(x + 1.0, y, 0.0),
+                V3::new(x, y + 1.0, 0.0),
+                None,
+            )));
+            flat.push(Shape::Triangle(Triangle::new(
+                V3::new(x + 1.0, y, 0.0),
+                V3::new(x + 1.0, y + 1.0, 0.0),
+                V3::new(x, y + 1.0, 0.0),
+                None,
+            )));
         }
     }
     flat.push(Shape::Plane(Plane { normal: V3::new(0.0, 0.0, 1.0), d: -1.0 }));
@@ -69,8 +82,19 @@ fn awkward_scenes() -> Vec<Scene> {
         mixed.push(match i % 5 {
             0 => Shape::Sphere(Sphere::new(c, r.range(0.1, 1.0))),
             1 => Shape::Cone(Cone::new(c, r.range(0.0, 0.5), c + r.v3(-1.0, 1.0), r.range(0.05, 0.5))),
-            2 => Shape::Polygon(Polygon::new(vec![c, c + V3::new(1.0, 0.0, 0.0), c + V3::new(1.0, 1.0, 0.0), c + V3::new(0.5, 0.3, 0.0), c + V3::new(0.0, 1.0, 0.0)])),
-            3 => Shape::Triangle(Triangle::new(c, c + r.v3(-1.0, 1.0), c + r.v3(-1.0, 1.0), Some([V3::new(0.0, 0.0, 1.0); 3]))),
+            2 => Shape::Polygon(Polygon::new(vec![
+                c,
+                c + V3::new(1.0, 0.0, 0.0),
+                c + V3::new(1.0, 1.0, 0.0),
+                c + V3::new(0.5, 0.3, 0.0),
+                c + V3::new(0.0, 1.0, 0.0),
+            ])),
+            3 => Shape::Triangle(Triangle::new(
+                c,
+                c + r.v3(-1.0, 1.0),
+                c + r.v3(-1.0, 1.0),
+                Some([V3::new(0.0, 0.0, 1.0); 3]),
+            )),
             _ => Shape::Plane(Plane { normal: normalize(r.v3(-1.0, 1.0)), d: r.range(-8.0, -6.0) }),
         });
     }
@@ -99,7 +123,12 @@ fn padded(b: &Aabb) -> (Vec3, Vec3) {
 }
 
 fn within(outer: (Vec3, Vec3), b: &Aabb) -> bool {
-    b.min.x >= outer.0.x && b.min.y >= outer.0.y && b.min.z >= outer.0.z && b.max.x <= outer.1.x && b.max.y <= outer.1.y && b.max.z <= outer.1.z
+    b.min.x >= outer.0.x
+        && b.min.y >= outer.0.y
+        && b.min.z >= outer.0.z
+        && b.max.x <= outer.1.x
+        && b.max.y <= outer.1.y
+        && b.max.z <= outer.1.z
 }
 
 /// Checks every structural invariant; returns (leaves, depth).
@@ -150,10 +179,16 @@ fn check_bvh(scene: &Scene, label: &str) -> (usize, usize) {
                 ids_covered[f + k] += 1;
                 seen_in_leaf[pid as usize] += 1;
                 let pb = scene.prims[pid as usize].bounds().expect("leaf primitives are bounded");
-                assert!(bx.contains(&pb), "{label}: leaf {ni} box {bx:?} does not contain primitive {pid} bounds {pb:?}");
+                assert!(
+                    bx.contains(&pb),
+                    "{label}: leaf {ni} box {bx:?} does not contain primitive {pid} bounds {pb:?}"
+                );
                 union = union.union(&pb);
             }
-            assert!(within(padded(&union), &bx), "{label}: leaf {ni} box {bx:?} bigger than the padded union {union:?} of its primitives");
+            assert!(
+                within(padded(&union), &bx),
+                "{label}: leaf {ni} box {bx:?} bigger than the padded union {union:?} of its primitives"
+            );
         } else {
             let a = node.first as usize;
             assert!(a + 1 < bvh.nodes.len(), "{label}: node {ni} children {a}, {} out of range", a + 1);
@@ -247,7 +282,11 @@ fn rand_dir(r: &mut Rng) -> Vec3 {
 fn rays_for(scene: &Scene, r: &mut Rng, n: usize) -> Vec<(Vec3, Vec3, f32)> {
     let bvh = scene.bvh();
     let tr = Traverser::new(scene);
-    let b = if scene.bounds.is_empty() { Aabb { min: V3::new(-5.0, -5.0, -5.0), max: V3::new(5.0, 5.0, 5.0) } } else { scene.bounds };
+    let b = if scene.bounds.is_empty() {
+        Aabb { min: V3::new(-5.0, -5.0, -5.0), max: V3::new(5.0, 5.0, 5.0) }
+    } else {
+        scene.bounds
+    };
     let ext = b.max - b.min;
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
@@ -302,7 +341,12 @@ fn rays_for(scene: &Scene, r: &mut Rng, n: usize) -> Vec<(Vec3, Vec3, f32)> {
 fn same_hit(a: Option<ClosestHit>, b: Option<ClosestHit>) -> bool {
     match (a, b) {
         (None, None) => true,
-        (Some(a), Some(b)) => a.prim == b.prim && a.t.to_bits() == b.t.to_bits() && a.u.to_bits() == b.u.to_bits() && a.v.to_bits() == b.v.to_bits(),
+        (Some(a), Some(b)) => {
+            a.prim == b.prim
+                && a.t.to_bits() == b.t.to_bits()
+                && a.u.to_bits() == b.u.to_bits()
+                && a.v.to_bits() == b.v.to_bits()
+        }
         _ => false,
     }
 }
@@ -331,14 +375,26 @@ fn check_traversal(scene: &Scene, label: &str, n: usize, seed: u64) -> (usize, u
             let (o, d, t) = (os[i], ds[i], ts[i]);
             let want = tr.closest_hit_brute(o, d, t);
             let got = tr.closest_hit(o, d, t);
-            assert!(same_hit(got, want), "{label} ray {}: o={o:?} d={d:?} t_max={t}: closest_hit {got:?} != brute {want:?}", bi * LANES + i);
+            assert!(
+                same_hit(got, want),
+                "{label} ray {}: o={o:?} d={d:?} t_max={t}: closest_hit {got:?} != brute {want:?}",
+                bi * LANES + i
+            );
             // any_hit: blocked iff brute force finds a hit below t_max; the
             // blocker it names is a real hit.
             let any = tr.any_hit(o, d, t);
-            assert_eq!(any.is_some(), want.is_some(), "{label} ray {}: o={o:?} d={d:?} t_max={t}: any_hit {any:?} vs brute {want:?}", bi * LANES + i);
+            assert_eq!(
+                any.is_some(),
+                want.is_some(),
+                "{label} ray {}: o={o:?} d={d:?} t_max={t}: any_hit {any:?} vs brute {want:?}",
+                bi * LANES + i
+            );
             if let Some((p, at)) = any {
                 let h = scene.prims[p as usize].intersect::<f32>(o, d, t);
-                assert!(h.mask && h.t.to_bits() == at.to_bits(), "{label}: any_hit names primitive {p} at {at} but it is not hit there");
+                assert!(
+                    h.mask && h.t.to_bits() == at.to_bits(),
+                    "{label}: any_hit names primitive {p} at {at} but it is not hit there"
+                );
             }
             hits += want.is_some() as usize;
             brute.push(want);
@@ -348,7 +404,8 @@ fn check_traversal(scene: &Scene, label: &str, n: usize, seed: u64) -> (usize, u
             0 => mask_first(LANES),
             1 => mask_first(block.len()),
             _ => {
-                let bits: [f32; LANES] = std::array::from_fn(|_| f32::from_bits(if r.below(3) == 0 { 0 } else { u32::MAX }));
+                let bits: [f32; LANES] =
+                    std::array::from_fn(|_| f32::from_bits(if r.below(3) == 0 { 0 } else { u32::MAX }));
                 F8::from(bits)
             }
         };
@@ -364,11 +421,21 @@ fn check_traversal(scene: &Scene, label: &str, n: usize, seed: u64) -> (usize, u
             }
             match brute[i] {
                 None => {
-                    assert_eq!(prim[i] as u32, u32::MAX, "{what}: 8-wide hit {} at {} where brute force misses", prim[i], t[i]);
+                    assert_eq!(
+                        prim[i] as u32,
+                        u32::MAX,
+                        "{what}: 8-wide hit {} at {} where brute force misses",
+                        prim[i],
+                        t[i]
+                    );
                     assert_eq!(t[i].to_bits(), ts[i].to_bits(), "{what}: a miss keeps t_max");
                 }
                 Some(h) => {
-                    assert_eq!(prim[i] as u32, h.prim, "{what}: 8-wide prim {} (t {}) vs scalar {} (t {})", prim[i], t[i], h.prim, h.t);
+                    assert_eq!(
+                        prim[i] as u32, h.prim,
+                        "{what}: 8-wide prim {} (t {}) vs scalar {} (t {})",
+                        prim[i], t[i], h.prim, h.t
+                    );
                     assert_eq!(t[i].to_bits(), h.t.to_bits(), "{what}: t {} vs {}", t[i], h.t);
                     assert_eq!(u[i].to_bits(), h.u.to_bits(), "{what}: u");
                     assert_eq!(v[i].to_bits(), h.v.to_bits(), "{what}: v");
@@ -433,7 +500,8 @@ fn traversal_exact_ties_lowest_index_wins() {
     for _ in 0..9 {
         shapes.push(dup.clone());
     }
-    let tri = Shape::Triangle(Triangle::new(V3::new(-3.0, -3.0, 5.0), V3::new(3.0, -3.0, 5.0), V3::new(0.0, 3.0, 5.0), None));
+    let tri =
+        Shape::Triangle(Triangle::new(V3::new(-3.0, -3.0, 5.0), V3::new(3.0, -3.0, 5.0), V3::new(0.0, 3.0, 5.0), None));
     shapes.push(tri.clone());
     shapes.push(tri.clone());
     let s = scene_of("ties", shapes);
@@ -464,7 +532,16 @@ fn traversal_exact_ties_lowest_index_wins() {
 #[test]
 fn traversal_distant_origin_small_sphere_equals_brute_force() {
     let mut failures = Vec::new();
-    for (dist, radius) in [(1.0e5f32, 1.0f32), (3.0e3, 0.1), (20.0, 0.0007), (10.0, 0.001), (10.0, 0.002), (10.0, 0.005), (10.0, 0.01), (10.0, 0.02)] {
+    for (dist, radius) in [
+        (1.0e5f32, 1.0f32),
+        (3.0e3, 0.1),
+        (20.0, 0.0007),
+        (10.0, 0.001),
+        (10.0, 0.002),
+        (10.0, 0.005),
+        (10.0, 0.01),
+        (10.0, 0.02),
+    ] {
         let mut shapes = vec![Shape::Sphere(Sphere::new(V3::new(0.0, 0.0, 0.0), radius))];
         // A second primitive so the tree has more than a root leaf.
         shapes.push(Shape::Sphere(Sphere::new(V3::new(0.0, 10.0 * radius, 0.0), radius)));
@@ -479,15 +556,30 @@ fn traversal_distant_origin_small_sphere_equals_brute_force() {
             let want = tr.closest_hit_brute(o, d, f32::INFINITY);
             let got = tr.closest_hit(o, d, f32::INFINITY);
             if !same_hit(got, want) {
-                failures.push(format!("dist {dist} radius {radius}: o={o:?} d={d:?}: closest_hit {got:?} brute {want:?}"));
+                failures
+                    .push(format!("dist {dist} radius {radius}: o={o:?} d={d:?}: closest_hit {got:?} brute {want:?}"));
             }
         }
     }
-    let per_case: Vec<String> = ["dist 100000 radius 1:", "dist 3000 radius 0.1:", "dist 20 radius 0.0007:", "dist 10 radius 0.001:", "dist 10 radius 0.002:", "dist 10 radius 0.005:", "dist 10 radius 0.01:", "dist 10 radius 0.02:"]
-        .iter()
-        .map(|c| format!("{c} {}", failures.iter().filter(|f| f.starts_with(c)).count()))
-        .collect();
-    assert!(failures.is_empty(), "{per_case:?} of 20000 each; {} rays differ, e.g.\n{}", failures.len(), failures.iter().take(5).cloned().collect::<Vec<_>>().join("\n"));
+    let per_case: Vec<String> = [
+        "dist 100000 radius 1:",
+        "dist 3000 radius 0.1:",
+        "dist 20 radius 0.0007:",
+        "dist 10 radius 0.001:",
+        "dist 10 radius 0.002:",
+        "dist 10 radius 0.005:",
+        "dist 10 radius 0.01:",
+        "dist 10 radius 0.02:",
+    ]
+    .iter()
+    .map(|c| format!("{c} {}", failures.iter().filter(|f| f.starts_with(c)).count()))
+    .collect();
+    assert!(
+        failures.is_empty(),
+        "{per_case:?} of 20000 each; {} rays differ, e.g.\n{}",
+        failures.len(),
+        failures.iter().take(5).cloned().collect::<Vec<_>>().join("\n")
+    );
 }
 
 /// The same false hits in a scene the project generates: `gen::random_spheres`
@@ -506,7 +598,13 @@ fn traversal_random_spheres_field_primary_rays_equal_brute_force() {
     for y in (0..h).step_by(6) {
         for x0 in (0..w).step_by(6 * LANES) {
             let rs: [(Vec3, Vec3); LANES] = std::array::from_fn(|i| cam.ray((x0 + 6 * i as u32).min(w - 1), y, 0));
-            let h8 = t8.closest8(pack(&rs.map(|r| r.0)), pack(&rs.map(|r| r.1)), F8::splat(f32::INFINITY), mask_first(LANES), &mut ctr);
+            let h8 = t8.closest8(
+                pack(&rs.map(|r| r.0)),
+                pack(&rs.map(|r| r.1)),
+                F8::splat(f32::INFINITY),
+                mask_first(LANES),
+                &mut ctr,
+            );
             for (i, &(o, d)) in rs.iter().enumerate() {
                 rays += 1;
                 let want = tr.closest_hit_brute(o, d, f32::INFINITY);
@@ -517,7 +615,8 @@ fn traversal_random_spheres_field_primary_rays_equal_brute_force() {
                     // How far the ray really passes from the sphere brute force reports (f64).
                     let miss = want.and_then(|w| match &s.prims[w.prim as usize] {
                         Shape::Sphere(sp) => {
-                            let oc = [(o.x - sp.center.x) as f64, (o.y - sp.center.y) as f64, (o.z - sp.center.z) as f64];
+                            let oc =
+                                [(o.x - sp.center.x) as f64, (o.y - sp.center.y) as f64, (o.z - sp.center.z) as f64];
                             let dd = [d.x as f64, d.y as f64, d.z as f64];
                             let dn = (dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]).sqrt();
                             let b = (oc[0] * dd[0] + oc[1] * dd[1] + oc[2] * dd[2]) / dn;
@@ -531,5 +630,97 @@ fn traversal_random_spheres_field_primary_rays_equal_brute_force() {
             }
         }
     }
-    assert!(failures.is_empty(), "{} of {rays} primary rays differ, e.g.\n{}", failures.len(), failures.iter().take(5).cloned().collect::<Vec<_>>().join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {rays} primary rays differ, e.g.\n{}",
+        failures.len(),
+        failures.iter().take(5).cloned().collect::<Vec<_>>().join("\n")
+    );
+}
+
+/// The consequence for the engines: a false sphere hit outside its box is
+/// found or not depending on the order the boxes are visited, which differs
+/// between the reference's single-ray traversal (near child by the ray's own
+/// direction) and the 8-wide packet (near child by the first active lane).
+/// Lane `i` of `closest8` must equal `closest_hit` of ray `i` (WHITTED.md §3,
+/// §10) — here with small spheres seen from ~10⁴ radii away, packets of
+/// rays that pass close to them from both directions.
+#[test]
+fn traversal_small_spheres_far_packets_equal_single_ray() {
+    let mut r = Rng::new(31);
+    let mut shapes = Vec::new();
+    let mut centres = Vec::new();
+    for _ in 0..400 {
+        let c = r.v3(-1.0, 1.0);
+        centres.push(c);
+        shapes.push(Shape::Sphere(Sphere::new(c, 0.001)));
+    }
+    for _ in 0..40 {
+        shapes.push(Shape::Sphere(Sphere::new(r.v3(-1.0, 1.0), r.range(0.02, 0.2))));
+    }
+    let s = scene_of("small far", shapes);
+    let tr = Traverser::new(&s);
+    let t8 = Traverser8::new(&s);
+    let mut ctr = TraversalCounters::default();
+    let (mut diff8, mut diff_brute, mut rays) = (0, 0, 0);
+    let mut example = None;
+    for _ in 0..20000 {
+        // Half the packets incoherent (random sides), half coherent: one
+        // origin ~10 units away on an axis, targets in a small cluster
+        // straddling the other axes' zero, so direction signs are mixed
+        // while the packet stays together.
+        let coherent = r.below(2) == 0;
+        let axis_o = match r.below(3) {
+            0 => V3::new(10.0, 0.0, 0.0),
+            1 => V3::new(0.0, -10.0, 0.0),
+            _ => V3::new(0.0, 0.0, 10.0),
+        };
+        let rs: [(Vec3, Vec3); LANES] = std::array::from_fn(|_| {
+            // Aim just beside a small sphere.
+            let c = if coherent {
+                let mut best = centres[0];
+                let probe = r.v3(-0.3, 0.3);
+                for &k in &centres {
+                    if wavetrace::vec::length(k - probe) < wavetrace::vec::length(best - probe) {
+                        best = k;
+                    }
+                }
+                best
+            } else {
+                centres[r.below(centres.len() as u32) as usize]
+            };
+            let target = c + normalize(r.v3(-1.0, 1.0)).scale(0.001 + 0.0015 * r.f());
+            let o = if coherent { axis_o } else { target + normalize(r.v3(-1.0, 1.0)).scale(10.0) };
+            (o, normalize(target - o))
+        });
+        let h8 = t8.closest8(
+            pack(&rs.map(|x| x.0)),
+            pack(&rs.map(|x| x.1)),
+            F8::splat(f32::INFINITY),
+            mask_first(LANES),
+            &mut ctr,
+        );
+        for (i, &(o, d)) in rs.iter().enumerate() {
+            rays += 1;
+            let one = tr.closest_hit(o, d, f32::INFINITY);
+            let brute = tr.closest_hit_brute(o, d, f32::INFINITY);
+            let p8 = h8.prim.to_array()[i];
+            let t8v = h8.t.to_array()[i];
+            let same8 = match one {
+                None => p8 == -1,
+                Some(h) => p8 as u32 == h.prim && t8v.to_bits() == h.t.to_bits(),
+            };
+            if !same8 {
+                diff8 += 1;
+                example.get_or_insert(format!(
+                    "o={o:?} d={d:?}: closest_hit {one:?}, closest8 prim {p8} t {t8v}, brute {brute:?}"
+                ));
+            }
+            diff_brute += !same_hit(one, brute) as usize;
+        }
+    }
+    eprintln!(
+        "small far: {diff_brute} of {rays} single-ray answers differ from brute force; {diff8} packet lanes differ"
+    );
+    assert_eq!(diff8, 0, "{diff8} of {rays} rays: packet lane differs from the single-ray traversal ({diff_brute} differ from brute force), e.g. {}", example.unwrap_or_default());
 }

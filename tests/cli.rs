@@ -42,7 +42,8 @@ fn s(p: &Path) -> &str {
 fn render_writes_a_png_of_the_requested_size() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("w.png");
-    let o = run(&["render", s(&scene("whitted1980.toml")), "-o", s(&out), "--width", "80", "--height", "60", "--quiet"]);
+    let o =
+        run(&["render", s(&scene("whitted1980.toml")), "-o", s(&out), "--width", "80", "--height", "60", "--quiet"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let img = image::open(&out).unwrap();
     assert_eq!((img.width(), img.height()), (80, 60));
@@ -56,8 +57,21 @@ fn stats_json_has_the_interface_fields_and_consistent_counts() {
     for engine in ["wavefront", "recursive"] {
         let js = dir.path().join(format!("{engine}.json"));
         let o = run(&[
-            "render", s(&scene("half_mirror_and_glass.toml")), "-o", s(&dir.path().join("x.pfm")),
-            "--width", "64", "--height", "48", "--engine", engine, "--stats", s(&js), "--quiet", "--threads", "2",
+            "render",
+            s(&scene("half_mirror_and_glass.toml")),
+            "-o",
+            s(&dir.path().join("x.pfm")),
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--engine",
+            engine,
+            "--stats",
+            s(&js),
+            "--quiet",
+            "--threads",
+            "2",
         ]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
         let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
@@ -76,8 +90,10 @@ fn stats_json_has_the_interface_fields_and_consistent_counts() {
         let expect = sum as f64 / v["seconds"]["render"].as_f64().unwrap() / 1e6;
         assert!((mr - expect).abs() <= 1e-9 * expect.max(1.0));
     }
-    let a: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("wavefront.json")).unwrap()).unwrap();
-    let b: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("recursive.json")).unwrap()).unwrap();
+    let a: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("wavefront.json")).unwrap()).unwrap();
+    let b: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("recursive.json")).unwrap()).unwrap();
     assert_eq!(a["rays"], b["rays"], "the engines' ray counts differ");
     assert!(a["wavefront"]["primary"]["mean_rays_per_call"].as_f64().unwrap() >= 32.0 * 32.0 * 0.5);
 }
@@ -161,7 +177,19 @@ fn bad_options_and_missing_files_exit_2_with_a_clear_message() {
 #[test]
 fn unwritable_output_fails_before_rendering() {
     let t0 = Instant::now();
-    let o = run(&["render", s(&scene("whitted1980.toml")), "-o", "/no/such/dir/x.png", "--width", "4000", "--height", "4000", "--spp", "64", "--quiet"]);
+    let o = run(&[
+        "render",
+        s(&scene("whitted1980.toml")),
+        "-o",
+        "/no/such/dir/x.png",
+        "--width",
+        "4000",
+        "--height",
+        "4000",
+        "--spp",
+        "64",
+        "--quiet",
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("/no/such/dir"), "{}", stderr(&o));
     // A 4000×4000×64 render would take minutes: failing fast shows it was checked first.
@@ -173,14 +201,29 @@ fn full_disk_gives_exit_2_and_a_message() {
     let dir = tempfile::tempdir().unwrap();
     let link = dir.path().join("full.png");
     std::os::unix::fs::symlink("/dev/full", &link).unwrap();
-    let o = run(&["render", s(&scene("whitted1980.toml")), "-o", s(&link), "--width", "16", "--height", "12", "--quiet"]);
+    let o =
+        run(&["render", s(&scene("whitted1980.toml")), "-o", s(&link), "--width", "16", "--height", "12", "--quiet"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).to_lowercase().contains("space"), "{}", stderr(&o));
 }
 
 fn interrupt_after_start(extra: &[&str], out: &Path) -> (Option<i32>, String, Duration) {
     let mut child = bin()
-        .args(["render", s(&scene("whitted1980.toml")), "-o", s(out), "--width", "2000", "--height", "2000", "--spp", "64", "--quiet", "--threads", "1"])
+        .args([
+            "render",
+            s(&scene("whitted1980.toml")),
+            "-o",
+            s(out),
+            "--width",
+            "2000",
+            "--height",
+            "2000",
+            "--spp",
+            "64",
+            "--quiet",
+            "--threads",
+            "1",
+        ])
         .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -233,7 +276,11 @@ fn crop_renders_the_window_size_and_matches_the_full_frame() {
     let base = ["--width", "40", "--height", "30", "--quiet", "--spp", "2"];
     let o = bin().args(["render", s(&scene("cornell.toml")), "-o", s(&full)]).args(base).output().unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let o = bin().args(["render", s(&scene("cornell.toml")), "-o", s(&part), "--crop", "7,5,31,22"]).args(base).output().unwrap();
+    let o = bin()
+        .args(["render", s(&scene("cornell.toml")), "-o", s(&part), "--crop", "7,5,31,22"])
+        .args(base)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let f = wavetrace::output::read_pfm(&full).unwrap();
     let p = wavetrace::output::read_pfm(&part).unwrap();

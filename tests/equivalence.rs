@@ -67,7 +67,8 @@ fn survey(scene: &Scene, opts: &RenderOptions, cov: &mut Coverage) {
                 if let Some(p) = n.prim {
                     cov.kinds.insert(scene.prims[p as usize].kind());
                     let m = scene.material_of(p);
-                    let has_refr = tree.nodes.iter().any(|c| c.parent == Some(i as u32) && c.kind == RayKind::Refraction);
+                    let has_refr =
+                        tree.nodes.iter().any(|c| c.parent == Some(i as u32) && c.kind == RayKind::Refraction);
                     if m.is_dielectric() && n.depth < opts.max_depth && !has_refr {
                         cov.tir += 1;
                     }

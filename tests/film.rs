@@ -47,7 +47,8 @@ fn pixelsum_shuffled_deposits_identical_bits() {
     let mut r = Rng::new(1234);
     for trial in 0..40 {
         let n = 1 + r.below(3000) as usize;
-        let mut deps: Vec<Vec3> = (0..n).map(|_| V3::new(random_channel(&mut r), random_channel(&mut r), random_channel(&mut r))).collect();
+        let mut deps: Vec<Vec3> =
+            (0..n).map(|_| V3::new(random_channel(&mut r), random_channel(&mut r), random_channel(&mut r))).collect();
         let base = sum_of(&deps);
         // The sum is the integer sum of the individual conversions.
         let (mut er, mut eg, mut eb) = (0i128, 0i128, 0i128);
@@ -253,12 +254,24 @@ fn fixed_to_f32_ties_go_to_even() {
             assert_eq!(fixed_to_f32(n, spp) as f64, (s(24) as f64) * unit, "spp {spp} shift {shift}: tie down to even");
             assert_eq!(fixed_to_f32(-n, spp) as f64, -(s(24) as f64) * unit);
             let n = ((s(24) + 3) << shift) * sp;
-            assert_eq!(fixed_to_f32(n, spp) as f64, ((s(24) + 4) as f64) * unit, "spp {spp} shift {shift}: tie up to even");
+            assert_eq!(
+                fixed_to_f32(n, spp) as f64,
+                ((s(24) + 4) as f64) * unit,
+                "spp {spp} shift {shift}: tie up to even"
+            );
             // One above or below the tie breaks it (sticky bit).
             let n = ((s(24) + 1) << shift) * sp + 1;
-            assert_eq!(fixed_to_f32(n, spp) as f64, ((s(24) + 2) as f64) * unit, "spp {spp} shift {shift}: just above tie");
+            assert_eq!(
+                fixed_to_f32(n, spp) as f64,
+                ((s(24) + 2) as f64) * unit,
+                "spp {spp} shift {shift}: just above tie"
+            );
             let n = ((s(24) + 3) << shift) * sp - 1;
-            assert_eq!(fixed_to_f32(n, spp) as f64, ((s(24) + 2) as f64) * unit, "spp {spp} shift {shift}: just below tie");
+            assert_eq!(
+                fixed_to_f32(n, spp) as f64,
+                ((s(24) + 2) as f64) * unit,
+                "spp {spp} shift {shift}: just below tie"
+            );
         }
     }
     // Rounding up across a binade boundary: (2^25 − 1)/2^32 → 2^25/2^32.
@@ -311,7 +324,11 @@ fn to_fixed_huge_values_clamped_to_documented_2pow94() {
     let limit = 1i128 << 94;
     for x in [1e20f32, 1e28, 1e30, f32::MAX, f32::INFINITY] {
         let q = to_fixed(x);
-        assert!(q > 0 && q <= limit, "to_fixed({x:e}) = {q} (2^{:.1}) exceeds the documented clamp 2^94", (q as f64).log2());
+        assert!(
+            q > 0 && q <= limit,
+            "to_fixed({x:e}) = {q} (2^{:.1}) exceeds the documented clamp 2^94",
+            (q as f64).log2()
+        );
         assert_eq!(to_fixed(-x), -q);
     }
 }

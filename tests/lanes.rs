@@ -7,9 +7,7 @@
 use wavetrace::accel::slab;
 use wavetrace::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
 use wavetrace::lanes::{mask_lane, F8, LANES};
-use wavetrace::optics::{
-    fresnel_exact, fresnel_exact_parts, fresnel_schlick, reflect, refract, refract_discriminant,
-};
+use wavetrace::optics::{fresnel_exact, fresnel_exact_parts, fresnel_schlick, reflect, refract, refract_discriminant};
 use wavetrace::randscene::Rng;
 use wavetrace::vec::{cross, dot, normalize, Vec3, Vec3x8, V3};
 
@@ -37,10 +35,7 @@ fn lane(x: F8, i: usize) -> f32 {
 /// records the difference.
 fn same(a: f32, b: f32) -> bool {
     a.to_bits() == b.to_bits()
-        || (!STRICT_NAN_SIGN.with(|s| s.get())
-            && a.is_nan()
-            && b.is_nan()
-            && (a.to_bits() << 1) == (b.to_bits() << 1))
+        || (!STRICT_NAN_SIGN.with(|s| s.get()) && a.is_nan() && b.is_nan() && (a.to_bits() << 1) == (b.to_bits() << 1))
 }
 
 thread_local! {
@@ -90,11 +85,7 @@ fn nasty_rays(r: &mut Rng, out: &mut Vec<Ray>) {
     out.push((o, V3::new(-0.0, 0.0, -0.0), 1.0));
     out.push((o, V3::new(f32::INFINITY, 0.0, 0.0), f32::INFINITY));
     out.push((o, V3::new(f32::NAN, 1.0, 0.0), f32::INFINITY));
-    out.push((
-        V3::new(f32::NAN, 0.0, 0.0),
-        V3::new(0.0, 1.0, 0.0),
-        f32::INFINITY,
-    ));
+    out.push((V3::new(f32::NAN, 0.0, 0.0), V3::new(0.0, 1.0, 0.0), f32::INFINITY));
     out.push((o, rand_dir(r), f32::NAN));
     out.push((V3::new(1e30, -1e30, 1e30), rand_dir(r), f32::INFINITY));
     out.push((o, V3::new(1e-30, 1e-30, -1e-30), f32::INFINITY));
@@ -129,14 +120,8 @@ fn check_shape(name: &str, shape: &Shape, rays: &[Ray], uv_on_hits_only: bool) -
             let h = shape.intersect::<f32>(os[i], ds[i], ts[i]);
             let m8 = mask_lane(h8.mask, i);
             let raw = lane(h8.mask, i).to_bits();
-            assert!(
-                raw == 0 || raw == u32::MAX,
-                "{name} block {b} lane {i}: mask bits {raw:#x} not all-or-nothing"
-            );
-            let what = format!(
-                "{name} block {b} lane {i}: o={:?} d={:?} t_max={}",
-                os[i], ds[i], ts[i]
-            );
+            assert!(raw == 0 || raw == u32::MAX, "{name} block {b} lane {i}: mask bits {raw:#x} not all-or-nothing");
+            let what = format!("{name} block {b} lane {i}: o={:?} d={:?} t_max={}", os[i], ds[i], ts[i]);
             assert_eq!(m8, h.mask, "{what}: mask 8-wide {m8} scalar {}", h.mask);
             assert!(
                 same(lane(h8.t, i), h.t),
@@ -194,11 +179,7 @@ fn shuffle(v: &mut [Ray], r: &mut Rng) {
 }
 
 fn any_perp(n: Vec3) -> Vec3 {
-    let a = if n.x.abs() < 0.6 {
-        V3::new(1.0, 0.0, 0.0)
-    } else {
-        V3::new(0.0, 1.0, 0.0)
-    };
+    let a = if n.x.abs() < 0.6 { V3::new(1.0, 0.0, 0.0) } else { V3::new(0.0, 1.0, 0.0) };
     normalize(cross(n, a))
 }
 
@@ -207,10 +188,7 @@ fn any_perp(n: Vec3) -> Vec3 {
 #[test]
 fn lanes_sphere_every_lane_equals_scalar_bits() {
     let mut r = Rng::new(101);
-    let mut spheres = vec![
-        Sphere::new(Vec3::ZERO, 1.0),
-        Sphere::new(V3::new(1.0, 2.0, -3.0), 0.25),
-    ];
+    let mut spheres = vec![Sphere::new(Vec3::ZERO, 1.0), Sphere::new(V3::new(1.0, 2.0, -3.0), 0.25)];
     for _ in 0..6 {
         spheres.push(Sphere::new(r.v3(-3.0, 3.0), r.range(0.1, 2.5)));
     }
@@ -224,11 +202,7 @@ fn lanes_sphere_every_lane_equals_scalar_bits() {
             rays_at_point(&mut r, p, any_perp(n), &mut rays);
         }
         // Axis-aligned points on the sphere and rays along the axes through the centre.
-        for ax in [
-            V3::new(1.0, 0.0, 0.0),
-            V3::new(0.0, 1.0, 0.0),
-            V3::new(0.0, 0.0, 1.0),
-        ] {
+        for ax in [V3::new(1.0, 0.0, 0.0), V3::new(0.0, 1.0, 0.0), V3::new(0.0, 0.0, 1.0)] {
             let p = s.center + ax.scale(s.radius);
             rays.push((p, ax, f32::INFINITY));
             rays.push((p, ax.neg(), f32::INFINITY));
@@ -245,28 +219,13 @@ fn lanes_sphere_every_lane_equals_scalar_bits() {
 fn lanes_plane_every_lane_equals_scalar_bits() {
     let mut r = Rng::new(102);
     let mut planes = vec![
-        Plane {
-            normal: V3::new(0.0, 1.0, 0.0),
-            d: 0.0,
-        },
-        Plane {
-            normal: V3::new(0.0, 1.0, 0.0),
-            d: -2.0,
-        },
-        Plane {
-            normal: V3::new(0.0, 0.0, -1.0),
-            d: 1.5,
-        },
-        Plane {
-            normal: V3::new(1.0, 0.0, 0.0),
-            d: 3.0,
-        },
+        Plane { normal: V3::new(0.0, 1.0, 0.0), d: 0.0 },
+        Plane { normal: V3::new(0.0, 1.0, 0.0), d: -2.0 },
+        Plane { normal: V3::new(0.0, 0.0, -1.0), d: 1.5 },
+        Plane { normal: V3::new(1.0, 0.0, 0.0), d: 3.0 },
     ];
     for _ in 0..4 {
-        planes.push(Plane {
-            normal: normalize(r.v3(-1.0, 1.0)),
-            d: r.range(-4.0, 4.0),
-        });
+        planes.push(Plane { normal: normalize(r.v3(-1.0, 1.0)), d: r.range(-4.0, 4.0) });
     }
     let mut total_hits = 0;
     for pl in planes {
@@ -275,8 +234,7 @@ fn lanes_plane_every_lane_equals_scalar_bits() {
         let t = any_perp(pl.normal);
         let b = cross(pl.normal, t);
         for _ in 0..400 {
-            let p =
-                pl.normal.scale(pl.d) + t.scale(r.range(-4.0, 4.0)) + b.scale(r.range(-4.0, 4.0));
+            let p = pl.normal.scale(pl.d) + t.scale(r.range(-4.0, 4.0)) + b.scale(r.range(-4.0, 4.0));
             let tang = normalize(t.scale(r.range(-1.0, 1.0)) + b.scale(r.range(-1.0, 1.0)));
             rays_at_point(&mut r, p, tang, &mut rays);
         }
@@ -300,11 +258,7 @@ fn triangle_rays(r: &mut Rng, tri: &Triangle, rays: &mut Vec<Ray>) {
     for _ in 0..300 {
         // Interior, edge and vertex points.
         let (u, v) = (r.f(), r.f());
-        let (u, v) = if u + v > 1.0 {
-            (1.0 - u, 1.0 - v)
-        } else {
-            (u, v)
-        };
+        let (u, v) = if u + v > 1.0 { (1.0 - u, 1.0 - v) } else { (u, v) };
         let inner = a + tri.e1.scale(u) + tri.e2.scale(v);
         rays_at_point(r, inner, normalize(tri.e1), rays);
         let i = r.below(3) as usize;
@@ -329,34 +283,14 @@ fn triangle_rays(r: &mut Rng, tri: &Triangle, rays: &mut Vec<Ray>) {
 fn lanes_triangle_every_lane_equals_scalar_bits() {
     let mut r = Rng::new(103);
     let mut tris = vec![
-        Triangle::new(
-            V3::new(0.0, 0.0, 0.0),
-            V3::new(1.0, 0.0, 0.0),
-            V3::new(0.0, 1.0, 0.0),
-            None,
-        ),
-        Triangle::new(
-            V3::new(-1.0, 0.5, 2.0),
-            V3::new(1.0, 0.5, 2.0),
-            V3::new(0.0, 0.5, -1.0),
-            None,
-        ),
+        Triangle::new(V3::new(0.0, 0.0, 0.0), V3::new(1.0, 0.0, 0.0), V3::new(0.0, 1.0, 0.0), None),
+        Triangle::new(V3::new(-1.0, 0.5, 2.0), V3::new(1.0, 0.5, 2.0), V3::new(0.0, 0.5, -1.0), None),
         // A sliver.
-        Triangle::new(
-            V3::new(0.0, 0.0, 0.0),
-            V3::new(3.0, 0.0, 0.0),
-            V3::new(1.5, 1e-4, 0.0),
-            None,
-        ),
+        Triangle::new(V3::new(0.0, 0.0, 0.0), V3::new(3.0, 0.0, 0.0), V3::new(1.5, 1e-4, 0.0), None),
     ];
     for _ in 0..5 {
         let c = r.v3(-3.0, 3.0);
-        tris.push(Triangle::new(
-            c + r.v3(-2.0, 2.0),
-            c + r.v3(-2.0, 2.0),
-            c + r.v3(-2.0, 2.0),
-            None,
-        ));
+        tris.push(Triangle::new(c + r.v3(-2.0, 2.0), c + r.v3(-2.0, 2.0), c + r.v3(-2.0, 2.0), None));
     }
     let mut total_hits = 0;
     for t in tris {
@@ -374,17 +308,8 @@ fn lanes_smooth_triangle_every_lane_equals_scalar_bits() {
     let mut total_hits = 0;
     for _ in 0..6 {
         let c = r.v3(-3.0, 3.0);
-        let ns = [
-            normalize(r.v3(-1.0, 1.0)),
-            normalize(r.v3(-1.0, 1.0)),
-            normalize(r.v3(-1.0, 1.0)),
-        ];
-        let t = Triangle::new(
-            c + r.v3(-2.0, 2.0),
-            c + r.v3(-2.0, 2.0),
-            c + r.v3(-2.0, 2.0),
-            Some(ns),
-        );
+        let ns = [normalize(r.v3(-1.0, 1.0)), normalize(r.v3(-1.0, 1.0)), normalize(r.v3(-1.0, 1.0))];
+        let t = Triangle::new(c + r.v3(-2.0, 2.0), c + r.v3(-2.0, 2.0), c + r.v3(-2.0, 2.0), Some(ns));
         let mut rays = Vec::new();
         triangle_rays(&mut r, &t, &mut rays);
         shuffle(&mut rays, &mut r);
@@ -424,10 +349,7 @@ fn polygon_rays(r: &mut Rng, poly: &Polygon, rays: &mut Vec<Ray>) {
     let n = poly.ng;
     let vs = &poly.vertices;
     let m = vs.len();
-    let c = vs
-        .iter()
-        .fold(Vec3::ZERO, |a, &v| a + v)
-        .scale(1.0 / m as f32);
+    let c = vs.iter().fold(Vec3::ZERO, |a, &v| a + v).scale(1.0 / m as f32);
     for _ in 0..250 {
         let i = r.below(m as u32) as usize;
         let (p, q) = (vs[i], vs[(i + 1) % m]);
@@ -472,13 +394,7 @@ fn lanes_polygon_convex_every_lane_equals_scalar_bits() {
     for _ in 0..4 {
         let n = normalize(r.v3(-1.0, 1.0));
         let t = any_perp(n);
-        polys.push(make_polygon(
-            r.v3(-3.0, 3.0),
-            t,
-            cross(n, t),
-            4 + r.below(9) as usize,
-            false,
-        ));
+        polys.push(make_polygon(r.v3(-3.0, 3.0), t, cross(n, t), 4 + r.below(9) as usize, false));
     }
     let mut total_hits = 0;
     for p in polys {
@@ -495,11 +411,7 @@ fn lanes_polygon_concave_every_lane_equals_scalar_bits() {
     let mut r = Rng::new(106);
     let x = V3::new(1.0, 0.0, 0.0);
     let y = V3::new(0.0, 1.0, 0.0);
-    let mut polys = vec![
-        make_polygon(Vec3::ZERO, x, y, 10, true),
-        gear(36, 0.0),
-        gear(72, 0.25),
-    ];
+    let mut polys = vec![make_polygon(Vec3::ZERO, x, y, 10, true), gear(36, 0.0), gear(72, 0.25)];
     // An L shape with axis-aligned edges.
     polys.push(Polygon::new(vec![
         V3::new(0.0, 0.0, 0.0),
@@ -512,13 +424,7 @@ fn lanes_polygon_concave_every_lane_equals_scalar_bits() {
     for _ in 0..4 {
         let n = normalize(r.v3(-1.0, 1.0));
         let t = any_perp(n);
-        polys.push(make_polygon(
-            r.v3(-3.0, 3.0),
-            t,
-            cross(n, t),
-            8 + 2 * r.below(5) as usize,
-            true,
-        ));
+        polys.push(make_polygon(r.v3(-3.0, 3.0), t, cross(n, t), 8 + 2 * r.below(5) as usize, true));
     }
     let mut total_hits = 0;
     for p in polys {
@@ -537,13 +443,7 @@ fn lanes_polygon_concave_every_lane_equals_scalar_bits() {
 /// of hits only). Mask and `t` agree on misses too.
 #[test]
 fn lanes_polygon_miss_lanes_uv_documented() {
-    let p = make_polygon(
-        Vec3::ZERO,
-        V3::new(1.0, 0.0, 0.0),
-        V3::new(0.0, 1.0, 0.0),
-        6,
-        false,
-    );
+    let p = make_polygon(Vec3::ZERO, V3::new(1.0, 0.0, 0.0), V3::new(0.0, 1.0, 0.0), 6, false);
     let s = Shape::Polygon(p);
     // Lane 0 hits from above; lane 1 points away (t < 0, out of range).
     let os = [
@@ -602,12 +502,7 @@ fn lanes_cone_every_lane_equals_scalar_bits() {
     ];
     for _ in 0..5 {
         let base = r.v3(-3.0, 3.0);
-        cones.push(Cone::new(
-            base,
-            r.range(0.0, 1.0),
-            base + r.v3(-2.0, 2.0),
-            r.range(0.05, 1.0),
-        ));
+        cones.push(Cone::new(base, r.range(0.0, 1.0), base + r.v3(-2.0, 2.0), r.range(0.05, 1.0)));
     }
     let mut total_hits = 0;
     for c in cones {
@@ -689,13 +584,7 @@ fn arr<F: FnMut(&mut Rng) -> f32>(r: &mut Rng, mut f: F) -> [f32; LANES] {
     std::array::from_fn(|_| f(r))
 }
 
-fn assert_lanes(
-    name: &str,
-    block: usize,
-    got: F8,
-    want: [f32; LANES],
-    inputs: &dyn Fn(usize) -> String,
-) {
+fn assert_lanes(name: &str, block: usize, got: F8, want: [f32; LANES], inputs: &dyn Fn(usize) -> String) {
     let g = got.to_array();
     for i in 0..LANES {
         assert!(
@@ -727,20 +616,14 @@ fn lanes_fresnel_and_discriminant_every_lane_equals_scalar_bits() {
                 k[i] = refract_discriminant(c1[i], e[i]);
             }
         }
-        let inputs = |i: usize| {
-            format!(
-                "n1={:e} n2={:e} c1={:e} k={:e} e={:e}",
-                n1[i], n2[i], c1[i], k[i], e[i]
-            )
-        };
+        let inputs = |i: usize| format!("n1={:e} n2={:e} c1={:e} k={:e} e={:e}", n1[i], n2[i], c1[i], k[i], e[i]);
 
         let kd8 = refract_discriminant(f8(c1), f8(e));
         let want: [f32; LANES] = std::array::from_fn(|i| refract_discriminant(c1[i], e[i]));
         assert_lanes("refract_discriminant", block, kd8, want, &inputs);
 
         let s8 = fresnel_schlick(f8(n1), f8(n2), f8(c1), f8(k));
-        let want: [f32; LANES] =
-            std::array::from_fn(|i| fresnel_schlick(n1[i], n2[i], c1[i], k[i]));
+        let want: [f32; LANES] = std::array::from_fn(|i| fresnel_schlick(n1[i], n2[i], c1[i], k[i]));
         assert_lanes("fresnel_schlick", block, s8, want, &inputs);
 
         let x8 = fresnel_exact(f8(n1), f8(n2), f8(c1), f8(k));
@@ -748,41 +631,16 @@ fn lanes_fresnel_and_discriminant_every_lane_equals_scalar_bits() {
         assert_lanes("fresnel_exact", block, x8, want, &inputs);
 
         let (f8v, rs8, rp8) = fresnel_exact_parts(f8(n1), f8(n2), f8(c1), f8(k));
-        let parts: [(f32, f32, f32); LANES] =
-            std::array::from_fn(|i| fresnel_exact_parts(n1[i], n2[i], c1[i], k[i]));
-        assert_lanes(
-            "fresnel_exact_parts.F",
-            block,
-            f8v,
-            parts.map(|p| p.0),
-            &inputs,
-        );
-        assert_lanes(
-            "fresnel_exact_parts.Rs",
-            block,
-            rs8,
-            parts.map(|p| p.1),
-            &inputs,
-        );
-        assert_lanes(
-            "fresnel_exact_parts.Rp",
-            block,
-            rp8,
-            parts.map(|p| p.2),
-            &inputs,
-        );
+        let parts: [(f32, f32, f32); LANES] = std::array::from_fn(|i| fresnel_exact_parts(n1[i], n2[i], c1[i], k[i]));
+        assert_lanes("fresnel_exact_parts.F", block, f8v, parts.map(|p| p.0), &inputs);
+        assert_lanes("fresnel_exact_parts.Rs", block, rs8, parts.map(|p| p.1), &inputs);
+        assert_lanes("fresnel_exact_parts.Rp", block, rp8, parts.map(|p| p.2), &inputs);
 
         nan_lanes += want.iter().filter(|x| x.is_nan()).count();
         tir_lanes += k.iter().filter(|&&x| x < 0.0).count();
     }
-    assert!(
-        nan_lanes > 1000,
-        "NaN-producing inputs must be exercised: {nan_lanes}"
-    );
-    assert!(
-        tir_lanes > 1000,
-        "TIR inputs must be exercised: {tir_lanes}"
-    );
+    assert!(nan_lanes > 1000, "NaN-producing inputs must be exercised: {nan_lanes}");
+    assert!(tir_lanes > 1000, "TIR inputs must be exercised: {tir_lanes}");
 }
 
 fn rand_unit_or_odd(r: &mut Rng) -> Vec3 {
@@ -844,13 +702,7 @@ fn lanes_reflect_refract_every_lane_equals_scalar_bits() {
         for (name, comp) in [("x", 0), ("y", 1), ("z", 2)] {
             let pick = |v: Vec3| [v.x, v.y, v.z][comp];
             let pick8 = |v: Vec3x8| [v.x, v.y, v.z][comp];
-            assert_lanes(
-                &format!("refract.T.{name}"),
-                block,
-                pick8(t8),
-                scalar.map(|s| pick(s.0)),
-                &inputs,
-            );
+            assert_lanes(&format!("refract.T.{name}"), block, pick8(t8), scalar.map(|s| pick(s.0)), &inputs);
         }
         tir += scalar.iter().filter(|s| s.1 < 0.0).count();
         nan += scalar.iter().filter(|s| s.0.x.is_nan()).count();
@@ -874,11 +726,7 @@ fn lanes_slab_every_lane_equals_scalar_bits() {
             _ => r.v3(0.0, 3.0),
         };
         let hi = lo + ext;
-        let (mn, mx) = if r.below(20) == 0 {
-            (hi.to_array(), lo.to_array())
-        } else {
-            (lo.to_array(), hi.to_array())
-        }; // sometimes inverted (empty)
+        let (mn, mx) = if r.below(20) == 0 { (hi.to_array(), lo.to_array()) } else { (lo.to_array(), hi.to_array()) }; // sometimes inverted (empty)
         let os: [Vec3; LANES] = std::array::from_fn(|_| match r.below(8) {
             // Origin on a slab plane (with a zero direction component: NaN slab).
             0 => V3::new(lo.x, r.range(-5.0, 5.0), r.range(-5.0, 5.0)),
@@ -920,18 +768,10 @@ fn lanes_slab_every_lane_equals_scalar_bits() {
                 os[i], inv[i], tb[i]
             );
             assert_eq!(mask_lane(m8, i), m, "{what}: hit");
-            assert!(
-                same(lane(e8, i), e),
-                "{what}: enter 8-wide {:e} scalar {:e}",
-                lane(e8, i),
-                e
-            );
+            assert!(same(lane(e8, i), e), "{what}: enter 8-wide {:e} scalar {:e}", lane(e8, i), e);
             hits += m as usize;
             let zero_on_plane = (0..3).any(|k| {
-                let (o, d) = (
-                    [os[i].x, os[i].y, os[i].z][k],
-                    [ds[i].x, ds[i].y, ds[i].z][k],
-                );
+                let (o, d) = ([os[i].x, os[i].y, os[i].z][k], [ds[i].x, ds[i].y, ds[i].z][k]);
                 d == 0.0 && (o == mn[k] || o == mx[k])
             });
             nan_slabs += zero_on_plane as usize;

@@ -16,9 +16,7 @@ fn v(x: f32, y: f32, z: f32) -> Vec3 {
 }
 
 fn broken(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/broken")
-        .join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/broken").join(name)
 }
 
 fn counts(s: &Scene) -> BTreeMap<Kind, usize> {
@@ -42,197 +40,61 @@ fn nff_str(body: &str) -> Scene {
 const BROKEN: &[(&str, Option<usize>, &str)] = &[
     /* NFF */
     ("truncated_sphere.nff", Some(9), "'s' needs 4 numbers"),
-    (
-        "truncated_polygon_eof.nff",
-        Some(10),
-        "unexpected end of file in 'p'",
-    ),
-    (
-        "not_a_number.nff",
-        Some(9),
-        "expected a number in 's', found 'abc'",
-    ),
+    ("truncated_polygon_eof.nff", Some(10), "unexpected end of file in 'p'"),
+    ("not_a_number.nff", Some(9), "expected a number in 's', found 'abc'"),
     ("nan_value.nff", Some(8), "NaN or infinite value"),
-    (
-        "infinite_value.nff",
-        Some(10),
-        "NaN or infinite value '1e40'",
-    ),
+    ("infinite_value.nff", Some(10), "NaN or infinite value '1e40'"),
     ("unknown_entity.nff", Some(10), "unknown entity 'q'"),
-    (
-        "polygon_two_vertices.nff",
-        Some(8),
-        "polygon needs at least 3 vertices",
-    ),
-    (
-        "pp_two_vertices.nff",
-        Some(8),
-        "polygon needs at least 3 vertices",
-    ),
-    (
-        "negative_radius.nff",
-        Some(9),
-        "sphere radius must be positive",
-    ),
+    ("polygon_two_vertices.nff", Some(8), "polygon needs at least 3 vertices"),
+    ("pp_two_vertices.nff", Some(8), "polygon needs at least 3 vertices"),
+    ("negative_radius.nff", Some(9), "sphere radius must be positive"),
     ("zero_radius.nff", Some(8), "sphere radius must be positive"),
-    (
-        "zero_resolution.nff",
-        Some(7),
-        "resolution must be at least 2",
-    ),
-    (
-        "resolution_one.nff",
-        Some(7),
-        "resolution must be at least 2",
-    ),
-    (
-        "resolution_fraction.nff",
-        Some(7),
-        "whole non-negative number, found '64.5'",
-    ),
-    (
-        "cone_degenerate.nff",
-        Some(8),
-        "degenerate cone (base equals apex)",
-    ),
-    (
-        "cone_negative_radius.nff",
-        Some(8),
-        "cone radii must be non-negative",
-    ),
-    (
-        "cone_both_radii_zero.nff",
-        Some(8),
-        "cone radii are both zero",
-    ),
+    ("zero_resolution.nff", Some(7), "resolution must be at least 2"),
+    ("resolution_one.nff", Some(7), "resolution must be at least 2"),
+    ("resolution_fraction.nff", Some(7), "whole non-negative number, found '64.5'"),
+    ("cone_degenerate.nff", Some(8), "degenerate cone (base equals apex)"),
+    ("cone_negative_radius.nff", Some(8), "cone radii must be non-negative"),
+    ("cone_both_radii_zero.nff", Some(8), "cone radii are both zero"),
     ("no_view.nff", None, "no 'v' camera block"),
-    (
-        "view_lacks_resolution.nff",
-        Some(2),
-        "'v' camera block lacks 'resolution'",
-    ),
+    ("view_lacks_resolution.nff", Some(2), "'v' camera block lacks 'resolution'"),
     ("two_views.nff", Some(8), "a second 'v' camera block"),
     ("f_too_short.nff", Some(8), "'f' needs 8 numbers"),
-    (
-        "f_glass_zero_ior.nff",
-        Some(8),
-        "index of refraction must be positive",
-    ),
-    (
-        "huge_vertex_count.nff",
-        Some(11),
-        "unexpected end of file in 'p'",
-    ),
-    (
-        "light_colour_short.nff",
-        Some(8),
-        "'l' needs 3 numbers (or 6, with a colour)",
-    ),
+    ("f_glass_zero_ior.nff", Some(8), "index of refraction must be positive"),
+    ("huge_vertex_count.nff", Some(11), "unexpected end of file in 'p'"),
+    ("light_colour_short.nff", Some(8), "'l' needs 3 numbers (or 6, with a colour)"),
     ("extra_number.nff", Some(8), "unexpected number '5'"),
     ("angle_zero.nff", Some(5), "angle must be between 0 and 180"),
     ("up_parallel.nff", Some(1), "parallel to the view direction"),
     ("comment_eats_radius.nff", Some(8), "'s' needs 4 numbers"),
-    (
-        "negative_light_colour.nff",
-        Some(8),
-        "light colour must be non-negative",
-    ),
-    (
-        "keyword_outside_view.nff",
-        Some(9),
-        "'angle' outside a 'v' camera block",
-    ),
+    ("negative_light_colour.nff", Some(8), "light colour must be non-negative"),
+    ("keyword_outside_view.nff", Some(9), "'angle' outside a 'v' camera block"),
     /* TOML */
     ("unknown_key.toml", Some(4), "unknown field `fvo`"),
     ("unknown_material.toml", Some(16), "unknown material 'gold'"),
     ("bad_syntax.toml", Some(15), "invalid string"),
-    (
-        "missing_mesh.toml",
-        Some(14),
-        "no_such_mesh.obj: mesh file not found",
-    ),
-    (
-        "envmap_not_an_image.toml",
-        Some(19),
-        "cannot read environment map",
-    ),
-    (
-        "negative_radius.toml",
-        Some(15),
-        "sphere radius must be positive",
-    ),
-    (
-        "nan_center.toml",
-        Some(14),
-        "NaN or infinite value in 'center'",
-    ),
+    ("missing_mesh.toml", Some(14), "no_such_mesh.obj: mesh file not found"),
+    ("envmap_not_an_image.toml", Some(19), "cannot read environment map"),
+    ("negative_radius.toml", Some(15), "sphere radius must be positive"),
+    ("nan_center.toml", Some(14), "NaN or infinite value in 'center'"),
     ("fov_180.toml", Some(4), "'fov' must be between 0 and 180"),
-    (
-        "width_zero.toml",
-        Some(5),
-        "image size must be from 1 to 65536",
-    ),
+    ("width_zero.toml", Some(5), "image size must be from 1 to 65536"),
     ("ior_zero.toml", Some(11), "'ior' must be positive"),
-    (
-        "polygon_two_vertices.toml",
-        Some(14),
-        "polygon needs at least 3 vertices",
-    ),
-    (
-        "field_not_for_type.toml",
-        Some(16),
-        "'normal' does not apply to a 'sphere' object",
-    ),
-    (
-        "unknown_object_type.toml",
-        Some(13),
-        "unknown object type 'torus'",
-    ),
+    ("polygon_two_vertices.toml", Some(14), "polygon needs at least 3 vertices"),
+    ("field_not_for_type.toml", Some(16), "'normal' does not apply to a 'sphere' object"),
+    ("unknown_object_type.toml", Some(13), "unknown object type 'torus'"),
     ("unknown_preset.toml", Some(9), "unknown preset 'chrome'"),
     ("vector_too_short.toml", Some(14), "invalid length 2"),
-    (
-        "two_backgrounds.toml",
-        Some(14),
-        "exactly one of 'color', 'envmap' or 'sky'",
-    ),
-    (
-        "bad_face.toml",
-        Some(14),
-        "bad_face.obj:5: face vertex index 4 out of range",
-    ),
-    (
-        "bad_mtl.toml",
-        Some(14),
-        "bad.mtl:3: 'Kd' needs 1 or 3 numbers",
-    ),
-    (
-        "missing_mtl.toml",
-        Some(14),
-        "missing_mtl.obj:1: material library",
-    ),
-    (
-        "unknown_usemtl.toml",
-        Some(14),
-        "unknown_usemtl.obj:6: unknown material 'plastic'",
-    ),
+    ("two_backgrounds.toml", Some(14), "exactly one of 'color', 'envmap' or 'sky'"),
+    ("bad_face.toml", Some(14), "bad_face.obj:5: face vertex index 4 out of range"),
+    ("bad_mtl.toml", Some(14), "bad.mtl:3: 'Kd' needs 1 or 3 numbers"),
+    ("missing_mtl.toml", Some(14), "missing_mtl.obj:1: material library"),
+    ("unknown_usemtl.toml", Some(14), "unknown_usemtl.obj:6: unknown material 'plastic'"),
     ("bad_falloff.toml", Some(14), "unknown variant `linear`"),
     ("wrong_value_type.toml", Some(15), "invalid type"),
     ("no_camera.toml", None, "no [camera] table"),
-    (
-        "missing_radius.toml",
-        Some(13),
-        "a 'sphere' object needs 'radius'",
-    ),
-    (
-        "cone_degenerate.toml",
-        Some(14),
-        "degenerate cone (base equals apex)",
-    ),
-    (
-        "glossy_without_preset.toml",
-        Some(10),
-        "'glossy' needs preset = \"glossy\"",
-    ),
+    ("missing_radius.toml", Some(13), "a 'sphere' object needs 'radius'"),
+    ("cone_degenerate.toml", Some(14), "degenerate cone (base equals apex)"),
+    ("glossy_without_preset.toml", Some(10), "'glossy' needs preset = \"glossy\""),
 ];
 
 #[test]
@@ -252,9 +114,7 @@ fn broken_scenes_are_refused_with_file_line_and_problem() {
             None => format!("{name}: "),
         };
         if !msg.contains(&at) || !msg.contains(fragment) || msg.contains('\n') {
-            failures.push(format!(
-                "{name}: expected '{at}…{fragment}…' on one line, got: {msg}"
-            ));
+            failures.push(format!("{name}: expected '{at}…{fragment}…' on one line, got: {msg}"));
         }
     }
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
@@ -266,10 +126,7 @@ fn every_broken_scene_file_has_a_case() {
     for entry in std::fs::read_dir(&dir).unwrap() {
         let name = entry.unwrap().file_name().into_string().unwrap();
         if name.ends_with(".nff") || name.ends_with(".toml") {
-            assert!(
-                BROKEN.iter().any(|b| b.0 == name),
-                "tests/broken/{name} has no case in BROKEN"
-            );
+            assert!(BROKEN.iter().any(|b| b.0 == name), "tests/broken/{name} has no case in BROKEN");
         }
     }
     assert!(BROKEN.len() >= 24);
@@ -277,13 +134,8 @@ fn every_broken_scene_file_has_a_case() {
 
 #[test]
 fn missing_scene_file_is_an_error_naming_it() {
-    let e = Scene::load(&broken("does_not_exist.nff"))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("does_not_exist.nff") && e.contains("cannot read file"),
-        "{e}"
-    );
+    let e = Scene::load(&broken("does_not_exist.nff")).unwrap_err().to_string();
+    assert!(e.contains("does_not_exist.nff") && e.contains("cannot read file"), "{e}");
     let e = Scene::load(&broken("scene.obj")).unwrap_err().to_string();
     assert!(e.contains("unknown scene format '.obj'"), "{e}");
 }
@@ -291,15 +143,8 @@ fn missing_scene_file_is_an_error_naming_it() {
 #[test]
 fn nff_absurd_vertex_count_fails_fast_without_allocating() {
     let t = std::time::Instant::now();
-    let e = nff::parse(
-        &format!("{VIEW}pp 4000000000\n0 0 0 0 0 1\n"),
-        Path::new("x.nff"),
-    )
-    .unwrap_err();
-    assert!(
-        e.to_string().contains("unexpected end of file in 'pp'"),
-        "{e}"
-    );
+    let e = nff::parse(&format!("{VIEW}pp 4000000000\n0 0 0 0 0 1\n"), Path::new("x.nff")).unwrap_err();
+    assert!(e.to_string().contains("unexpected end of file in 'pp'"), "{e}");
     assert!(t.elapsed().as_secs() < 1);
 }
 
@@ -337,11 +182,7 @@ fn naive_counts(text: &str) -> (BTreeMap<Kind, usize>, usize) {
             Some("c") => Some((Kind::Cone, 1)),
             Some("p") => {
                 let n: usize = w.next().unwrap().parse().unwrap();
-                Some(if n == 3 {
-                    (Kind::Triangle, 1)
-                } else {
-                    (Kind::Polygon, 1)
-                })
+                Some(if n == 3 { (Kind::Triangle, 1) } else { (Kind::Polygon, 1) })
             }
             Some("pp") => {
                 let n: usize = w.next().unwrap().parse().unwrap();
@@ -367,10 +208,8 @@ fn every_spd_file_loads_with_the_primitives_it_lists() {
         eprintln!("skipped: {} not found", dir.display());
         return;
     };
-    let mut files: Vec<PathBuf> = entries
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "nff"))
-        .collect();
+    let mut files: Vec<PathBuf> =
+        entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "nff")).collect();
     files.sort();
     assert!(!files.is_empty());
     for f in &files {
@@ -403,10 +242,7 @@ fn spd_balls_s1_exact_contents() {
     }
     let s = Scene::load(p).unwrap();
     assert_eq!(s.name, p.display().to_string());
-    assert_eq!(
-        counts(&s),
-        BTreeMap::from([(Kind::Sphere, 10), (Kind::Polygon, 1)])
-    );
+    assert_eq!(counts(&s), BTreeMap::from([(Kind::Sphere, 10), (Kind::Polygon, 1)]));
     let g = (3f64.sqrt() / 6.0) as f32;
     assert_eq!(s.lights.len(), 3);
     assert_eq!(s.lights[1].position, v(1.0, -4.0, 4.0));
@@ -436,9 +272,7 @@ fn spd_balls_s1_exact_contents() {
 #[test]
 fn nff_fov_follows_the_pixel_centre_rule() {
     for (angle, res) in [(45.0f64, 48u32), (45.0, 2), (30.0, 512), (90.0, 3)] {
-        let text = format!(
-            "v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\nangle {angle}\nhither 1\nresolution 64 {res}\n"
-        );
+        let text = format!("v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\nangle {angle}\nhither 1\nresolution 64 {res}\n");
         let s = nff::parse(&text, Path::new("x.nff")).unwrap();
         let t = (angle.to_radians() / 2.0).tan() * res as f64 / (res as f64 - 1.0);
         let want = (2.0 * t.atan()).to_degrees() as f32;
@@ -473,10 +307,7 @@ fn nff_light_grey_is_sqrt_n_over_2n_counting_every_light() {
 #[test]
 fn nff_polygon_three_vertices_is_a_triangle_more_is_a_polygon() {
     let s = nff_str("p 3\n0 0 0\n1 0 0\n0 1 0\np 4\n0 0 0 1 0 0 1 1 0 0 1 0\n");
-    assert_eq!(
-        counts(&s),
-        BTreeMap::from([(Kind::Triangle, 1), (Kind::Polygon, 1)])
-    );
+    assert_eq!(counts(&s), BTreeMap::from([(Kind::Triangle, 1), (Kind::Polygon, 1)]));
     match &s.prims[1] {
         Shape::Polygon(p) => assert_eq!(p.vertices.len(), 4),
         other => panic!("polygon expected, got {other:?}"),
@@ -495,28 +326,17 @@ fn nff_pp_is_a_smooth_triangle_or_a_fan_of_them() {
     let s = nff_str(&body);
     assert_eq!(counts(&s), BTreeMap::from([(Kind::SmoothTriangle, 3)]));
     for (k, prim) in s.prims.iter().enumerate() {
-        let Shape::Triangle(t) = prim else {
-            panic!("triangle expected")
-        };
+        let Shape::Triangle(t) = prim else { panic!("triangle expected") };
         let want = [verts[0], verts[k + 1], verts[k + 2]];
         for (a, b) in t.vertices().iter().zip(want) {
-            assert!(
-                close(*a, b),
-                "fan triangle {k}: {:?} vs {:?}",
-                t.vertices(),
-                want
-            );
+            assert!(close(*a, b), "fan triangle {k}: {:?} vs {:?}", t.vertices(), want);
         }
         let n = t.normals.unwrap();
         let unit = |y: f32| {
             let l = (y * y + 1.0).sqrt();
             v(0.0, y / l, 1.0 / l)
         };
-        assert!(
-            close(n[0], unit(0.0))
-                && close(n[1], unit(k as f32 + 1.0))
-                && close(n[2], unit(k as f32 + 2.0))
-        );
+        assert!(close(n[0], unit(0.0)) && close(n[1], unit(k as f32 + 1.0)) && close(n[2], unit(k as f32 + 2.0)));
     }
 }
 
@@ -526,14 +346,7 @@ fn nff_degenerate_geometry_loads() {
     let s = nff_str(
         "p 3\n0 0 0\n1 1 1\n2 2 2\np 4\n0 0 0 1 0 0 2 0 0 3 0 0\npp 3\n0 0 0 0 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n",
     );
-    assert_eq!(
-        counts(&s),
-        BTreeMap::from([
-            (Kind::Triangle, 1),
-            (Kind::Polygon, 1),
-            (Kind::SmoothTriangle, 1)
-        ])
-    );
+    assert_eq!(counts(&s), BTreeMap::from([(Kind::Triangle, 1), (Kind::Polygon, 1), (Kind::SmoothTriangle, 1)]));
 }
 
 #[test]
@@ -542,29 +355,16 @@ fn nff_parses_by_tokens_with_comments_anywhere() {
                 b 0.1 0.2 0.3 # sky\ns 0 0 0\n1 s 2 0 0 0.5#tight comment\nc 0 0 0 0.15 0 0 1 0.1005\n\
                 c\n0 0 0 0.5\n0 0 2 0.5\nc 0 0 0 0 0 0 1 1\n";
     let s = nff::parse(text, Path::new("tokens.nff")).unwrap();
-    assert_eq!(
-        counts(&s),
-        BTreeMap::from([(Kind::Sphere, 2), (Kind::Cone, 3)])
-    );
-    let Shape::Sphere(sp) = &s.prims[0] else {
-        panic!()
-    };
+    assert_eq!(counts(&s), BTreeMap::from([(Kind::Sphere, 2), (Kind::Cone, 3)]));
+    let Shape::Sphere(sp) = &s.prims[0] else { panic!() };
     assert_eq!((sp.center, sp.radius), (Vec3::ZERO, 1.0));
-    let Shape::Cone(c) = &s.prims[3] else {
-        panic!()
-    };
+    let Shape::Cone(c) = &s.prims[3] else { panic!() };
     assert_eq!((c.r0, c.r1, c.height), (0.5, 0.5, 2.0)); // a cylinder
-    let Shape::Cone(c) = &s.prims[4] else {
-        panic!()
-    };
+    let Shape::Cone(c) = &s.prims[4] else { panic!() };
     assert_eq!((c.r0, c.r1), (0.0, 1.0)); // a cone with its point at the base
     assert_eq!(s.name, "tokens.nff");
     // no hither is fine; hither is ignored
-    let s = nff::parse(
-        "v from 0 0 5 at 0 0 0 up 0 1 0 angle 45 resolution 8 8",
-        Path::new("x.nff"),
-    )
-    .unwrap();
+    let s = nff::parse("v from 0 0 5 at 0 0 0 up 0 1 0 angle 45 resolution 8 8", Path::new("x.nff")).unwrap();
     assert_eq!(s.prims.len(), 0);
     assert_eq!(s.lights.len(), 0);
     assert_eq!(s.ambient, Vec3::ZERO);
@@ -572,9 +372,7 @@ fn nff_parses_by_tokens_with_comments_anywhere() {
 
 #[test]
 fn nff_f_maps_to_the_material_model() {
-    let s = nff_str(
-        "s 0 0 0 1\nf 1 0.5 0.25 0.8 0.3 20 0.6 1.33\ns 0 0 3 1\nf 1 1 1 1 0 1 0 0\ns 0 0 6 1\n",
-    );
+    let s = nff_str("s 0 0 0 1\nf 1 0.5 0.25 0.8 0.3 20 0.6 1.33\ns 0 0 3 1\nf 1 1 1 1 0 1 0 0\ns 0 0 6 1\n");
     assert_eq!(s.material_of(0), &Material::default());
     let m = s.material_of(1);
     assert!(close(m.kd, v(0.8, 0.4, 0.2)));
@@ -715,15 +513,11 @@ fn toml_in(dir: &Path, name: &str, text: &str) -> Result<Scene, wavetrace::scene
 
 #[test]
 fn toml_scene_round_trip_of_every_object_and_material() {
-    let s =
-        format::parse(TOML_SCENE, Path::new("scenes/all.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let s = format::parse(TOML_SCENE, Path::new("scenes/all.toml")).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(s.name, "scenes/all.toml");
     assert_eq!((s.width, s.height), (320, 200));
     assert_eq!(s.camera.fov_deg, 40.0);
-    assert_eq!(
-        (s.camera.from, s.camera.at),
-        (v(0.0, 2.0, 8.0), v(0.0, 1.0, 0.0))
-    );
+    assert_eq!((s.camera.from, s.camera.at), (v(0.0, 2.0, 8.0), v(0.0, 1.0, 0.0)));
     assert_eq!(s.ambient, v(0.05, 0.05, 0.05));
     assert_eq!(s.lights.len(), 2);
     assert_eq!(s.lights[0].color, v(40.0, 20.0, 10.0));
@@ -743,33 +537,20 @@ fn toml_scene_round_trip_of_every_object_and_material() {
         ])
     );
     /* shapes */
-    let Shape::Plane(p) = &s.prims[1] else {
-        panic!()
-    };
+    let Shape::Plane(p) = &s.prims[1] else { panic!() };
     assert_eq!((p.normal, p.d), (v(0.0, 1.0, 0.0), -1.0));
-    let Shape::Plane(p) = &s.prims[2] else {
-        panic!()
-    };
+    let Shape::Plane(p) = &s.prims[2] else { panic!() };
     assert_eq!((p.normal, p.d), (v(1.0, 0.0, 0.0), 3.0));
-    let Shape::Polygon(p) = &s.prims[5] else {
-        panic!()
-    };
+    let Shape::Polygon(p) = &s.prims[5] else { panic!() };
     assert_eq!(p.vertices.len(), 5);
     assert!(matches!(&s.prims[6], Shape::Triangle(t) if t.normals.is_none()));
-    let Shape::Cone(c) = &s.prims[7] else {
-        panic!()
-    };
+    let Shape::Cone(c) = &s.prims[7] else { panic!() };
     assert_eq!((c.r0, c.r1, c.height), (1.0, 0.0, 2.0));
-    let Shape::Cone(c) = &s.prims[8] else {
-        panic!()
-    };
+    let Shape::Cone(c) = &s.prims[8] else { panic!() };
     assert_eq!((c.r0, c.r1, c.height), (0.5, 0.5, 4.0));
     /* materials, WHITTED.md §4 */
     let red = s.material_of(0);
-    assert_eq!(
-        (red.kd, red.ks, red.kr, red.kt),
-        (v(0.8, 0.1, 0.1), Vec3::ZERO, Vec3::ZERO, Vec3::ZERO)
-    );
+    assert_eq!((red.kd, red.ks, red.kr, red.kt), (v(0.8, 0.1, 0.1), Vec3::ZERO, Vec3::ZERO, Vec3::ZERO));
     let floor = s.material_of(1);
     let ch = floor.checker.unwrap();
     assert_eq!((ch.a, ch.b, ch.scale), (Vec3::ONE, v(0.1, 0.1, 0.1), 0.5));
@@ -778,37 +559,14 @@ fn toml_scene_round_trip_of_every_object_and_material() {
     let half = s.material_of(3);
     assert_eq!((half.kd, half.kr), (v(0.5, 0.25, 0.0), v(0.5, 0.25, 0.0)));
     let plastic = s.material_of(4);
-    assert_eq!(
-        (plastic.kd, plastic.ks, plastic.shininess),
-        (v(0.0, 0.0, 0.75), v(0.0, 0.0, 0.25), 64.0)
-    );
+    assert_eq!((plastic.kd, plastic.ks, plastic.shininess), (v(0.0, 0.0, 0.75), v(0.0, 0.0, 0.25), 64.0));
     let glass = s.material_of(5);
-    assert_eq!(
-        (glass.kd, glass.kt, glass.ior),
-        (Vec3::ZERO, Vec3::ONE, 1.6)
-    );
-    assert_eq!(
-        (glass.sigma, glass.fresnel),
-        (v(0.1, 0.2, 0.3), FresnelModel::Exact)
-    );
+    assert_eq!((glass.kd, glass.kt, glass.ior), (Vec3::ZERO, Vec3::ONE, 1.6));
+    assert_eq!((glass.sigma, glass.fresnel), (v(0.1, 0.2, 0.3), FresnelModel::Exact));
     let custom = s.material_of(6);
     assert_eq!(
-        (
-            custom.kd,
-            custom.ks,
-            custom.kr,
-            custom.kt,
-            custom.shininess,
-            custom.ior
-        ),
-        (
-            v(0.1, 0.2, 0.3),
-            v(0.4, 0.4, 0.4),
-            v(0.2, 0.2, 0.2),
-            v(0.3, 0.3, 0.3),
-            12.0,
-            1.2
-        )
+        (custom.kd, custom.ks, custom.kr, custom.kt, custom.shininess, custom.ior),
+        (v(0.1, 0.2, 0.3), v(0.4, 0.4, 0.4), v(0.2, 0.2, 0.2), v(0.3, 0.3, 0.3), 12.0, 1.2)
     );
     assert_eq!(s.prim_material[7], s.prim_material[0]); // "red" is one material
 }
@@ -817,17 +575,9 @@ fn toml_scene_round_trip_of_every_object_and_material() {
 fn toml_backgrounds_color_envmap_and_sky() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("sky")).unwrap();
-    exr::prelude::write_rgb_file(dir.path().join("sky/tiny.exr"), 4, 2, |x, y| {
-        (x as f32, y as f32, 0.5)
-    })
-    .unwrap();
+    exr::prelude::write_rgb_file(dir.path().join("sky/tiny.exr"), 4, 2, |x, y| (x as f32, y as f32, 0.5)).unwrap();
     let cam = "[camera]\nfrom = [0, 0, 5]\nat = [0, 0, 0]\nfov = 45\n";
-    let s = toml_in(
-        dir.path(),
-        "c.toml",
-        &format!("{cam}[background]\ncolor = [0.1, 0.2, 0.3]\n"),
-    )
-    .unwrap();
+    let s = toml_in(dir.path(), "c.toml", &format!("{cam}[background]\ncolor = [0.1, 0.2, 0.3]\n")).unwrap();
     assert!(matches!(s.background, Background::Constant(c) if c == v(0.1, 0.2, 0.3)));
     let s = toml_in(
         dir.path(),
@@ -836,12 +586,7 @@ fn toml_backgrounds_color_envmap_and_sky() {
     )
     .unwrap_or_else(|e| panic!("{e}"));
     match &s.background {
-        Background::EnvMap {
-            map,
-            intensity,
-            up,
-            rotation_deg,
-        } => {
+        Background::EnvMap { map, intensity, up, rotation_deg } => {
             assert_eq!((map.width, map.height), (4, 2));
             assert_eq!((*intensity, *up, *rotation_deg), (2.0, UpAxis::Z, 90.0));
         }
@@ -860,12 +605,7 @@ fn toml_backgrounds_color_envmap_and_sky() {
         Background::Sky(k) => {
             assert_eq!(
                 (k.zenith, k.ground, k.sun_dir, k.up),
-                (
-                    v(0.1, 0.2, 0.8),
-                    v(0.2, 0.2, 0.2),
-                    v(0.0, 0.0, 1.0),
-                    UpAxis::Z
-                )
+                (v(0.1, 0.2, 0.8), v(0.2, 0.2, 0.2), v(0.0, 0.0, 1.0), UpAxis::Z)
             );
             assert_eq!(k.sun_radiance, v(100.0, 90.0, 80.0));
             assert!((k.sun_cos - 1f32.to_radians().cos()).abs() < 1e-7);
@@ -873,26 +613,14 @@ fn toml_backgrounds_color_envmap_and_sky() {
         other => panic!("sky expected, got {other:?}"),
     }
     // a missing env map names the file at the background's line
-    let e = toml_in(
-        dir.path(),
-        "m.toml",
-        &format!("{cam}[background]\nenvmap = \"sky/none.exr\"\n"),
-    )
-    .unwrap_err();
+    let e = toml_in(dir.path(), "m.toml", &format!("{cam}[background]\nenvmap = \"sky/none.exr\"\n")).unwrap_err();
     assert_eq!(e.line, Some(6));
-    assert!(
-        e.message.contains("none.exr") && e.message.contains("not found"),
-        "{e}"
-    );
+    assert!(e.message.contains("none.exr") && e.message.contains("not found"), "{e}");
 }
 
 #[test]
 fn toml_defaults() {
-    let s = format::parse(
-        "[camera]\nfrom = [0, 0, 5]\nat = [0, 0, 0]\nfov = 45\n",
-        Path::new("d.toml"),
-    )
-    .unwrap();
+    let s = format::parse("[camera]\nfrom = [0, 0, 5]\nat = [0, 0, 0]\nfov = 45\n", Path::new("d.toml")).unwrap();
     assert_eq!(s.camera.up, v(0.0, 1.0, 0.0));
     assert_eq!((s.width, s.height), (640, 480));
     assert_eq!(s.ambient, Vec3::ZERO);
@@ -944,58 +672,28 @@ fn obj_with_mtl_loads_triangles_and_materials() {
     let dir = tempfile::tempdir().unwrap();
     let p = write_mesh(dir.path());
     let mut b = SceneBuilder::new("mesh");
-    let fallback = Material {
-        kd: v(0.0, 1.0, 0.0),
-        ..Material::default()
-    };
-    let st = obj::load_mesh(
-        &p,
-        &MeshTransform::default(),
-        false,
-        &MeshMaterial::Mtl {
-            fallback: fallback.clone(),
-        },
-        &mut b,
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
+    let fallback = Material { kd: v(0.0, 1.0, 0.0), ..Material::default() };
+    let st =
+        obj::load_mesh(&p, &MeshTransform::default(), false, &MeshMaterial::Mtl { fallback: fallback.clone() }, &mut b)
+            .unwrap_or_else(|e| panic!("{e}"));
     // 1 + 2 (quad) + 3 (pentagon) + 1 + 1 (zero-area, kept) + 1
-    assert_eq!(
-        (st.triangles, st.smooth_triangles, st.mtl_materials),
-        (9, 0, 5)
-    );
+    assert_eq!((st.triangles, st.smooth_triangles, st.mtl_materials), (9, 0, 5));
     let s = b.build();
     assert_eq!(counts(&s), BTreeMap::from([(Kind::Triangle, 9)]));
     assert_eq!(s.material_of(0), &fallback);
     let red = s.material_of(1);
-    assert_eq!(
-        (red.kd, red.ks, red.shininess, red.kr),
-        (v(1.0, 0.0, 0.0), v(0.2, 0.2, 0.2), 30.0, Vec3::ZERO)
-    );
+    assert_eq!((red.kd, red.ks, red.shininess, red.kr), (v(1.0, 0.0, 0.0), v(0.2, 0.2, 0.2), 30.0, Vec3::ZERO));
     let mirror = s.material_of(3);
-    assert_eq!(
-        (mirror.kd, mirror.kr, mirror.ks),
-        (Vec3::ZERO, v(0.9, 0.9, 0.9), v(0.9, 0.9, 0.9))
-    );
+    assert_eq!((mirror.kd, mirror.kr, mirror.ks), (Vec3::ZERO, v(0.9, 0.9, 0.9), v(0.9, 0.9, 0.9)));
     let glass = s.material_of(6);
-    assert_eq!(
-        (glass.kd, glass.kt, glass.ior),
-        (Vec3::ZERO, v(0.9, 1.0, 0.9), 1.33)
-    );
+    assert_eq!((glass.kd, glass.kt, glass.ior), (Vec3::ZERO, v(0.9, 1.0, 0.9), 1.33));
     let ghost = s.material_of(7);
-    assert_eq!(
-        (ghost.kd, ghost.kt, ghost.ior),
-        (v(0.125, 0.125, 0.125), v(0.75, 0.75, 0.75), 1.0)
-    );
+    assert_eq!((ghost.kd, ghost.kt, ghost.ior), (v(0.125, 0.125, 0.125), v(0.75, 0.75, 0.75), 1.0));
     let matte = s.material_of(8);
     assert_eq!((matte.kd, matte.ks), (v(0.3, 0.3, 0.3), Vec3::ZERO));
     // the relative face indices -3 -2 -1 name vertices 4, 5, 6
-    let Shape::Triangle(t) = &s.prims[8] else {
-        panic!()
-    };
-    assert_eq!(
-        t.vertices(),
-        [v(0.0, 1.0, 0.0), v(0.5, 2.0, 0.0), v(1.0, 4.0, 0.0)]
-    );
+    let Shape::Triangle(t) = &s.prims[8] else { panic!() };
+    assert_eq!(t.vertices(), [v(0.0, 1.0, 0.0), v(0.5, 2.0, 0.0), v(1.0, 4.0, 0.0)]);
 }
 
 #[test]
@@ -1003,33 +701,17 @@ fn obj_smooth_uses_file_normals_or_computes_them() {
     let dir = tempfile::tempdir().unwrap();
     let p = write_mesh(dir.path());
     let mut b = SceneBuilder::new("mesh");
-    let st = obj::load_mesh(
-        &p,
-        &MeshTransform::default(),
-        true,
-        &MeshMaterial::Override(Material::default()),
-        &mut b,
-    )
-    .unwrap();
+    let st = obj::load_mesh(&p, &MeshTransform::default(), true, &MeshMaterial::Override(Material::default()), &mut b)
+        .unwrap();
     // every triangle but the zero-area one gets vertex normals
-    assert_eq!(
-        (st.triangles, st.smooth_triangles, st.mtl_materials),
-        (9, 8, 0)
-    );
+    assert_eq!((st.triangles, st.smooth_triangles, st.mtl_materials), (9, 8, 0));
     let s = b.build();
     assert_eq!(s.materials.len(), 1);
-    let Shape::Triangle(t) = &s.prims[6] else {
-        panic!()
-    };
+    let Shape::Triangle(t) = &s.prims[6] else { panic!() };
     let n = t.normals.expect("the file's normals");
     let r = 0.5f32.sqrt();
-    assert!(
-        close(n[0], v(0.0, 0.0, 1.0)) && close(n[2], v(0.0, r, r)),
-        "{n:?}"
-    );
-    let Shape::Triangle(t) = &s.prims[0] else {
-        panic!()
-    };
+    assert!(close(n[0], v(0.0, 0.0, 1.0)) && close(n[2], v(0.0, r, r)), "{n:?}");
+    let Shape::Triangle(t) = &s.prims[0] else { panic!() };
     let n = t.normals.expect("computed normals");
     assert!(n.iter().all(|n| close(*n, v(0.0, 0.0, 1.0))), "{n:?}");
 }
@@ -1052,18 +734,14 @@ fn toml_mesh_object_transforms_and_overrides() {
     .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(s.prims.len(), 18);
     // p' = Rz(90°)·(2·p) + (10, 0, 0): (1, 0, 0) → (10, 2, 0)
-    let Shape::Triangle(t) = &s.prims[0] else {
-        panic!()
-    };
+    let Shape::Triangle(t) = &s.prims[0] else { panic!() };
     let [a, b, c] = t.vertices();
     assert!(
         close(a, v(10.0, 0.0, 0.0)) && close(b, v(10.0, 2.0, 0.0)) && close(c, v(8.0, 2.0, 0.0)),
         "{a:?} {b:?} {c:?}"
     );
     // rotated file normal (0, 1, 1)/√2 → (−1, 0, 1)/√2
-    let Shape::Triangle(t) = &s.prims[6] else {
-        panic!()
-    };
+    let Shape::Triangle(t) = &s.prims[6] else { panic!() };
     let r = 0.5f32.sqrt();
     assert!(close(t.normals.unwrap()[2], v(-r, 0.0, r)));
     // the first mesh keeps its MTL materials, the second is all gold
@@ -1077,27 +755,15 @@ fn toml_mesh_object_transforms_and_overrides() {
 fn obj_override_ignores_missing_mtl() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("m.obj");
-    std::fs::write(
-        &p,
-        "mtllib gone.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl nothing\nf 1 2 3\n",
-    )
-    .unwrap();
+    std::fs::write(&p, "mtllib gone.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl nothing\nf 1 2 3\n").unwrap();
     let mut b = SceneBuilder::new("x");
-    let st = obj::load_mesh(
-        &p,
-        &MeshTransform::default(),
-        false,
-        &MeshMaterial::Override(Material::default()),
-        &mut b,
-    );
+    let st = obj::load_mesh(&p, &MeshTransform::default(), false, &MeshMaterial::Override(Material::default()), &mut b);
     assert_eq!(st.unwrap().triangles, 1);
     let e = obj::load_mesh(
         &p,
         &MeshTransform::default(),
         false,
-        &MeshMaterial::Mtl {
-            fallback: Material::default(),
-        },
+        &MeshMaterial::Mtl { fallback: Material::default() },
         &mut SceneBuilder::new("x"),
     )
     .unwrap_err();
@@ -1110,72 +776,22 @@ fn broken_obj_and_mtl_files_give_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let cases: &[(&str, &str, usize, &str)] = &[
         ("v 0 0 0\nv 1 0\nf 1 2 3\n", "", 2, "'v' needs 3 numbers"),
-        (
-            "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n",
-            "",
-            2,
-            "NaN or infinite value 'nan' in 'v'",
-        ),
-        (
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n",
-            "",
-            4,
-            "face needs at least 3 vertices",
-        ),
-        (
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
-            "",
-            4,
-            "face vertex index 0 out of range",
-        ),
-        (
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 1 2\n",
-            "",
-            4,
-            "face vertex index -4 out of range",
-        ),
-        (
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2//1 3//1\n",
-            "",
-            4,
-            "face normal index 1 out of range",
-        ),
-        (
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/2 2/1 3/1\n",
-            "",
-            5,
-            "face texture coordinate index 2",
-        ),
-        (
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/a 2 3\n",
-            "",
-            4,
-            "bad face vertex '1/a'",
-        ),
-        (
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\n",
-            "",
-            4,
-            "polyline elements ('l') are not supported",
-        ),
-        (
-            "v 0 0 0\nvn 1 x 0\n",
-            "",
-            2,
-            "expected a number in 'vn', found 'x'",
-        ),
+        ("v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", "", 2, "NaN or infinite value 'nan' in 'v'"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", "", 4, "face needs at least 3 vertices"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "", 4, "face vertex index 0 out of range"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 1 2\n", "", 4, "face vertex index -4 out of range"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2//1 3//1\n", "", 4, "face normal index 1 out of range"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/2 2/1 3/1\n", "", 5, "face texture coordinate index 2"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/a 2 3\n", "", 4, "bad face vertex '1/a'"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\n", "", 4, "polyline elements ('l') are not supported"),
+        ("v 0 0 0\nvn 1 x 0\n", "", 2, "expected a number in 'vn', found 'x'"),
         (
             "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n",
             "newmtl a\nNi 0\n",
             2,
             "'Ni' (index of refraction) must be positive",
         ),
-        (
-            "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n",
-            "Kd 1 1 1\n",
-            1,
-            "'Kd' before any 'newmtl'",
-        ),
+        ("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n", "Kd 1 1 1\n", 1, "'Kd' before any 'newmtl'"),
         (
             "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n",
             "newmtl a\nd 1.5\n",
@@ -1200,11 +816,7 @@ fn broken_obj_and_mtl_files_give_clear_errors() {
         std::fs::create_dir(&sub).unwrap();
         let p = sub.join("m.obj");
         std::fs::write(&p, obj_text).unwrap();
-        let file = if mtl_text.is_empty() {
-            "m.obj"
-        } else {
-            "m.mtl"
-        };
+        let file = if mtl_text.is_empty() { "m.obj" } else { "m.mtl" };
         if !mtl_text.is_empty() {
             std::fs::write(sub.join("m.mtl"), mtl_text).unwrap();
         }
@@ -1212,17 +824,12 @@ fn broken_obj_and_mtl_files_give_clear_errors() {
             &p,
             &MeshTransform::default(),
             false,
-            &MeshMaterial::Mtl {
-                fallback: Material::default(),
-            },
+            &MeshMaterial::Mtl { fallback: Material::default() },
             &mut SceneBuilder::new("x"),
         )
         .unwrap_err()
         .to_string();
-        assert!(
-            e.contains(&format!("{file}:{line}: ")) && e.contains(fragment),
-            "case {i}: {e}"
-        );
+        assert!(e.contains(&format!("{file}:{line}: ")) && e.contains(fragment), "case {i}: {e}");
     }
     // missing file, and a file without faces
     let e = obj::load_mesh(
@@ -1252,11 +859,7 @@ fn broken_obj_and_mtl_files_give_clear_errors() {
 #[test]
 fn shared_asset_meshes_load_with_their_documented_counts() {
     let dir = Path::new("/work/shared/assets/mesh");
-    for (name, tris) in [
-        ("bunny.obj", 3674),
-        ("teapot.obj", 992),
-        ("dragon_11k.obj", 11102),
-    ] {
+    for (name, tris) in [("bunny.obj", 3674), ("teapot.obj", 992), ("dragon_11k.obj", 11102)] {
         let p = dir.join(name);
         if !p.exists() {
             eprintln!("skipped: {} not found", p.display());
@@ -1267,9 +870,7 @@ fn shared_asset_meshes_load_with_their_documented_counts() {
             &p,
             &MeshTransform::default(),
             true,
-            &MeshMaterial::Mtl {
-                fallback: Material::default(),
-            },
+            &MeshMaterial::Mtl { fallback: Material::default() },
             &mut b,
         )
         .unwrap_or_else(|e| panic!("{e}"));

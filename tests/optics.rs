@@ -2,8 +2,7 @@
 //! against values any optics book gives for glass (η = 1.5) in air.
 
 use wavetrace::optics::{
-    fresnel_exact, fresnel_exact_parts, fresnel_schlick, phong, reflect, refract, refract_discriminant,
-    FresnelModel,
+    fresnel_exact, fresnel_exact_parts, fresnel_schlick, phong, reflect, refract, refract_discriminant, FresnelModel,
 };
 use wavetrace::randscene::Rng;
 use wavetrace::scene::Material;

@@ -20,22 +20,13 @@ fn line_count(text: &str) -> usize {
 
 /// `line` (1-based) of `text`, with its `#` comment removed, holds a token.
 fn nff_line_has_token(text: &str, line: usize) -> bool {
-    text.split('\n')
-        .nth(line - 1)
-        .map(|l| l.split('#').next().unwrap_or("").trim().is_empty())
-        == Some(false)
+    text.split('\n').nth(line - 1).map(|l| l.split('#').next().unwrap_or("").trim().is_empty()) == Some(false)
 }
 
 /// An error's line, when it has one, lies within the file.
 fn line_in_file(e: &SceneError, text: &str) -> Result<(), TestCaseError> {
     if let Some(l) = e.line {
-        prop_assert!(
-            (1..=line_count(text)).contains(&l),
-            "error line {} outside 1..={}: {}",
-            l,
-            line_count(text),
-            e
-        );
+        prop_assert!((1..=line_count(text)).contains(&l), "error line {} outside 1..={}: {}", l, line_count(text), e);
     }
     Ok(())
 }
@@ -78,9 +69,8 @@ proptest! {
 
 /* ---------- NFF token soups ---------- */
 
-const NFF_WORDS: &[&str] = &[
-    "v", "b", "l", "f", "s", "p", "pp", "c", "from", "at", "up", "angle", "hither", "resolution",
-];
+const NFF_WORDS: &[&str] =
+    &["v", "b", "l", "f", "s", "p", "pp", "c", "from", "at", "up", "angle", "hither", "resolution"];
 
 /// A number as NFF files write them, and some that they should not.
 fn nff_number() -> impl Strategy<Value = String> {
@@ -124,16 +114,14 @@ const VIEW: &str = "v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\nangle 45\nhither 0.01\nre
 /// A token soup, after a valid camera half of the time (so that more of it is
 /// read past the camera).
 fn nff_soup() -> impl Strategy<Value = String> {
-    (any::<bool>(), proptest::collection::vec((nff_token(), separator()), 0..80)).prop_map(
-        |(view, toks)| {
-            let mut s = if view { VIEW.to_string() } else { String::new() };
-            for (t, sep) in toks {
-                s.push_str(&t);
-                s.push_str(sep);
-            }
-            s
-        },
-    )
+    (any::<bool>(), proptest::collection::vec((nff_token(), separator()), 0..80)).prop_map(|(view, toks)| {
+        let mut s = if view { VIEW.to_string() } else { String::new() };
+        for (t, sep) in toks {
+            s.push_str(&t);
+            s.push_str(sep);
+        }
+        s
+    })
 }
 
 proptest! {
@@ -164,12 +152,57 @@ proptest! {
 /* ---------- TOML with random keys and values ---------- */
 
 const TOML_KEYS: &[&str] = &[
-    "ambient", "from", "at", "up", "fov", "width", "height", "position", "color", "intensity",
-    "falloff", "preset", "ior", "sigma", "fresnel", "kd", "ks", "kr", "kt", "shininess", "glossy",
-    "checker", "type", "center", "radius", "material", "normal", "point", "offset", "vertices",
-    "normals", "base", "apex", "base_radius", "apex_radius", "file", "translate", "rotate", "scale",
-    "smooth", "envmap", "rotation", "zenith", "horizon", "ground", "sun_dir", "sun_radiance",
-    "sun_radius_deg", "a", "b", "bogus",
+    "ambient",
+    "from",
+    "at",
+    "up",
+    "fov",
+    "width",
+    "height",
+    "position",
+    "color",
+    "intensity",
+    "falloff",
+    "preset",
+    "ior",
+    "sigma",
+    "fresnel",
+    "kd",
+    "ks",
+    "kr",
+    "kt",
+    "shininess",
+    "glossy",
+    "checker",
+    "type",
+    "center",
+    "radius",
+    "material",
+    "normal",
+    "point",
+    "offset",
+    "vertices",
+    "normals",
+    "base",
+    "apex",
+    "base_radius",
+    "apex_radius",
+    "file",
+    "translate",
+    "rotate",
+    "scale",
+    "smooth",
+    "envmap",
+    "rotation",
+    "zenith",
+    "horizon",
+    "ground",
+    "sun_dir",
+    "sun_radiance",
+    "sun_radius_deg",
+    "a",
+    "b",
+    "bogus",
 ];
 
 const TOML_HEADERS: &[&str] = &[
@@ -186,9 +219,30 @@ const TOML_HEADERS: &[&str] = &[
 ];
 
 const TOML_STRINGS: &[&str] = &[
-    "sphere", "plane", "triangle", "polygon", "cone", "cylinder", "mesh", "diffuse", "mirror",
-    "half_mirror", "glossy", "glass", "schlick", "exact", "inverse_square", "none", "y", "z", "m",
-    "red", "", "x.obj", "missing/none.exr", "é",
+    "sphere",
+    "plane",
+    "triangle",
+    "polygon",
+    "cone",
+    "cylinder",
+    "mesh",
+    "diffuse",
+    "mirror",
+    "half_mirror",
+    "glossy",
+    "glass",
+    "schlick",
+    "exact",
+    "inverse_square",
+    "none",
+    "y",
+    "z",
+    "m",
+    "red",
+    "",
+    "x.obj",
+    "missing/none.exr",
+    "é",
 ];
 
 fn toml_number() -> impl Strategy<Value = String> {

@@ -9,11 +9,7 @@ fn shared() -> PathBuf {
     let p = std::env::var_os("WAVETRACE_SHARED")
         .map(PathBuf::from)
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"));
-    assert!(
-        p.join("spd").is_dir(),
-        "../shared/spd not found at {} (set WAVETRACE_SHARED)",
-        p.display()
-    );
+    assert!(p.join("spd").is_dir(), "../shared/spd not found at {} (set WAVETRACE_SHARED)", p.display());
     p
 }
 
@@ -25,12 +21,7 @@ fn check(scene: &Scene, w: u32, h: u32, label: &str) {
     let reference = render(scene, &o, Engine::Recursive);
     assert!(reference.counts.primary == (w * h) as u64);
     // A bit-identical pair of black images would prove nothing.
-    let lit = reference
-        .image
-        .pixels
-        .iter()
-        .filter(|p| p.iter().any(|&c| c > 0.0))
-        .count();
+    let lit = reference.image.pixels.iter().filter(|p| p.iter().any(|&c| c > 0.0)).count();
     assert!(lit > 0, "{label}: the reference image is entirely black");
     for threads in [1, 2, 3] {
         o.threads = threads;
@@ -38,10 +29,7 @@ fn check(scene: &Scene, w: u32, h: u32, label: &str) {
         let wf = render(scene, &o, Engine::Wavefront);
         let diffs = reference.image.diff_pixels(&wf.image);
         if let Some(&(x, y)) = diffs.first() {
-            let path = std::env::temp_dir().join(format!(
-                "wavetrace-diff-{}.pfm",
-                label.replace(['/', '.'], "_")
-            ));
+            let path = std::env::temp_dir().join(format!("wavetrace-diff-{}.pfm", label.replace(['/', '.'], "_")));
             let mut img = wavetrace::film::Image::new(w, h);
             for &(dx, dy) in &diffs {
                 img.set(dx, dy, wavetrace::vec::Vec3::ONE);
@@ -55,16 +43,10 @@ fn check(scene: &Scene, w: u32, h: u32, label: &str) {
                 path.display()
             );
         }
-        assert_eq!(
-            reference.counts, wf.counts,
-            "{label}: ray counts at {threads} threads"
-        );
+        assert_eq!(reference.counts, wf.counts, "{label}: ray counts at {threads} threads");
     }
     let again = render(scene, &o, Engine::Wavefront);
-    assert!(
-        again.image.bits_equal(&reference.image),
-        "{label}: a second render differs"
-    );
+    assert!(again.image.bits_equal(&reference.image), "{label}: a second render differs");
 }
 
 #[test]
@@ -86,10 +68,7 @@ fn every_scene_in_scenes_dir_is_bit_identical_in_both_engines() {
 fn small_spd_files_are_bit_identical_in_both_engines() {
     let spd = shared().join("spd");
     let mut n = 0;
-    let mut files: Vec<_> = std::fs::read_dir(&spd)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
+    let mut files: Vec<_> = std::fs::read_dir(&spd).unwrap().map(|e| e.unwrap().path()).collect();
     files.sort();
     for p in files {
         let name = p.file_name().unwrap().to_string_lossy().to_string();
@@ -99,50 +78,32 @@ fn small_spd_files_are_bit_identical_in_both_engines() {
             n += 1;
         }
     }
-    assert!(
-        n >= 20,
-        "expected sizes 1 and 2 of every SPD scene, found {n}"
-    );
+    assert!(n >= 20, "expected sizes 1 and 2 of every SPD scene, found {n}");
 }
 
 #[test]
 fn spp4_and_crops_match_between_engines_and_assemble_to_the_full_frame() {
-    let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/whitted1980.toml"))
-        .unwrap();
+    let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/whitted1980.toml")).unwrap();
     let mut o = RenderOptions::for_scene(&scene);
     o.width = 64;
     o.height = 48;
     o.spp = 4;
     o.seed = 3;
     let full = render(&scene, &o, Engine::Wavefront);
-    assert!(full
-        .image
-        .bits_equal(&render(&scene, &o, Engine::Recursive).image));
+    assert!(full.image.bits_equal(&render(&scene, &o, Engine::Recursive).image));
     // Four crops of uneven sizes tile the frame.
     let mut assembled = wavetrace::film::Image::new(64, 48);
-    for (x0, y0, x1, y1) in [
-        (0, 0, 37, 20),
-        (37, 0, 64, 20),
-        (0, 20, 11, 48),
-        (11, 20, 64, 48),
-    ] {
+    for (x0, y0, x1, y1) in [(0, 0, 37, 20), (37, 0, 64, 20), (0, 20, 11, 48), (11, 20, 64, 48)] {
         o.crop = Some(wavetrace::Crop { x0, y0, x1, y1 });
         for engine in [Engine::Wavefront, Engine::Recursive] {
             let part = render(&scene, &o, engine);
             assert_eq!((part.image.width, part.image.height), (x1 - x0, y1 - y0));
             for y in 0..part.image.height {
                 for x in 0..part.image.width {
-                    assembled.set(
-                        x0 + x,
-                        y0 + y,
-                        wavetrace::vec::Vec3::from_array(part.image.get(x, y)),
-                    );
+                    assembled.set(x0 + x, y0 + y, wavetrace::vec::Vec3::from_array(part.image.get(x, y)));
                 }
             }
         }
     }
-    assert!(
-        assembled.bits_equal(&full.image),
-        "crops do not assemble into the full frame"
-    );
+    assert!(assembled.bits_equal(&full.image), "crops do not assemble into the full frame");
 }

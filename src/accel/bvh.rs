@@ -182,12 +182,8 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
         cb.grow(it.centroid);
     }
     let leaf = |items: &[Item]| {
-        let node = Node {
-            min: bounds.min.to_array(),
-            first: 0,
-            max: bounds.max.to_array(),
-            count_axis: items.len() as u32,
-        };
+        let node =
+            Node { min: bounds.min.to_array(), first: 0, max: bounds.max.to_array(), count_axis: items.len() as u32 };
         (vec![node], items.iter().map(|i| i.id).collect())
     };
     if items.len() <= MAX_LEAF.min(2) {
@@ -259,11 +255,19 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
         mid = items.len() / 2;
     }
     let (l, r) = items.split_at_mut(mid);
-    let ((ln, li), (rn, ri)) =
-        if l.len() + r.len() > 4096 { rayon::join(|| build_subtree(l, depth + 1), || build_subtree(r, depth + 1)) } else { (build_subtree(l, depth + 1), build_subtree(r, depth + 1)) };
+    let ((ln, li), (rn, ri)) = if l.len() + r.len() > 4096 {
+        rayon::join(|| build_subtree(l, depth + 1), || build_subtree(r, depth + 1))
+    } else {
+        (build_subtree(l, depth + 1), build_subtree(r, depth + 1))
+    };
     /* assemble: root, left child, right child, then their subtrees */
     let mut nodes = Vec::with_capacity(1 + ln.len() + rn.len());
-    nodes.push(Node { min: bounds.min.to_array(), first: 1, max: bounds.max.to_array(), count_axis: (axis as u32) << 16 });
+    nodes.push(Node {
+        min: bounds.min.to_array(),
+        first: 1,
+        max: bounds.max.to_array(),
+        count_axis: (axis as u32) << 16,
+    });
     let left_at = 1u32;
     let right_at = 2u32;
     let left_sub = 3u32; // left subtree's interior nodes start here

@@ -2,10 +2,7 @@
 //! bad input (exit 2), already naming the file and line where there is one.
 
 use super::progress::Progress;
-use super::{
-    BenchArgs, EngineArg, GenArgs, InfoArgs, RaytreeArgs, RenderArgs, EXIT_CHECK, EXIT_INTERRUPTED,
-    EXIT_OK,
-};
+use super::{BenchArgs, EngineArg, GenArgs, InfoArgs, RaytreeArgs, RenderArgs, EXIT_CHECK, EXIT_INTERRUPTED, EXIT_OK};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -43,12 +40,7 @@ fn parse_crop(s: &str, w: u32, h: u32) -> Result<Crop, String> {
     if v.len() != 4 {
         return Err(format!("--crop '{s}': expected four integers X0,Y0,X1,Y1"));
     }
-    let c = Crop {
-        x0: v[0],
-        y0: v[1],
-        x1: v[2],
-        y1: v[3],
-    };
+    let c = Crop { x0: v[0], y0: v[1], x1: v[2], y1: v[3] };
     if c.x0 >= c.x1 || c.y0 >= c.y1 || c.x1 > w || c.y1 > h {
         return Err(format!(
             "--crop {s}: the window must be non-empty and inside the {w}x{h} frame (X1 and Y1 are exclusive)"
@@ -73,8 +65,7 @@ pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u
     let frame = pixels * 12;
     let tile_rays = (opts.tile as u64).pow(2) * opts.spp as u64;
     // Six ray-sized queues of ~64 bytes a ray, shadows per light, and the tile film.
-    let per_worker =
-        tile_rays * 64 * (6 + scene.lights.len() as u64) + (opts.tile as u64).pow(2) * 48;
+    let per_worker = tile_rays * 64 * (6 + scene.lights.len() as u64) + (opts.tile as u64).pow(2) * 48;
     let prims = scene.prims.len() as u64 * 160;
     frame + per_worker * threads as u64 + prims
 }
@@ -86,16 +77,10 @@ fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
     o.width = a.width.unwrap_or(scene.width);
     o.height = a.height.unwrap_or(scene.height);
     if o.width == 0 || o.height == 0 || o.width > MAX_EDGE || o.height > MAX_EDGE {
-        return Err(format!(
-            "image size {}x{} is out of range: each edge must be 1 to {MAX_EDGE}",
-            o.width, o.height
-        ));
+        return Err(format!("image size {}x{} is out of range: each edge must be 1 to {MAX_EDGE}", o.width, o.height));
     }
     if a.spp == 0 || a.spp > MAX_SPP {
-        return Err(format!(
-            "--spp {} is out of range: use 1 to {MAX_SPP}",
-            a.spp
-        ));
+        return Err(format!("--spp {} is out of range: use 1 to {MAX_SPP}", a.spp));
     }
     if a.max_depth == 0 || a.max_depth > MAX_DEPTH {
         return Err(format!(
@@ -104,22 +89,18 @@ fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
         ));
     }
     if a.tile == 0 || a.tile > 4096 {
-        return Err(format!(
-            "--tile {} is out of range: use 1 to 4096 (32 or more is normal)",
-            a.tile
-        ));
+        return Err(format!("--tile {} is out of range: use 1 to 4096 (32 or more is normal)", a.tile));
     }
     if !(a.exposure.is_finite() && a.exposure >= 0.0) {
-        return Err(format!(
-            "--exposure {} must be a finite number >= 0",
-            a.exposure
-        ));
+        return Err(format!("--exposure {} must be a finite number >= 0", a.exposure));
     }
     o.spp = a.spp;
     o.max_depth = a.max_depth;
     o.threads = a.threads.unwrap_or(0);
     o.seed = a.seed;
     o.tile = a.tile;
+    o.trace = a.trace.is_some();
+    o.reorder = !a.no_reorder;
     o.accel = match a.accel {
         super::AccelArg::Bvh => wavetrace::render::Accel::Bvh,
         super::AccelArg::None => wavetrace::render::Accel::None,
@@ -127,22 +108,12 @@ fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
     if let Some(c) = &a.crop {
         o.crop = Some(parse_crop(c, o.width, o.height)?);
     }
-    let threads = if o.threads == 0 {
-        rayon::current_num_threads()
-    } else {
-        o.threads
-    };
+    let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
     if o.threads > 1024 {
-        return Err(format!(
-            "--threads {} is out of range: use 1 to 1024",
-            o.threads
-        ));
+        return Err(format!("--threads {} is out of range: use 1 to 1024", o.threads));
     }
     let need = estimate_memory(&scene, &o, threads);
-    let limit = a
-        .max_memory
-        .map(|m| m * 1024 * 1024)
-        .or_else(available_memory);
+    let limit = a.max_memory.map(|m| m * 1024 * 1024).or_else(available_memory);
     if let Some(limit) = limit {
         if need > limit {
             return Err(format!(
@@ -156,10 +127,7 @@ fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
 }
 
 fn default_output(scene: &Path) -> PathBuf {
-    let stem = scene
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("image");
+    let stem = scene.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
     PathBuf::from(format!("{stem}.png"))
 }
 
@@ -175,12 +143,7 @@ fn control() -> Arc<Control> {
         .clone()
 }
 
-fn run_render(
-    scene: &Scene,
-    opts: &RenderOptions,
-    engine: Engine,
-    quiet: bool,
-) -> (RenderResult, bool) {
+fn run_render(scene: &Scene, opts: &RenderOptions, engine: Engine, quiet: bool) -> (RenderResult, bool) {
     let ctl = control();
     ctl.pixels_done.store(0, Ordering::Relaxed);
     ctl.rays_done.store(0, Ordering::Relaxed);
@@ -204,11 +167,7 @@ pub fn stats_json(
 ) -> serde_json::Value {
     let render_s = r.seconds;
     let c = &r.counts;
-    let threads = if o.threads == 0 {
-        rayon::current_num_threads()
-    } else {
-        o.threads
-    };
+    let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
     let win = o.window();
     let bvh = scene.bvh();
     let mut v = json!({
@@ -249,10 +208,22 @@ fn wave_json(w: &wavetrace::wavefront::WaveStats) -> serde_json::Value {
             "single_ray_nodes_per_ray": s.work.single_nodes as f64 / s.rays.max(1) as f64,
         })
     };
+    let st = &w.stages;
+    // Per-kind throughput of the traversal kernels, from their own stage time.
+    let per_kind = |rays: u64, secs: f64| if secs > 0.0 { rays as f64 / secs / 1e6 } else { 0.0 };
     json!({
         "primary": k(&w.primary), "reflection": k(&w.reflection),
         "refraction": k(&w.refraction), "shadow": k(&w.shadow),
         "waves": w.waves, "tiles": w.tiles, "queue_bytes_per_worker": w.queue_bytes,
+        "stage_seconds": st,
+        "stage_seconds_total": st.total(),
+        "kernel_mrays_per_second": {
+            "primary": per_kind(w.primary.rays, st.intersect_primary),
+            "reflection": per_kind(w.reflection.rays, st.intersect_reflection),
+            "refraction": per_kind(w.refraction.rays, st.intersect_refraction),
+            "shadow": per_kind(w.shadow.rays, st.shadow),
+        },
+        "rays_per_depth": w.rays_per_depth,
     })
 }
 
@@ -289,10 +260,7 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
     }
     let engine = engine_of(a.engine);
     let (r, interrupted) = run_render(&scene, &o, engine, a.quiet);
-    let png = PngOptions {
-        exposure: a.exposure,
-        tonemap: a.tonemap,
-    };
+    let png = PngOptions { exposure: a.exposure, tonemap: a.tonemap };
     if interrupted {
         eprintln!("interrupted: no image written");
         if a.save_partial {
@@ -300,10 +268,7 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
             let ext = out.extension().and_then(|s| s.to_str()).unwrap_or("png");
             let partial = out.with_file_name(format!("{stem}.partial.{ext}"));
             output::write_image(&r.image, &partial, &png).map_err(|e| e.to_string())?;
-            eprintln!(
-                "partial image (unfinished tiles black) written to {}",
-                partial.display()
-            );
+            eprintln!("partial image (unfinished tiles black) written to {}", partial.display());
         }
         return Ok(EXIT_INTERRUPTED);
     }
@@ -313,6 +278,12 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
     output::write_image(&r.image, &out, &png).map_err(|e| e.to_string())?;
     if let Some(s) = &a.stats {
         write_json(s, &stats_json(&a.scene, engine, &o, load_s, &r, &scene))?;
+    }
+    if let Some(t) = &a.trace {
+        if engine != Engine::Wavefront {
+            eprintln!("note: --trace records the wavefront engine's stages; the recursive engine has none");
+        }
+        write_json(t, &wavetrace::wavefront::profile::chrome_trace(&r.trace))?;
     }
     if !a.quiet {
         eprintln!(
@@ -344,11 +315,21 @@ pub fn compare(a: &RenderArgs) -> Result<i32, String> {
     let c = (&r.counts, &w.counts);
     println!(
         "rays    recursive: primary {} (hits {}), shadow {}, reflection {}, refraction {}, total {}",
-        c.0.primary, c.0.primary_hits, c.0.shadow, c.0.reflection, c.0.refraction, c.0.total()
+        c.0.primary,
+        c.0.primary_hits,
+        c.0.shadow,
+        c.0.reflection,
+        c.0.refraction,
+        c.0.total()
     );
     println!(
         "rays    wavefront: primary {} (hits {}), shadow {}, reflection {}, refraction {}, total {}",
-        c.1.primary, c.1.primary_hits, c.1.shadow, c.1.reflection, c.1.refraction, c.1.total()
+        c.1.primary,
+        c.1.primary_hits,
+        c.1.shadow,
+        c.1.reflection,
+        c.1.refraction,
+        c.1.total()
     );
     println!(
         "time    recursive {:.3} s, wavefront {:.3} s, ratio {:.2}x",
@@ -371,20 +352,13 @@ pub fn compare(a: &RenderArgs) -> Result<i32, String> {
         );
     }
     if diffs.is_empty() && r.counts == w.counts {
-        println!(
-            "identical: {}x{} pixels, bit for bit, and identical ray counts",
-            r.image.width, r.image.height
-        );
+        println!("identical: {}x{} pixels, bit for bit, and identical ray counts", r.image.width, r.image.height);
         Ok(EXIT_OK)
     } else {
         println!(
             "DIFFERENT: {} pixels differ; ray counts {}",
             diffs.len(),
-            if r.counts == w.counts {
-                "agree"
-            } else {
-                "differ"
-            }
+            if r.counts == w.counts { "agree" } else { "differ" }
         );
         Ok(EXIT_CHECK)
     }
@@ -408,11 +382,7 @@ pub fn bench(a: &BenchArgs) -> Result<i32, String> {
         "both" => vec![Engine::Recursive, Engine::Wavefront],
         "wavefront" => vec![Engine::Wavefront],
         "recursive" => vec![Engine::Recursive],
-        e => {
-            return Err(format!(
-                "--engines '{e}': expected wavefront, recursive or both"
-            ))
-        }
+        e => return Err(format!("--engines '{e}': expected wavefront, recursive or both")),
     };
     if a.runs == 0 || a.runs > 1000 {
         return Err(format!("--runs {} is out of range: use 1 to 1000", a.runs));
@@ -465,12 +435,11 @@ pub fn bench(a: &BenchArgs) -> Result<i32, String> {
         v["seconds_max"] = json!(max);
         results.push(v);
     }
-    if let (Some(r), Some(w)) = (
-        results.iter().find(|v| v["engine"] == "recursive"),
-        results.iter().find(|v| v["engine"] == "wavefront"),
-    ) {
-        let ratio = r["seconds"]["render"].as_f64().unwrap_or(0.0)
-            / w["seconds"]["render"].as_f64().unwrap_or(1.0).max(1e-12);
+    if let (Some(r), Some(w)) =
+        (results.iter().find(|v| v["engine"] == "recursive"), results.iter().find(|v| v["engine"] == "wavefront"))
+    {
+        let ratio =
+            r["seconds"]["render"].as_f64().unwrap_or(0.0) / w["seconds"]["render"].as_f64().unwrap_or(1.0).max(1e-12);
         println!("wavefront / recursive speed-up (median): {ratio:.2}x");
     }
     if let Some(p) = &a.json {
@@ -484,11 +453,7 @@ fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
     if v.len() != 2 {
         return Err(format!("--pixel '{s}': expected X,Y"));
     }
-    let p = |t: &str| {
-        t.trim()
-            .parse::<u32>()
-            .map_err(|_| format!("--pixel '{s}': expected two integers X,Y"))
-    };
+    let p = |t: &str| t.trim().parse::<u32>().map_err(|_| format!("--pixel '{s}': expected two integers X,Y"));
     Ok((p(v[0])?, p(v[1])?))
 }
 
@@ -502,10 +467,7 @@ pub fn raytree(a: &RaytreeArgs) -> Result<i32, String> {
     o.seed = a.seed;
     let (x, y) = parse_pixel(&a.pixel)?;
     if x >= o.width || y >= o.height {
-        return Err(format!(
-            "--pixel {x},{y} is outside the {}x{} frame",
-            o.width, o.height
-        ));
+        return Err(format!("--pixel {x},{y} is outside the {}x{} frame", o.width, o.height));
     }
     if let Some(k) = a.sample {
         if k >= o.spp {
@@ -563,36 +525,23 @@ pub fn gen(a: &GenArgs) -> Result<i32, String> {
     let text = match a.kind.as_str() {
         "sphereflake" => {
             if a.level > 7 {
-                return Err(format!(
-                    "--level {} is too deep for a sphereflake: use 0 to 7",
-                    a.level
-                ));
+                return Err(format!("--level {} is too deep for a sphereflake: use 0 to 7", a.level));
             }
             wavetrace::gen::sphereflake(a.level)
         }
         "spheres" => {
             if a.count == 0 || a.count > 10_000_000 {
-                return Err(format!(
-                    "--count {} is out of range: use 1 to 10000000",
-                    a.count
-                ));
+                return Err(format!("--count {} is out of range: use 1 to 10000000", a.count));
             }
             wavetrace::gen::random_spheres(a.count, a.seed)
         }
         "terrain" => {
             if a.level > 10 {
-                return Err(format!(
-                    "--level {} is too deep for a terrain: use 0 to 10",
-                    a.level
-                ));
+                return Err(format!("--level {} is too deep for a terrain: use 0 to 10", a.level));
             }
             wavetrace::gen::terrain(a.level, a.seed)
         }
-        k => {
-            return Err(format!(
-                "unknown generator '{k}': use sphereflake, spheres or terrain"
-            ))
-        }
+        k => return Err(format!("unknown generator '{k}': use sphereflake, spheres or terrain")),
     };
     output::write_bytes_atomic(&a.output, text.as_bytes()).map_err(|e| e.to_string())?;
     Ok(EXIT_OK)

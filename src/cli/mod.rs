@@ -122,6 +122,12 @@ pub struct RenderArgs {
     /// Acceleration: the BVH, or none (brute force over every primitive).
     #[arg(long, value_enum, default_value = "bvh")]
     pub accel: AccelArg,
+    /// Do not sort the wavefront queues before traversal (for profiling studies).
+    #[arg(long = "no-reorder")]
+    pub no_reorder: bool,
+    /// Write the wavefront engine's stage timeline as a Chrome trace (JSON).
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
     /// Refuse renders whose estimated memory exceeds this many MiB.
     #[arg(long = "max-memory")]
     pub max_memory: Option<u64>,

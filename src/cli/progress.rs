@@ -22,10 +22,8 @@ impl Progress {
         }
         let bar = ProgressBar::new(total);
         bar.set_style(
-            ProgressStyle::with_template(
-                "{prefix} [{elapsed_precise}] {bar:40} {percent:>3}% ETA {eta} {msg}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:40} {percent:>3}% ETA {eta} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
         bar.set_prefix(label.to_string());
         let s = stop.clone();
@@ -41,10 +39,7 @@ impl Progress {
             }
             bar.finish_and_clear();
         });
-        Progress {
-            stop,
-            handle: Some(handle),
-        }
+        Progress { stop, handle: Some(handle) }
     }
 
     pub fn finish(mut self) {

@@ -202,16 +202,7 @@ fn refract(d: Vec3, or: &Oriented, de: &Dielectric) -> Option<Vec3> {
 }
 
 fn node(ray: &Ray, parent: Option<u32>, prim: Option<u32>, t: f32, c: Vec3) -> TreeNode {
-    TreeNode {
-        parent,
-        kind: ray.kind,
-        depth: ray.depth,
-        light: None,
-        prim,
-        t,
-        weight: ray.weight,
-        contribution: c,
-    }
+    TreeNode { parent, kind: ray.kind, depth: ray.depth, light: None, prim, t, weight: ray.weight, contribution: c }
 }
 
 /// Trace every sample of one full-frame pixel; returns its exact film sum.

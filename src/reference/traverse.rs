@@ -78,7 +78,8 @@ impl<'a> Traverser<'a> {
                 }
             } else {
                 // Near child last on the stack, so it is visited first.
-                let (near, far) = if neg[node.axis()] { (node.first + 1, node.first) } else { (node.first, node.first + 1) };
+                let (near, far) =
+                    if neg[node.axis()] { (node.first + 1, node.first) } else { (node.first, node.first + 1) };
                 stack[sp] = far;
                 stack[sp + 1] = near;
                 sp += 2;

@@ -50,11 +50,7 @@ pub struct ProceduralSky {
 impl ProceduralSky {
     pub fn eval(&self, d: Vec3) -> Vec3 {
         let up = dot(d, self.up.vector());
-        let mut c = if up < 0.0 {
-            self.ground
-        } else {
-            self.horizon + (self.zenith - self.horizon).scale(up.sqrt())
-        };
+        let mut c = if up < 0.0 { self.ground } else { self.horizon + (self.zenith - self.horizon).scale(up.sqrt()) };
         if dot(d, self.sun_dir) >= self.sun_cos {
             c = c + self.sun_radiance;
         }
@@ -67,7 +63,12 @@ pub enum Background {
     Constant(Vec3),
     /// A latitude–longitude map times `intensity`, rotated by `rotation_deg`
     /// about the up axis.
-    EnvMap { map: Arc<EnvMap>, intensity: f32, up: UpAxis, rotation_deg: f32 },
+    EnvMap {
+        map: Arc<EnvMap>,
+        intensity: f32,
+        up: UpAxis,
+        rotation_deg: f32,
+    },
     Sky(ProceduralSky),
 }
 

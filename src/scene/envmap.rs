@@ -43,7 +43,13 @@ impl EnvMap {
     /// column `⌊(φ/2π + ½)·W⌋ mod W`, row `⌊θ/π·H⌋`.
     pub fn lookup(&self, x: f32, y: f32, z: f32, rotation_deg: f32) -> Vec3 {
         let phi = x.atan2(-z) + rotation_deg.to_radians();
-        let yc = if y > 1.0 { 1.0 } else if y < -1.0 { -1.0 } else { y };
+        let yc = if y > 1.0 {
+            1.0
+        } else if y < -1.0 {
+            -1.0
+        } else {
+            y
+        };
         let theta = yc.acos();
         let u = phi / std::f32::consts::TAU + 0.5;
         let u = u - u.floor();
@@ -73,7 +79,9 @@ fn read_exr(path: &Path) -> Result<Texels, String> {
     use exr::prelude::*;
     let image = read_first_rgba_layer_from_file(
         path,
-        |resolution, _| (resolution.width(), resolution.height(), vec![Vec3::ZERO; resolution.width() * resolution.height()]),
+        |resolution, _| {
+            (resolution.width(), resolution.height(), vec![Vec3::ZERO; resolution.width() * resolution.height()])
+        },
         |(w, _h, px): &mut (usize, usize, Vec<Vec3>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
             px[pos.y() * *w + pos.x()] = V3::new(r, g, b);
         },

@@ -7,8 +7,7 @@
 
 use super::obj::{self, MeshMaterial, MeshTransform};
 use super::{
-    Background, Checker, EnvMap, Falloff, Light, Material, ProceduralSky, Scene, SceneBuilder,
-    SceneError, UpAxis,
+    Background, Checker, EnvMap, Falloff, Light, Material, ProceduralSky, Scene, SceneBuilder, SceneError, UpAxis,
 };
 use crate::geometry::{Plane, Polygon, Shape, Sphere, Triangle};
 use crate::optics::FresnelModel;
@@ -142,11 +141,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// Parse TOML scene text; `path` names the scene, and relative paths inside
 /// it (meshes, environment maps) resolve against its directory.
 pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
-    let cx = Cx {
-        path,
-        text,
-        dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
-    };
+    let cx = Cx { path, text, dir: path.parent().map(Path::to_path_buf).unwrap_or_default() };
     let def: FileDef = toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| cx.line(s.start));
         SceneError::new(path, line, e.message().trim().replace('\n', "; "))
@@ -163,10 +158,7 @@ struct Cx<'a> {
 impl Cx<'_> {
     fn line(&self, offset: usize) -> usize {
         let end = offset.min(self.text.len());
-        1 + self.text.as_bytes()[..end]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
+        1 + self.text.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count()
     }
 
     /// An error at the line where `span` starts.
@@ -211,10 +203,7 @@ impl Cx<'_> {
         let mut b = SceneBuilder::new(self.path.display().to_string());
 
         /* camera */
-        let c = def
-            .camera
-            .as_ref()
-            .ok_or_else(|| SceneError::new(self.path, None, "no [camera] table"))?;
+        let c = def.camera.as_ref().ok_or_else(|| SceneError::new(self.path, None, "no [camera] table"))?;
         b.camera.from = self.vec3(&c.from, "from")?;
         b.camera.at = self.vec3(&c.at, "at")?;
         if let Some(up) = &c.up {
@@ -222,14 +211,10 @@ impl Cx<'_> {
         }
         // A bad frame is blamed on 'up' when given, else on 'at'.
         let frame_span = c.up.as_ref().map(|u| u.span()).unwrap_or(c.at.span());
-        super::nff::check_camera(b.camera.from, b.camera.at, b.camera.up)
-            .map_err(|m| self.err(frame_span, m))?;
+        super::nff::check_camera(b.camera.from, b.camera.at, b.camera.up).map_err(|m| self.err(frame_span, m))?;
         let fov = self.num(&c.fov, "fov")?;
         if !(fov > 0.0 && fov < 180.0) {
-            return Err(self.err(
-                c.fov.span(),
-                format!("'fov' must be between 0 and 180 degrees, found {fov}"),
-            ));
+            return Err(self.err(c.fov.span(), format!("'fov' must be between 0 and 180 degrees, found {fov}")));
         }
         b.camera.fov_deg = fov;
         for (v, slot) in [(&c.width, &mut b.width), (&c.height, &mut b.height)] {
@@ -238,10 +223,7 @@ impl Cx<'_> {
                 if !(1..=super::nff::MAX_RESOLUTION).contains(&n) {
                     return Err(self.err(
                         v.span(),
-                        format!(
-                            "image size must be from 1 to {}, found {n}",
-                            super::nff::MAX_RESOLUTION
-                        ),
+                        format!("image size must be from 1 to {}, found {n}", super::nff::MAX_RESOLUTION),
                     ));
                 }
                 *slot = n;
@@ -255,10 +237,7 @@ impl Cx<'_> {
         /* lights */
         for d in &def.light {
             if b.lights.len() == super::nff::MAX_LIGHTS {
-                return Err(self.err(
-                    d.position.span(),
-                    format!("light count exceeds {}", super::nff::MAX_LIGHTS),
-                ));
+                return Err(self.err(d.position.span(), format!("light count exceeds {}", super::nff::MAX_LIGHTS)));
             }
             let color = match &d.color {
                 Some(c) => self.colour(c, "color")?,
@@ -281,11 +260,7 @@ impl Cx<'_> {
             b.lights.push(Light {
                 position: self.vec3(&d.position, "position")?,
                 color,
-                falloff: d
-                    .falloff
-                    .as_ref()
-                    .map(|f| *f.get_ref())
-                    .unwrap_or(Falloff::InverseSquare),
+                falloff: d.falloff.as_ref().map(|f| *f.get_ref()).unwrap_or(Falloff::InverseSquare),
             });
         }
 
@@ -308,9 +283,7 @@ impl Cx<'_> {
     }
 
     fn material(&self, d: &MaterialDef) -> R<Material> {
-        let col = |v: &Option<S<[f32; 3]>>, what: &str| {
-            v.as_ref().map(|v| self.colour(v, what)).transpose()
-        };
+        let col = |v: &Option<S<[f32; 3]>>, what: &str| v.as_ref().map(|v| self.colour(v, what)).transpose();
         let c = col(&d.color, "color")?.unwrap_or(Vec3::ONE);
         let mut m = Material {
             kd: Vec3::ZERO,
@@ -345,10 +318,7 @@ impl Cx<'_> {
                     Some(g) => {
                         let f = self.num(g, "glossy")?;
                         if !(0.0..=1.0).contains(&f) {
-                            return Err(self.err(
-                                g.span(),
-                                format!("'glossy' must be between 0 and 1, found {f}"),
-                            ));
+                            return Err(self.err(g.span(), format!("'glossy' must be between 0 and 1, found {f}")));
                         }
                         f
                     }
@@ -402,22 +372,13 @@ impl Cx<'_> {
             if scale <= 0.0 {
                 return Err(self.err(cd.scale.span(), "checker 'scale' must be positive"));
             }
-            m.checker = Some(Checker {
-                a: self.colour(&cd.a, "a")?,
-                b: self.colour(&cd.b, "b")?,
-                scale,
-            });
+            m.checker = Some(Checker { a: self.colour(&cd.a, "a")?, b: self.colour(&cd.b, "b")?, scale });
         }
         Ok(m)
     }
 
     /// Errors about the object as a whole name the line of its `type`.
-    fn object(
-        &self,
-        d: &ObjectDef,
-        materials: &BTreeMap<&str, Material>,
-        b: &mut SceneBuilder,
-    ) -> R<()> {
+    fn object(&self, d: &ObjectDef, materials: &BTreeMap<&str, Material>, b: &mut SceneBuilder) -> R<()> {
         let kind = d.kind.get_ref().as_str();
         let allowed: &[&str] = match kind {
             "sphere" => &["center", "radius"],
@@ -430,7 +391,9 @@ impl Cx<'_> {
             k => {
                 return Err(self.err(
                     d.kind.span(),
-                    format!("unknown object type '{k}' (expected sphere, plane, triangle, polygon, cone, cylinder or mesh)"),
+                    format!(
+                        "unknown object type '{k}' (expected sphere, plane, triangle, polygon, cone, cylinder or mesh)"
+                    ),
                 ))
             }
         };
@@ -457,20 +420,18 @@ impl Cx<'_> {
         ];
         for (name, span) in given {
             if let (Some(span), false) = (span, allowed.contains(&name)) {
-                return Err(self.err(
-                    span,
-                    format!("'{name}' does not apply to a '{kind}' object"),
-                ));
+                return Err(self.err(span, format!("'{name}' does not apply to a '{kind}' object")));
             }
         }
-        let need =
-            |name: &str| self.err(d.kind.span(), format!("a '{kind}' object needs '{name}'"));
+        let need = |name: &str| self.err(d.kind.span(), format!("a '{kind}' object needs '{name}'"));
 
         /* its material */
         let material = match &d.material {
-            Some(n) => Some(materials.get(n.get_ref().as_str()).ok_or_else(|| {
-                self.err(n.span(), format!("unknown material '{}'", n.get_ref()))
-            })?),
+            Some(n) => Some(
+                materials
+                    .get(n.get_ref().as_str())
+                    .ok_or_else(|| self.err(n.span(), format!("unknown material '{}'", n.get_ref())))?,
+            ),
             None if kind == "mesh" => None,
             None => return Err(need("material")),
         };
@@ -485,10 +446,7 @@ impl Cx<'_> {
                 let rs = d.radius.as_ref().ok_or_else(|| need("radius"))?;
                 let r = self.num(rs, "radius")?;
                 if r <= 0.0 {
-                    return Err(self.err(
-                        rs.span(),
-                        format!("sphere radius must be positive, found {r}"),
-                    ));
+                    return Err(self.err(rs.span(), format!("sphere radius must be positive, found {r}")));
                 }
                 push(Shape::Sphere(Sphere::new(c, r)));
             }
@@ -497,11 +455,7 @@ impl Cx<'_> {
                 let dist = match (&d.point, &d.offset) {
                     (Some(p), None) => dot(n, self.vec3(p, "point")?),
                     (None, Some(off)) => self.num(off, "offset")?,
-                    (Some(p), Some(_)) => {
-                        return Err(
-                            self.err(p.span(), "a plane takes 'point' or 'offset', not both")
-                        )
-                    }
+                    (Some(p), Some(_)) => return Err(self.err(p.span(), "a plane takes 'point' or 'offset', not both")),
                     (None, None) => return Err(need("point' or 'offset")),
                 };
                 push(Shape::Plane(Plane { normal: n, d: dist }));
@@ -510,34 +464,29 @@ impl Cx<'_> {
                 let vs = d.vertices.as_ref().ok_or_else(|| need("vertices"))?;
                 let verts = self.points(vs, "vertices")?;
                 if kind == "triangle" && verts.len() != 3 {
-                    return Err(self.err(
-                        vs.span(),
-                        format!("a triangle needs exactly 3 vertices, found {}", verts.len()),
-                    ));
+                    return Err(
+                        self.err(vs.span(), format!("a triangle needs exactly 3 vertices, found {}", verts.len()))
+                    );
                 }
                 if verts.len() < 3 {
-                    return Err(self.err(
-                        vs.span(),
-                        format!("polygon needs at least 3 vertices, found {}", verts.len()),
-                    ));
+                    return Err(
+                        self.err(vs.span(), format!("polygon needs at least 3 vertices, found {}", verts.len()))
+                    );
                 }
                 let normals = match &d.normals {
                     Some(ns) => {
                         let n = self.points(ns, "normals")?;
                         if n.len() != 3 {
-                            return Err(self.err(
-                                ns.span(),
-                                format!("'normals' needs exactly 3 normals, found {}", n.len()),
-                            ));
+                            return Err(
+                                self.err(ns.span(), format!("'normals' needs exactly 3 normals, found {}", n.len()))
+                            );
                         }
                         Some([n[0], n[1], n[2]])
                     }
                     None => None,
                 };
                 if verts.len() == 3 {
-                    push(Shape::Triangle(Triangle::new(
-                        verts[0], verts[1], verts[2], normals,
-                    )));
+                    push(Shape::Triangle(Triangle::new(verts[0], verts[1], verts[2], normals)));
                 } else {
                     push(Shape::Polygon(Polygon::new(verts)));
                 }
@@ -550,19 +499,12 @@ impl Cx<'_> {
                     (r, r)
                 } else {
                     (
-                        self.num(
-                            d.base_radius.as_ref().ok_or_else(|| need("base_radius"))?,
-                            "base_radius",
-                        )?,
-                        self.num(
-                            d.apex_radius.as_ref().ok_or_else(|| need("apex_radius"))?,
-                            "apex_radius",
-                        )?,
+                        self.num(d.base_radius.as_ref().ok_or_else(|| need("base_radius"))?, "base_radius")?,
+                        self.num(d.apex_radius.as_ref().ok_or_else(|| need("apex_radius"))?, "apex_radius")?,
                     )
                 };
                 let span = d.base.as_ref().unwrap().span();
-                let cone =
-                    super::nff::check_cone(base, r0, apex, r1).map_err(|m| self.err(span, m))?;
+                let cone = super::nff::check_cone(base, r0, apex, r1).map_err(|m| self.err(span, m))?;
                 push(Shape::Cone(cone));
             }
             _ => {
@@ -585,9 +527,7 @@ impl Cx<'_> {
                 let smooth = d.smooth.as_ref().map(|s| *s.get_ref()).unwrap_or(false);
                 let mm = match material {
                     Some(m) => MeshMaterial::Override(m.clone()),
-                    None => MeshMaterial::Mtl {
-                        fallback: Material::default(),
-                    },
+                    None => MeshMaterial::Mtl { fallback: Material::default() },
                 };
                 obj::load_mesh(&file, &t, smooth, &mm, b)
                     .map_err(|e| self.err(fs.span(), format!("cannot load mesh: {e}")))?;
@@ -625,10 +565,7 @@ impl Cx<'_> {
                 ("rotation", d.rotation.as_ref().map(|s| s.span())),
             ];
             if let Some((name, Some(span))) = extra.into_iter().find(|(_, s)| s.is_some()) {
-                return Err(self.err(
-                    span,
-                    format!("background '{name}' applies only with 'envmap'"),
-                ));
+                return Err(self.err(span, format!("background '{name}' applies only with 'envmap'")));
             }
         }
         if let Some(c) = &d.color {
@@ -650,14 +587,8 @@ impl Cx<'_> {
                 None => 0.0,
             };
             let up = d.up.as_ref().map(|u| *u.get_ref()).unwrap_or_default();
-            let map =
-                EnvMap::load(&self.dir.join(e.get_ref())).map_err(|m| self.err(e.span(), m))?;
-            return Ok(Background::EnvMap {
-                map: Arc::new(map),
-                intensity,
-                up,
-                rotation_deg,
-            });
+            let map = EnvMap::load(&self.dir.join(e.get_ref())).map_err(|m| self.err(e.span(), m))?;
+            return Ok(Background::EnvMap { map: Arc::new(map), intensity, up, rotation_deg });
         }
         let s = d.sky.as_ref().unwrap();
         let up = s.up.as_ref().map(|u| *u.get_ref()).unwrap_or_default();
@@ -669,10 +600,7 @@ impl Cx<'_> {
             Some(r) => {
                 let x = self.num(r, "sun_radius_deg")?;
                 if !(0.0..=90.0).contains(&x) {
-                    return Err(self.err(
-                        r.span(),
-                        format!("'sun_radius_deg' must be between 0 and 90, found {x}"),
-                    ));
+                    return Err(self.err(r.span(), format!("'sun_radius_deg' must be between 0 and 90, found {x}")));
                 }
                 x
             }

@@ -190,11 +190,7 @@ impl Scene {
         match ext.as_str() {
             "nff" => nff::load(path),
             "toml" => format::load(path),
-            _ => Err(SceneError::new(
-                path,
-                None,
-                format!("unknown scene format '.{ext}' (expected .nff or .toml)"),
-            )),
+            _ => Err(SceneError::new(path, None, format!("unknown scene format '.{ext}' (expected .nff or .toml)"))),
         }
     }
 
@@ -238,12 +234,7 @@ impl SceneBuilder {
     pub fn new(name: impl Into<String>) -> Self {
         SceneBuilder {
             name: name.into(),
-            camera: Camera {
-                from: V3::new(0.0, 0.0, 5.0),
-                at: Vec3::ZERO,
-                up: V3::new(0.0, 1.0, 0.0),
-                fov_deg: 45.0,
-            },
+            camera: Camera { from: V3::new(0.0, 0.0, 5.0), at: Vec3::ZERO, up: V3::new(0.0, 1.0, 0.0), fov_deg: 45.0 },
             width: 640,
             height: 480,
             lights: Vec::new(),

@@ -35,25 +35,16 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 
 /// Read a scene file as UTF-8 text, with a one-line error naming it.
 pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| SceneError::new(path, None, format!("cannot read file: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| SceneError::new(path, None, format!("cannot read file: {e}")))?;
     String::from_utf8(bytes).map_err(|e| {
-        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count();
+        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()].iter().filter(|&&b| b == b'\n').count();
         SceneError::new(path, Some(line), "not valid UTF-8 text")
     })
 }
 
 /// Parse NFF text; `path` names the scene and its messages.
 pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
-    Parser {
-        lex: Lexer::new(text),
-        path,
-        last_line: 1,
-    }
-    .run()
+    Parser { lex: Lexer::new(text), path, last_line: 1 }.run()
 }
 
 /* ---------- tokens ---------- */
@@ -69,12 +60,7 @@ struct Lexer<'a> {
 
 impl<'a> Lexer<'a> {
     fn new(text: &'a str) -> Self {
-        Lexer {
-            text,
-            pos: 0,
-            line: 1,
-            peeked: None,
-        }
+        Lexer { text, pos: 0, line: 1, peeked: None }
     }
 
     fn scan(&mut self) -> Option<(&'a str, usize)> {
@@ -172,10 +158,7 @@ impl<'a, 'p> Parser<'a, 'p> {
     /// message when the number is missing.
     fn number(&mut self, what: &str, need: &dyn Fn() -> String) -> R<f32> {
         match self.lex.peek() {
-            None => Err(self.err(
-                self.last_line,
-                format!("unexpected end of file in '{what}' ({})", need()),
-            )),
+            None => Err(self.err(self.last_line, format!("unexpected end of file in '{what}' ({})", need()))),
             Some((t, line)) => match t.parse::<f32>() {
                 Ok(x) => {
                     self.take();
@@ -185,12 +168,8 @@ impl<'a, 'p> Parser<'a, 'p> {
                         Err(self.err(line, format!("NaN or infinite value '{t}' in '{what}'")))
                     }
                 }
-                Err(_) if is_keyword(t) => {
-                    Err(self.err(self.last_line, format!("{}, but '{t}' comes first", need())))
-                }
-                Err(_) => {
-                    Err(self.err(line, format!("expected a number in '{what}', found '{t}'")))
-                }
+                Err(_) if is_keyword(t) => Err(self.err(self.last_line, format!("{}, but '{t}' comes first", need()))),
+                Err(_) => Err(self.err(line, format!("expected a number in '{what}', found '{t}'"))),
             },
         }
     }
@@ -205,19 +184,14 @@ impl<'a, 'p> Parser<'a, 'p> {
     /// A non-negative whole number (a vertex count or a resolution).
     fn count(&mut self, what: &str, need: &dyn Fn() -> String) -> R<(u64, usize)> {
         match self.lex.peek() {
-            None => Err(self.err(
-                self.last_line,
-                format!("unexpected end of file in '{what}' ({})", need()),
-            )),
+            None => Err(self.err(self.last_line, format!("unexpected end of file in '{what}' ({})", need()))),
             Some((t, line)) => {
                 if let Ok(n) = t.parse::<u64>() {
                     self.take();
                     return Ok((n, line));
                 }
                 if is_keyword(t) {
-                    return Err(
-                        self.err(self.last_line, format!("{}, but '{t}' comes first", need()))
-                    );
+                    return Err(self.err(self.last_line, format!("{}, but '{t}' comes first", need())));
                 }
                 let msg = match t.parse::<f64>() {
                     Ok(x) if !x.is_finite() => format!("NaN or infinite value '{t}' in '{what}'"),
@@ -242,13 +216,9 @@ impl<'a, 'p> Parser<'a, 'p> {
             match tok {
                 "v" => {
                     if let Some(v) = &view {
-                        return Err(self.err(
-                            line,
-                            format!(
-                                "a second 'v' camera block (the first is on line {})",
-                                v.line
-                            ),
-                        ));
+                        return Err(
+                            self.err(line, format!("a second 'v' camera block (the first is on line {})", v.line))
+                        );
                     }
                     view = Some(self.view(line)?);
                 }
@@ -257,13 +227,10 @@ impl<'a, 'p> Parser<'a, 'p> {
                     background = self.colour(c, line, "background colour")?;
                 }
                 "l" => {
-                    let position =
-                        self.vec3("l", &|| "'l' needs 3 numbers (or 6, with a colour)".into())?;
-                    let has_colour =
-                        matches!(self.lex.peek(), Some((t, _)) if t.parse::<f32>().is_ok());
+                    let position = self.vec3("l", &|| "'l' needs 3 numbers (or 6, with a colour)".into())?;
+                    let has_colour = matches!(self.lex.peek(), Some((t, _)) if t.parse::<f32>().is_ok());
                     let color = if has_colour {
-                        let c =
-                            self.vec3("l", &|| "'l' needs 3 numbers (or 6, with a colour)".into())?;
+                        let c = self.vec3("l", &|| "'l' needs 3 numbers (or 6, with a colour)".into())?;
                         Some(self.colour(c, line, "light colour")?)
                     } else {
                         None
@@ -281,19 +248,13 @@ impl<'a, 'p> Parser<'a, 'p> {
                     }
                     let [r, g, bl, kd, ks, shine, t, ior] = v;
                     if r < 0.0 || g < 0.0 || bl < 0.0 || kd < 0.0 || ks < 0.0 || t < 0.0 {
-                        return Err(
-                            self.err(line, "'f' colours and coefficients must be non-negative")
-                        );
+                        return Err(self.err(line, "'f' colours and coefficients must be non-negative"));
                     }
                     if shine < 0.0 {
-                        return Err(
-                            self.err(line, "'f' Phong exponent (Shine) must be non-negative")
-                        );
+                        return Err(self.err(line, "'f' Phong exponent (Shine) must be non-negative"));
                     }
                     if t > 0.0 && ior <= 0.0 {
-                        return Err(
-                            self.err(line, "'f' index of refraction must be positive when T > 0")
-                        );
+                        return Err(self.err(line, "'f' index of refraction must be positive when T > 0"));
                     }
                     mat = None;
                     cur = Material {
@@ -311,9 +272,7 @@ impl<'a, 'p> Parser<'a, 'p> {
                     let c = self.vec3("s", need)?;
                     let r = self.number("s", need)?;
                     if r <= 0.0 {
-                        return Err(
-                            self.err(line, format!("sphere radius must be positive, found {r}"))
-                        );
+                        return Err(self.err(line, format!("sphere radius must be positive, found {r}")));
                     }
                     put(&mut b, &cur, &mut mat, Shape::Sphere(Sphere::new(c, r)));
                 }
@@ -322,19 +281,14 @@ impl<'a, 'p> Parser<'a, 'p> {
                     let what = if smooth { "pp" } else { "p" };
                     let (n, _) = self.count(what, &|| format!("'{what}' needs a vertex count"))?;
                     if n < 3 {
-                        return Err(self.err(
-                            line,
-                            format!("polygon needs at least 3 vertices, found {n}"),
-                        ));
+                        return Err(self.err(line, format!("polygon needs at least 3 vertices, found {n}")));
                     }
                     let per = if smooth { 6 } else { 3 };
                     /* never trust the count for the allocation */
                     let mut verts = Vec::with_capacity(n.min(1024) as usize);
-                    let mut normals =
-                        Vec::with_capacity(if smooth { n.min(1024) as usize } else { 0 });
+                    let mut normals = Vec::with_capacity(if smooth { n.min(1024) as usize } else { 0 });
                     for i in 0..n {
-                        let need =
-                            &|| format!("'{what}' needs {n} vertices of {per} numbers, {i} read");
+                        let need = &|| format!("'{what}' needs {n} vertices of {per} numbers, {i} read");
                         verts.push(self.vec3(what, need)?);
                         if smooth {
                             normals.push(self.vec3(what, need)?);
@@ -367,12 +321,9 @@ impl<'a, 'p> Parser<'a, 'p> {
                     put(&mut b, &cur, &mut mat, Shape::Cone(cone));
                 }
                 t if t.parse::<f64>().is_ok() => {
-                    return Err(self.err(
-                        line,
-                        format!(
-                            "unexpected number '{t}' (too many numbers for the entity before it?)"
-                        ),
-                    ));
+                    return Err(
+                        self.err(line, format!("unexpected number '{t}' (too many numbers for the entity before it?)"))
+                    );
                 }
                 t if VIEW_KEYS.contains(&t) => {
                     return Err(self.err(line, format!("'{t}' outside a 'v' camera block")));
@@ -396,22 +347,14 @@ impl<'a, 'p> Parser<'a, 'p> {
 
         /* lights: Haines' grey for the colourless ones */
         let n = lights.len();
-        let grey = if n > 0 {
-            ((n as f64).sqrt() / (2.0 * n as f64)) as f32
-        } else {
-            0.0
-        };
+        let grey = if n > 0 { ((n as f64).sqrt() / (2.0 * n as f64)) as f32 } else { 0.0 };
         let grey = V3::new(grey, grey, grey);
         if lights.iter().any(|l| l.color.is_none()) {
             b.ambient = grey;
         }
         b.lights = lights
             .into_iter()
-            .map(|l| Light {
-                position: l.position,
-                color: l.color.unwrap_or(grey),
-                falloff: Falloff::None,
-            })
+            .map(|l| Light { position: l.position, color: l.color.unwrap_or(grey), falloff: Falloff::None })
             .collect();
         b.background = Background::Constant(background);
         Ok(b.build())
@@ -426,53 +369,37 @@ impl<'a, 'p> Parser<'a, 'p> {
 
     /// The `v` block: its keywords in any order, each once; `hither` may be left out.
     fn view(&mut self, line: usize) -> R<View> {
-        let (mut from, mut at, mut up, mut angle, mut hither, mut res) =
-            (None, None, None, None, None, None);
+        let (mut from, mut at, mut up, mut angle, mut hither, mut res) = (None, None, None, None, None, None);
         while let Some((key, kline)) = self.lex.peek() {
             if !VIEW_KEYS.contains(&key) {
                 break;
             }
             self.take();
             let dup = match key {
-                "from" => from
-                    .replace(self.vec3("from", &|| "'from' needs 3 numbers".into())?)
-                    .is_some(),
-                "at" => at
-                    .replace(self.vec3("at", &|| "'at' needs 3 numbers".into())?)
-                    .is_some(),
-                "up" => up
-                    .replace(self.vec3("up", &|| "'up' needs 3 numbers".into())?)
-                    .is_some(),
+                "from" => from.replace(self.vec3("from", &|| "'from' needs 3 numbers".into())?).is_some(),
+                "at" => at.replace(self.vec3("at", &|| "'at' needs 3 numbers".into())?).is_some(),
+                "up" => up.replace(self.vec3("up", &|| "'up' needs 3 numbers".into())?).is_some(),
                 "angle" => {
                     let a = self.number("angle", &|| "'angle' needs 1 number".into())?;
                     if !(a > 0.0 && a < 180.0) {
-                        return Err(self.err(
-                            kline,
-                            format!("angle must be between 0 and 180 degrees, found {a}"),
-                        ));
+                        return Err(self.err(kline, format!("angle must be between 0 and 180 degrees, found {a}")));
                     }
                     angle.replace(a).is_some()
                 }
-                "hither" => hither
-                    .replace(self.number("hither", &|| "'hither' needs 1 number".into())?)
-                    .is_some(),
+                "hither" => hither.replace(self.number("hither", &|| "'hither' needs 1 number".into())?).is_some(),
                 _ => {
                     let need = &|| "'resolution' needs 2 whole numbers".to_string();
                     let (w, _) = self.count("resolution", need)?;
                     let (h, _) = self.count("resolution", need)?;
                     if w < 2 || h < 2 {
-                        return Err(self.err(
-                            kline,
-                            format!(
-                                "resolution must be at least 2 in each direction, found {w} {h}"
-                            ),
-                        ));
+                        return Err(
+                            self.err(kline, format!("resolution must be at least 2 in each direction, found {w} {h}"))
+                        );
                     }
                     if w > MAX_RESOLUTION as u64 || h > MAX_RESOLUTION as u64 {
-                        return Err(self.err(
-                            kline,
-                            format!("resolution must be at most {MAX_RESOLUTION}, found {w} {h}"),
-                        ));
+                        return Err(
+                            self.err(kline, format!("resolution must be at most {MAX_RESOLUTION}, found {w} {h}"))
+                        );
                     }
                     res.replace((w as u32, h as u32)).is_some()
                 }
@@ -493,14 +420,7 @@ impl<'a, 'p> Parser<'a, 'p> {
         }
         let (from, at, up) = (from.unwrap(), at.unwrap(), up.unwrap());
         check_camera(from, at, up).map_err(|m| self.err(line, m))?;
-        Ok(View {
-            from,
-            at,
-            up,
-            angle: angle.unwrap(),
-            resolution: res.unwrap(),
-            line,
-        })
+        Ok(View { from, at, up, angle: angle.unwrap(), resolution: res.unwrap(), line })
     }
 }
 
@@ -532,9 +452,7 @@ pub(crate) fn check_camera(from: Vec3, at: Vec3, up: Vec3) -> Result<(), String>
 /// The checks `Cone::new` relies on: radii ≥ 0, not both 0, `base ≠ apex`.
 pub(crate) fn check_cone(base: Vec3, r0: f32, apex: Vec3, r1: f32) -> Result<Cone, String> {
     if r0 < 0.0 || r1 < 0.0 {
-        return Err(format!(
-            "cone radii must be non-negative, found {r0} and {r1}"
-        ));
+        return Err(format!("cone radii must be non-negative, found {r0} and {r1}"));
     }
     if r0 == 0.0 && r1 == 0.0 {
         return Err("cone radii are both zero".into());

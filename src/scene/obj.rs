@@ -35,11 +35,7 @@ pub struct MeshTransform {
 
 impl Default for MeshTransform {
     fn default() -> Self {
-        MeshTransform {
-            translate: Vec3::ZERO,
-            rotate_deg: Vec3::ZERO,
-            scale: 1.0,
-        }
+        MeshTransform { translate: Vec3::ZERO, rotate_deg: Vec3::ZERO, scale: 1.0 }
     }
 }
 
@@ -51,21 +47,9 @@ impl MeshTransform {
             (self.rotate_deg.y as f64).to_radians(),
             (self.rotate_deg.z as f64).to_radians(),
         );
-        let rx = [
-            [1.0, 0.0, 0.0],
-            [0.0, x.cos(), -x.sin()],
-            [0.0, x.sin(), x.cos()],
-        ];
-        let ry = [
-            [y.cos(), 0.0, y.sin()],
-            [0.0, 1.0, 0.0],
-            [-y.sin(), 0.0, y.cos()],
-        ];
-        let rz = [
-            [z.cos(), -z.sin(), 0.0],
-            [z.sin(), z.cos(), 0.0],
-            [0.0, 0.0, 1.0],
-        ];
+        let rx = [[1.0, 0.0, 0.0], [0.0, x.cos(), -x.sin()], [0.0, x.sin(), x.cos()]];
+        let ry = [[y.cos(), 0.0, y.sin()], [0.0, 1.0, 0.0], [-y.sin(), 0.0, y.cos()]];
+        let rz = [[z.cos(), -z.sin(), 0.0], [z.sin(), z.cos(), 0.0], [0.0, 0.0, 1.0]];
         mat_mul(&rz, &mat_mul(&ry, &rx))
     }
 }
@@ -127,12 +111,7 @@ pub fn load_mesh(
     let checked = precheck(&text, path, read_mtl)?;
 
     /* tobj, fed the MTL libraries already read, in the order it asks */
-    let opts = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
+    let opts = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let next_lib = Cell::new(0usize);
     let (models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &opts, |_| {
         let i = next_lib.get();
@@ -149,55 +128,32 @@ pub fn load_mesh(
         *ids.entry(id).or_insert_with(|| match (material, id) {
             (MeshMaterial::Override(m), _) => b.material(m.clone()),
             (MeshMaterial::Mtl { fallback }, None) => b.material(fallback.clone()),
-            (MeshMaterial::Mtl { fallback }, Some(i)) => b.material(
-                checked
-                    .materials
-                    .get(i)
-                    .cloned()
-                    .unwrap_or_else(|| fallback.clone()),
-            ),
+            (MeshMaterial::Mtl { fallback }, Some(i)) => {
+                b.material(checked.materials.get(i).cloned().unwrap_or_else(|| fallback.clone()))
+            }
         })
     };
 
     let m = transform.matrix();
     let s = transform.scale as f64;
-    let t = [
-        transform.translate.x as f64,
-        transform.translate.y as f64,
-        transform.translate.z as f64,
-    ];
-    let mut stats = MeshStats {
-        mtl_materials: checked.materials.len(),
-        ..MeshStats::default()
-    };
+    let t = [transform.translate.x as f64, transform.translate.y as f64, transform.translate.z as f64];
+    let mut stats = MeshStats { mtl_materials: checked.materials.len(), ..MeshStats::default() };
     for model in &models {
         let mesh = &model.mesh;
         let mat = material_index(mesh.material_id, builder);
-        let pos: Vec<Vec3> = mesh
-            .positions
-            .chunks_exact(3)
-            .map(|p| apply(&m, s, t, [p[0], p[1], p[2]]))
-            .collect();
+        let pos: Vec<Vec3> = mesh.positions.chunks_exact(3).map(|p| apply(&m, s, t, [p[0], p[1], p[2]])).collect();
         if let Some(bad) = pos.iter().find(|p| !p.is_finite()) {
             return Err(SceneError::new(
                 path,
                 None,
-                format!(
-                    "vertex ({}, {}, {}) is not finite after the mesh transform",
-                    bad.x, bad.y, bad.z
-                ),
+                format!("vertex ({}, {}, {}) is not finite after the mesh transform", bad.x, bad.y, bad.z),
             ));
         }
         /* vertex normals, when asked for */
         let normals: Option<Vec<Vec3>> = if !smooth {
             None
         } else if !mesh.normals.is_empty() && mesh.normals.len() == mesh.positions.len() {
-            Some(
-                mesh.normals
-                    .chunks_exact(3)
-                    .map(|n| apply(&m, 1.0, [0.0; 3], [n[0], n[1], n[2]]))
-                    .collect(),
-            )
+            Some(mesh.normals.chunks_exact(3).map(|n| apply(&m, 1.0, [0.0; 3], [n[0], n[1], n[2]])).collect())
         } else {
             let mut acc = vec![Vec3::ZERO; pos.len()];
             for f in mesh.indices.chunks_exact(3) {
@@ -219,10 +175,7 @@ pub fn load_mesh(
             if vn.is_some() {
                 stats.smooth_triangles += 1;
             }
-            builder.push(
-                Shape::Triangle(Triangle::new(pos[ia], pos[ib], pos[ic], vn)),
-                mat,
-            );
+            builder.push(Shape::Triangle(Triangle::new(pos[ia], pos[ib], pos[ic], vn)), mat);
             stats.triangles += 1;
         }
     }
@@ -249,10 +202,7 @@ fn precheck(text: &str, path: &Path, read_mtl: bool) -> Result<Checked, SceneErr
     let err = |line: usize, msg: String| SceneError::new(path, Some(line), msg);
     let dir = path.parent().unwrap_or(Path::new(""));
     let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
-    let mut checked = Checked {
-        libs: Vec::new(),
-        materials: Vec::new(),
-    };
+    let mut checked = Checked { libs: Vec::new(), materials: Vec::new() };
     let mut names: HashMap<String, usize> = HashMap::new();
     let mut faces = 0usize;
     for (i, line) in text.lines().enumerate() {
@@ -267,12 +217,7 @@ fn precheck(text: &str, path: &Path, read_mtl: bool) -> Result<Checked, SceneErr
                         return Err(err(ln, format!("NaN or infinite value '{a}' in '{what}'")))
                     }
                     Ok(_) => {}
-                    Err(_) => {
-                        return Err(err(
-                            ln,
-                            format!("expected a number in '{what}', found '{a}'"),
-                        ))
-                    }
+                    Err(_) => return Err(err(ln, format!("expected a number in '{what}', found '{a}'"))),
                 }
             }
             Ok(())
@@ -283,10 +228,7 @@ fn precheck(text: &str, path: &Path, read_mtl: bool) -> Result<Checked, SceneErr
                 if args.len() < 3 || args.len() == 5 || args.len() > 6 {
                     return Err(err(
                         ln,
-                        format!(
-                            "'v' needs 3 numbers (or 4 with w, 6 with a colour), found {}",
-                            args.len()
-                        ),
+                        format!("'v' needs 3 numbers (or 4 with w, 6 with a colour), found {}", args.len()),
                     ));
                 }
                 numbers("v", &args[..3], true)?;
@@ -300,30 +242,21 @@ fn precheck(text: &str, path: &Path, read_mtl: bool) -> Result<Checked, SceneErr
             }
             "vt" => {
                 if args.len() < 2 {
-                    return Err(err(
-                        ln,
-                        format!("'vt' needs at least 2 numbers, found {}", args.len()),
-                    ));
+                    return Err(err(ln, format!("'vt' needs at least 2 numbers, found {}", args.len())));
                 }
                 numbers("vt", &args[..2], false)?;
                 nvt += 1;
             }
             "vn" => {
                 if args.len() < 3 {
-                    return Err(err(
-                        ln,
-                        format!("'vn' needs 3 numbers, found {}", args.len()),
-                    ));
+                    return Err(err(ln, format!("'vn' needs 3 numbers, found {}", args.len())));
                 }
                 numbers("vn", &args[..3], true)?;
                 nvn += 1;
             }
             "f" => {
                 if args.len() < 3 {
-                    return Err(err(
-                        ln,
-                        format!("face needs at least 3 vertices, found {}", args.len()),
-                    ));
+                    return Err(err(ln, format!("face needs at least 3 vertices, found {}", args.len())));
                 }
                 for a in &args {
                     check_face_vertex(a, nv, nvt, nvn).map_err(|m| err(ln, m))?;
@@ -346,19 +279,13 @@ fn precheck(text: &str, path: &Path, read_mtl: bool) -> Result<Checked, SceneErr
                     let mut lib: Lib = (Vec::new(), HashMap::new());
                     for f in files {
                         if !f.is_file() {
-                            return Err(err(
-                                ln,
-                                format!("material library '{}' not found", f.display()),
-                            ));
+                            return Err(err(ln, format!("material library '{}' not found", f.display())));
                         }
                         for (mname, m) in read_mtl_file(&f)? {
                             let idx = lib.0.len();
                             lib.1.insert(mname.clone(), idx);
                             names.insert(mname.clone(), checked.materials.len());
-                            lib.0.push(tobj::Material {
-                                name: mname,
-                                ..Default::default()
-                            });
+                            lib.0.push(tobj::Material { name: mname, ..Default::default() });
                             checked.materials.push(m);
                         }
                     }
@@ -374,10 +301,7 @@ fn precheck(text: &str, path: &Path, read_mtl: bool) -> Result<Checked, SceneErr
                     return Err(err(ln, "'usemtl' needs a material name".into()));
                 }
                 if read_mtl && !names.contains_key(name) {
-                    return Err(err(
-                        ln,
-                        format!("unknown material '{name}' (not in any 'mtllib' read so far)"),
-                    ));
+                    return Err(err(ln, format!("unknown material '{name}' (not in any 'mtllib' read so far)")));
                 }
             }
             _ => {}
@@ -393,9 +317,7 @@ fn precheck(text: &str, path: &Path, read_mtl: bool) -> Result<Checked, SceneErr
 fn check_face_vertex(a: &str, nv: usize, nvt: usize, nvn: usize) -> Result<(), String> {
     let parts: Vec<&str> = a.split('/').collect();
     if parts.len() > 3 {
-        return Err(format!(
-            "bad face vertex '{a}' (expected v, v/vt, v//vn or v/vt/vn)"
-        ));
+        return Err(format!("bad face vertex '{a}' (expected v, v/vt, v//vn or v/vt/vn)"));
     }
     for (k, p) in parts.iter().enumerate() {
         let (what, n) = [("vertex", nv), ("texture coordinate", nvt), ("normal", nvn)][k];
@@ -405,18 +327,10 @@ fn check_face_vertex(a: &str, nv: usize, nvt: usize, nvn: usize) -> Result<(), S
             }
             continue;
         }
-        let x: i64 = p
-            .parse()
-            .map_err(|_| format!("bad face vertex '{a}' (indices must be whole numbers)"))?;
-        let ok = if x > 0 {
-            x as u64 <= n as u64
-        } else {
-            x < 0 && x.unsigned_abs() <= n as u64
-        };
+        let x: i64 = p.parse().map_err(|_| format!("bad face vertex '{a}' (indices must be whole numbers)"))?;
+        let ok = if x > 0 { x as u64 <= n as u64 } else { x < 0 && x.unsigned_abs() <= n as u64 };
         if !ok {
-            return Err(format!(
-                "face {what} index {x} out of range ({n} defined so far)"
-            ));
+            return Err(format!("face {what} index {x} out of range ({n} defined so far)"));
         }
     }
     Ok(())
@@ -496,10 +410,7 @@ fn read_mtl_file(path: &Path) -> Result<Vec<(String, Material)>, SceneError> {
             match a.parse::<f32>() {
                 Ok(x) if x.is_finite() => Ok(x),
                 Ok(_) => Err(err(ln, format!("NaN or infinite value '{a}' in '{key}'"))),
-                Err(_) => Err(err(
-                    ln,
-                    format!("expected a number in '{key}', found '{a}'"),
-                )),
+                Err(_) => Err(err(ln, format!("expected a number in '{key}', found '{a}'"))),
             }
         };
         match key {
@@ -526,35 +437,22 @@ fn read_mtl_file(path: &Path) -> Result<Vec<(String, Material)>, SceneError> {
                     [a] => a.parse::<u32>().ok().filter(|&v| v <= 10),
                     _ => None,
                 };
-                cur.illum = Some(v.ok_or_else(|| {
-                    err(ln, "'illum' needs one whole number from 0 to 10".into())
-                })?);
+                cur.illum = Some(v.ok_or_else(|| err(ln, "'illum' needs one whole number from 0 to 10".into()))?);
             }
             _ => {
                 // `d -halo 0.5`: the halo form reads as plain dissolve
                 let args: Vec<&str> = args.into_iter().filter(|a| *a != "-halo").collect();
                 if args.len() != 1 {
-                    return Err(err(
-                        ln,
-                        format!("'{key}' needs 1 number, found {}", args.len()),
-                    ));
+                    return Err(err(ln, format!("'{key}' needs 1 number, found {}", args.len())));
                 }
                 let x = num(args[0])?;
                 match key {
                     "Ns" if x < 0.0 => return Err(err(ln, "'Ns' must be non-negative".into())),
                     "Ns" => cur.ns = Some(x),
-                    "Ni" if x <= 0.0 => {
-                        return Err(err(
-                            ln,
-                            "'Ni' (index of refraction) must be positive".into(),
-                        ))
-                    }
+                    "Ni" if x <= 0.0 => return Err(err(ln, "'Ni' (index of refraction) must be positive".into())),
                     "Ni" => cur.ni = Some(x),
                     _ if !(0.0..=1.0).contains(&x) => {
-                        return Err(err(
-                            ln,
-                            format!("'{key}' must be between 0 and 1, found {x}"),
-                        ))
+                        return Err(err(ln, format!("'{key}' must be between 0 and 1, found {x}")))
                     }
                     "d" => cur.d = Some(x),
                     _ => cur.tr = Some(x),

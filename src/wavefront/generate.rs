@@ -19,23 +19,7 @@ pub fn generate(cam: &PrimaryRays, tile: &Tile, spp: u32, rays: &mut RayQueue) {
                     let pixel = ty * tile.w + tx;
                     for k in 0..spp {
                         let (o, d) = cam.ray(tile.x0 + tx, tile.y0 + ty, k);
-                        rays.push(
-                            o.x,
-                            o.y,
-                            o.z,
-                            d.x,
-                            d.y,
-                            d.z,
-                            1.0,
-                            1.0,
-                            1.0,
-                            0.0,
-                            0.0,
-                            0.0,
-                            pixel,
-                            1,
-                            u32::MAX,
-                        );
+                        rays.push(o.x, o.y, o.z, d.x, d.y, d.z, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, pixel, 1, u32::MAX);
                     }
                 }
             }

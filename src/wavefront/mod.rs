@@ -20,6 +20,7 @@
 
 pub mod generate;
 pub mod intersect;
+pub mod profile;
 pub mod queues;
 pub mod reorder;
 pub mod shade;
@@ -33,9 +34,11 @@ use crate::render::{Crop, RenderOptions};
 use crate::scene::Scene;
 use crate::stats::{RayCounts, RayKind};
 use crate::vec::Vec3;
+use profile::Stage;
 use queues::{HitQueue, OcclusionQueue, RayQueue, ShadowQueue};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::time::Instant;
 use traverse::Traverser8;
 
 /// A rectangle of the full frame rendered as one unit.
@@ -68,7 +71,7 @@ impl KernelStats {
 }
 
 /// What the wavefront engine measures besides the ray counts.
-#[derive(Clone, Copy, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct WaveStats {
     /// Closest-hit kernel on primary rays.
     pub primary: KernelStats,
@@ -82,6 +85,10 @@ pub struct WaveStats {
     pub tiles: u64,
     /// Peak bytes held by one worker's queues.
     pub queue_bytes: u64,
+    /// Seconds per stage, summed over tiles and threads.
+    pub stages: profile::StageSeconds,
+    /// Rays traced per ray-tree depth (index 0 = depth 1), shadow rays at their hit's depth.
+    pub rays_per_depth: Vec<u64>,
 }
 
 impl WaveStats {
@@ -93,6 +100,13 @@ impl WaveStats {
         self.waves += o.waves;
         self.tiles += o.tiles;
         self.queue_bytes = self.queue_bytes.max(o.queue_bytes);
+        self.stages.add(&o.stages);
+        if self.rays_per_depth.len() < o.rays_per_depth.len() {
+            self.rays_per_depth.resize(o.rays_per_depth.len(), 0);
+        }
+        for (a, b) in self.rays_per_depth.iter_mut().zip(&o.rays_per_depth) {
+            *a += b;
+        }
     }
 }
 
@@ -113,8 +127,8 @@ impl Recorder {
 pub type TreeLog = Option<Recorder>;
 
 /// One worker's queues and film, reused from tile to tile.
-#[derive(Default)]
 struct Workspace {
+    clock: profile::Clock,
     primary: RayQueue,
     reflection: RayQueue,
     refraction: RayQueue,
@@ -131,6 +145,25 @@ struct Workspace {
 }
 
 impl Workspace {
+    fn new(clock: profile::Clock) -> Self {
+        Workspace {
+            clock,
+            primary: Default::default(),
+            reflection: Default::default(),
+            refraction: Default::default(),
+            next_reflection: Default::default(),
+            next_refraction: Default::default(),
+            hits: Default::default(),
+            shadow: Default::default(),
+            occlusion: Default::default(),
+            scratch_rays: Default::default(),
+            scratch_shadow: Default::default(),
+            reorder: Default::default(),
+            film: Vec::new(),
+            stats: WaveStats::default(),
+        }
+    }
+
     fn memory_bytes(&self) -> u64 {
         (self.primary.memory_bytes()
             + self.reflection.memory_bytes()
@@ -146,11 +179,13 @@ impl Workspace {
     /// Render one tile: the wave loop. Leaves the tile's exact sums in `self.film`.
     fn render_tile(&mut self, ctx: &Ctx, tile: &Tile, counts: &mut RayCounts, tree: &mut TreeLog) {
         self.film.clear();
-        self.film
-            .resize((tile.w * tile.h) as usize, PixelSum::default());
+        self.film.resize((tile.w * tile.h) as usize, PixelSum::default());
 
         /* generate */
+        self.clock.tile = self.stats.tiles;
+        let t = Instant::now();
         generate::generate(&ctx.cam, tile, ctx.spp, &mut self.primary);
+        self.clock.stop(Stage::Generate, t);
         counts.primary += self.primary.len as u64;
         self.wave(ctx, RayKind::Primary, counts, tree);
 
@@ -163,16 +198,12 @@ impl Workspace {
             counts.reflection += self.reflection.len as u64;
             counts.refraction += self.refraction.len as u64;
             /* reorder */
-            self.reorder.rays(
-                &mut self.reflection,
-                &mut self.scratch_rays,
-                &ctx.scene.bounds,
-            );
-            self.reorder.rays(
-                &mut self.refraction,
-                &mut self.scratch_rays,
-                &ctx.scene.bounds,
-            );
+            let t = Instant::now();
+            if ctx.reorder {
+                self.reorder.rays(&mut self.reflection, &mut self.scratch_rays, &ctx.scene.bounds);
+                self.reorder.rays(&mut self.refraction, &mut self.scratch_rays, &ctx.scene.bounds);
+            }
+            self.clock.stop(Stage::Reorder, t);
             self.wave(ctx, RayKind::Reflection, counts, tree);
             self.wave(ctx, RayKind::Refraction, counts, tree);
         }
@@ -192,16 +223,22 @@ impl Workspace {
             return;
         }
         self.stats.waves += 1;
+        let depth = rays.depth.get(0);
+        let n = rays.len;
+        count_depth(&mut self.stats, depth, n);
 
         /* intersect */
-        let kstats = match kind {
-            RayKind::Primary => &mut self.stats.primary,
-            RayKind::Reflection => &mut self.stats.reflection,
-            _ => &mut self.stats.refraction,
+        let (kstats, stage) = match kind {
+            RayKind::Primary => (&mut self.stats.primary, Stage::IntersectPrimary),
+            RayKind::Reflection => (&mut self.stats.reflection, Stage::IntersectReflection),
+            _ => (&mut self.stats.refraction, Stage::IntersectRefraction),
         };
+        let t = Instant::now();
         intersect::intersect(&ctx.tr, rays, &mut self.hits, kstats);
+        self.clock.stop(stage, t);
 
         /* shade */
+        let t = Instant::now();
         self.shadow.clear();
         let mut out = shade::ShadeOut {
             film: &mut self.film,
@@ -209,33 +246,30 @@ impl Workspace {
             reflection: &mut self.next_reflection,
             refraction: &mut self.next_refraction,
         };
-        shade::shade(
-            ctx.scene,
-            ctx.max_depth,
-            kind,
-            rays,
-            &self.hits,
-            &mut out,
-            counts,
-            tree,
-        );
+        shade::shade(ctx.scene, ctx.max_depth, kind, rays, &self.hits, &mut out, counts, tree);
+        self.clock.stop(Stage::Shade, t);
 
         /* shadow */
         counts.shadow += self.shadow.len as u64;
-        self.reorder.shadows(
-            &mut self.shadow,
-            &mut self.scratch_shadow,
-            ctx.scene.lights.len(),
-        );
-        shadow::shadow(
-            &ctx.tr,
-            &self.shadow,
-            &mut self.occlusion,
-            &mut self.film,
-            &mut self.stats.shadow,
-            tree,
-        );
+        let ns = self.shadow.len;
+        count_depth(&mut self.stats, depth, ns);
+        let t = Instant::now();
+        if ctx.reorder {
+            self.reorder.shadows(&mut self.shadow, &mut self.scratch_shadow, ctx.scene.lights.len());
+        }
+        self.clock.stop(Stage::Reorder, t);
+        let t = Instant::now();
+        shadow::shadow(&ctx.tr, &self.shadow, &mut self.occlusion, &mut self.film, &mut self.stats.shadow, tree);
+        self.clock.stop(Stage::Shadow, t);
     }
+}
+
+fn count_depth(stats: &mut WaveStats, depth: u32, n: usize) {
+    let d = depth.max(1) as usize - 1;
+    if stats.rays_per_depth.len() <= d {
+        stats.rays_per_depth.resize(d + 1, 0);
+    }
+    stats.rays_per_depth[d] += n as u64;
 }
 
 /// What every tile of one render shares.
@@ -245,6 +279,7 @@ struct Ctx<'a> {
     cam: PrimaryRays,
     spp: u32,
     max_depth: u32,
+    reorder: bool,
 }
 
 impl<'a> Ctx<'a> {
@@ -252,119 +287,99 @@ impl<'a> Ctx<'a> {
         Ctx {
             scene,
             tr: Traverser8::with_accel(scene, opts.accel),
-            cam: PrimaryRays::new(
-                scene.camera.frame(),
-                opts.width,
-                opts.height,
-                opts.spp,
-                opts.seed,
-            ),
+            cam: PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed),
             spp: opts.spp.max(1),
             max_depth: opts.max_depth.max(1),
+            reorder: opts.reorder,
         }
     }
 }
 
 /// Render the window of `opts`: rayon over bands of tiles, each worker with its own queues.
 pub fn render(scene: &Scene, opts: &RenderOptions) -> (Image, RayCounts) {
-    let (img, counts, _) = render_with_stats(scene, opts);
+    let (img, counts, _, _) = render_with_stats(scene, opts);
     (img, counts)
 }
 
-/// [`render`], also returning the engine's own statistics.
-pub fn render_with_stats(scene: &Scene, opts: &RenderOptions) -> (Image, RayCounts, WaveStats) {
+/// [`render`], also returning the engine's own statistics and, when
+/// `opts.trace` is set, the timeline of every stage of every tile.
+pub fn render_with_stats(
+    scene: &Scene,
+    opts: &RenderOptions,
+) -> (Image, RayCounts, WaveStats, Vec<profile::TraceEvent>) {
     let ctx = Ctx::new(scene, opts);
+    let epoch = Instant::now();
     let win: Crop = opts.window();
     let (w, h) = (win.x1 - win.x0, win.y1 - win.y0);
     let ts = opts.tile.max(1);
     let mut image = Image::new(w, h);
     if w == 0 || h == 0 {
-        return (image, RayCounts::default(), WaveStats::default());
+        return (image, RayCounts::default(), WaveStats::default(), Vec::new());
     }
     let band_len = (w * ts) as usize;
-    let (counts, stats) = image
+    let (counts, stats, events) = image
         .pixels
         .par_chunks_mut(band_len)
         .enumerate()
-        .map_init(Workspace::default, |ws, (band, out)| {
-            let mut counts = RayCounts::default();
-            ws.stats = WaveStats::default();
-            let y0 = band as u32 * ts;
-            let th = ts.min(h - y0);
-            let mut x0 = 0;
-            while x0 < w {
-                if opts.is_cancelled() {
-                    break;
-                }
-                let tile = Tile {
-                    x0: win.x0 + x0,
-                    y0: win.y0 + y0,
-                    w: ts.min(w - x0),
-                    h: th,
-                };
-                let before = counts.total();
-                ws.render_tile(&ctx, &tile, &mut counts, &mut None);
-                for ty in 0..tile.h {
-                    for tx in 0..tile.w {
-                        let v = ws.film[(ty * tile.w + tx) as usize].resolve(ctx.spp);
-                        out[(ty * w + x0 + tx) as usize] = v.to_array();
+        .map_init(
+            || Workspace::new(profile::Clock::new(epoch, opts.trace)),
+            |ws, (band, out)| {
+                let mut counts = RayCounts::default();
+                ws.stats = WaveStats::default();
+                ws.clock.seconds = Default::default();
+                let y0 = band as u32 * ts;
+                let th = ts.min(h - y0);
+                let mut x0 = 0;
+                while x0 < w {
+                    if opts.is_cancelled() {
+                        break;
                     }
+                    let tile = Tile { x0: win.x0 + x0, y0: win.y0 + y0, w: ts.min(w - x0), h: th };
+                    let before = counts.total();
+                    ws.render_tile(&ctx, &tile, &mut counts, &mut None);
+                    /* film */
+                    let t = Instant::now();
+                    for ty in 0..tile.h {
+                        for tx in 0..tile.w {
+                            let v = ws.film[(ty * tile.w + tx) as usize].resolve(ctx.spp);
+                            out[(ty * w + x0 + tx) as usize] = v.to_array();
+                        }
+                    }
+                    ws.clock.stop(Stage::Film, t);
+                    opts.report_progress((tile.w * tile.h) as u64, counts.total() - before);
+                    x0 += ts;
                 }
-                opts.report_progress((tile.w * tile.h) as u64, counts.total() - before);
-                x0 += ts;
-            }
-            (counts, ws.stats)
-        })
+                ws.stats.stages = ws.clock.seconds;
+                let events = ws.clock.events.as_mut().map(std::mem::take).unwrap_or_default();
+                (counts, ws.stats.clone(), events)
+            },
+        )
         .reduce(
-            || (RayCounts::default(), WaveStats::default()),
-            |(mut c, mut s), (c2, s2)| {
+            || (RayCounts::default(), WaveStats::default(), Vec::new()),
+            |(mut c, mut s, mut e), (c2, s2, e2)| {
                 c += c2;
                 s.add(&s2);
-                (c, s)
+                e.extend(e2);
+                (c, s, e)
             },
         );
-    (image, counts, stats)
+    (image, counts, stats, events)
 }
 
 /// The ray tree of one sample of one full-frame pixel, recorded by the wavefront engine.
-pub fn ray_tree(
-    scene: &Scene,
-    opts: &RenderOptions,
-    x: u32,
-    y: u32,
-    sample: Option<u32>,
-) -> (RayTree, Vec3) {
+pub fn ray_tree(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: Option<u32>) -> (RayTree, Vec3) {
     let mut o = opts.clone();
     let ctx = Ctx::new(scene, &o);
     o.spp = 1;
-    let mut ws = Workspace::default();
+    let mut ws = Workspace::new(profile::Clock::new(Instant::now(), false));
     let mut counts = RayCounts::default();
-    let mut log: TreeLog = Some(Recorder {
-        tree: RayTree::default(),
-        hit_weight: Vec::new(),
-    });
+    let mut log: TreeLog = Some(Recorder { tree: RayTree::default(), hit_weight: Vec::new() });
     // A one-pixel tile holding only the requested sample.
     ws.film.clear();
     ws.film.resize(1, PixelSum::default());
     let (ro, rd) = ctx.cam.ray(x, y, sample.unwrap_or(0));
     ws.primary.clear();
-    ws.primary.push(
-        ro.x,
-        ro.y,
-        ro.z,
-        rd.x,
-        rd.y,
-        rd.z,
-        1.0,
-        1.0,
-        1.0,
-        0.0,
-        0.0,
-        0.0,
-        0,
-        1,
-        u32::MAX,
-    );
+    ws.primary.push(ro.x, ro.y, ro.z, rd.x, rd.y, rd.z, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0, 1, u32::MAX);
     ws.wave(&ctx, RayKind::Primary, &mut counts, &mut log);
     while !(ws.next_reflection.is_empty() && ws.next_refraction.is_empty()) {
         std::mem::swap(&mut ws.reflection, &mut ws.next_reflection);

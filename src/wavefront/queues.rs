@@ -19,8 +19,7 @@ unsafe impl Zeroable for Block<f32> {}
 unsafe impl Pod for Block<f32> {}
 unsafe impl Zeroable for Block<u32> {}
 unsafe impl Pod for Block<u32> {}
-const _: () =
-    assert!(std::mem::size_of::<Block<f32>>() == 32 && std::mem::align_of::<Block<f32>>() == 32);
+const _: () = assert!(std::mem::size_of::<Block<f32>>() == 32 && std::mem::align_of::<Block<f32>>() == 32);
 const _: () = assert!(std::mem::size_of::<Block<u32>>() == 32);
 
 /// One field of a queue, stored in lane blocks.
@@ -44,8 +43,7 @@ where
     /// Make room for `n` values (whole blocks, zero-filled padding).
     #[inline]
     pub fn resize(&mut self, n: usize) {
-        self.blocks
-            .resize(n.div_ceil(LANES), Block([T::default(); LANES]));
+        self.blocks.resize(n.div_ceil(LANES), Block([T::default(); LANES]));
     }
     #[inline(always)]
     pub fn blocks(&self) -> &[Block<T>] {

@@ -46,9 +46,8 @@ impl Reorder {
         }
         self.keys.clear();
         for i in 0..q.len {
-            let oct = (q.dx.get(i) < 0.0) as u64
-                | ((q.dy.get(i) < 0.0) as u64) << 1
-                | ((q.dz.get(i) < 0.0) as u64) << 2;
+            let oct =
+                (q.dx.get(i) < 0.0) as u64 | ((q.dy.get(i) < 0.0) as u64) << 1 | ((q.dz.get(i) < 0.0) as u64) << 2;
             let m = morton([q.ox.get(i), q.oy.get(i), q.oz.get(i)], bounds) as u64;
             self.keys.push((oct << 32 | m, i as u32));
         }

@@ -55,10 +55,7 @@ pub fn shade(
             let c = weight_in.hadamard(scene.background.eval(d));
             film.deposit(c);
             if let Some(log) = tree.as_mut() {
-                log.push(
-                    node(kind, depth, parent, None, f32::INFINITY, weight_in, c),
-                    weight_in,
-                );
+                log.push(node(kind, depth, parent, None, f32::INFINITY, weight_in, c), weight_in);
             }
             continue;
         }
@@ -78,10 +75,7 @@ pub fn shade(
         let amb = weight.hadamard(shading::ambient(scene.ambient, kd));
         film.deposit(amb);
         let me = match tree.as_mut() {
-            Some(log) => log.push(
-                node(kind, depth, parent, Some(prim), t, weight_in, amb),
-                weight,
-            ),
+            Some(log) => log.push(node(kind, depth, parent, Some(prim), t, weight_in, amb), weight),
             None => u32::MAX,
         };
 
@@ -96,21 +90,7 @@ pub fn shade(
                 }
                 let c = weight.hadamard(shading::light_contribution(kd, m, or.n, l, ndl, d, e));
                 let so = shading::offset(sp.p, or.ng, eps, true);
-                out.shadow.push(
-                    so.x,
-                    so.y,
-                    so.z,
-                    l.x,
-                    l.y,
-                    l.z,
-                    dist - eps,
-                    c.x,
-                    c.y,
-                    c.z,
-                    pixel,
-                    me,
-                    li as u32,
-                );
+                out.shadow.push(so.x, so.y, so.z, l.x, l.y, l.z, dist - eps, c.x, c.y, c.z, pixel, me, li as u32);
             }
         }
 
@@ -118,24 +98,13 @@ pub fn shade(
             continue;
         }
         /* reflection */
-        let de = m
-            .is_dielectric()
-            .then(|| Dielectric::at(m, or.n, d, or.entering));
+        let de = m.is_dielectric().then(|| Dielectric::at(m, or.n, d, or.entering));
         let f = de.map_or(0.0, |x| x.fresnel);
         let w = shading::reflection_weight(m, f);
         if w.is_nonzero() {
             let ro = shading::offset(sp.p, or.ng, eps, true);
             let rd = reflect(d, or.n);
-            push_ray(
-                out.reflection,
-                ro,
-                rd,
-                weight.hadamard(w),
-                sigma,
-                pixel,
-                depth + 1,
-                me,
-            );
+            push_ray(out.reflection, ro, rd, weight.hadamard(w), sigma, pixel, depth + 1, me);
         }
         /* refraction */
         if let Some(de) = de {
@@ -145,16 +114,7 @@ pub fn shade(
                     let to = shading::offset(sp.p, or.ng, eps, false);
                     let td = shading::refracted_direction(d, or.n, &de);
                     let s = shading::refracted_sigma(m, or.entering);
-                    push_ray(
-                        out.refraction,
-                        to,
-                        td,
-                        weight.hadamard(w),
-                        s,
-                        pixel,
-                        depth + 1,
-                        me,
-                    );
+                    push_ray(out.refraction, to, td, weight.hadamard(w), s, pixel, depth + 1, me);
                 }
             }
         }
@@ -163,30 +123,11 @@ pub fn shade(
 
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn push_ray(
-    q: &mut RayQueue,
-    o: Vec3,
-    d: Vec3,
-    w: Vec3,
-    s: Vec3,
-    pixel: u32,
-    depth: u32,
-    parent: u32,
-) {
-    q.push(
-        o.x, o.y, o.z, d.x, d.y, d.z, w.x, w.y, w.z, s.x, s.y, s.z, pixel, depth, parent,
-    );
+fn push_ray(q: &mut RayQueue, o: Vec3, d: Vec3, w: Vec3, s: Vec3, pixel: u32, depth: u32, parent: u32) {
+    q.push(o.x, o.y, o.z, d.x, d.y, d.z, w.x, w.y, w.z, s.x, s.y, s.z, pixel, depth, parent);
 }
 
-fn node(
-    kind: RayKind,
-    depth: u32,
-    parent: u32,
-    prim: Option<u32>,
-    t: f32,
-    w: Vec3,
-    c: Vec3,
-) -> TreeNode {
+fn node(kind: RayKind, depth: u32, parent: u32, prim: Option<u32>, t: f32, w: Vec3, c: Vec3) -> TreeNode {
     TreeNode {
         parent: (parent != u32::MAX).then_some(parent),
         kind,

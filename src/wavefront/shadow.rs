@@ -48,8 +48,7 @@ pub fn shadow(
             let tmax = q.tmax.get(i);
             // The nearest blocker, as the reference's tree shows it.
             let (prim, t) = if blocked {
-                tr.closest1(o, d, tmax)
-                    .map_or((None, tmax), |(p, t)| (Some(p), t))
+                tr.closest1(o, d, tmax).map_or((None, tmax), |(p, t)| (Some(p), t))
             } else {
                 (None, tmax)
             };

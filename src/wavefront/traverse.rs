@@ -91,14 +91,7 @@ impl<'a> Traverser8<'a> {
 
     /// Closest hit per active lane, `0 < t < t_max`.
     #[inline]
-    pub fn closest8(
-        &self,
-        o: Vec3x8,
-        d: Vec3x8,
-        t_max: F8,
-        active: F8,
-        out: &mut TraversalCounters,
-    ) -> Hit8 {
+    pub fn closest8(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, out: &mut TraversalCounters) -> Hit8 {
         // Counted in a local copy so the hot loop keeps it in registers.
         let mut c = TraversalCounters::default();
         let best = self.closest8_counted(o, d, t_max, active, &mut c);
@@ -107,20 +100,8 @@ impl<'a> Traverser8<'a> {
     }
 
     #[inline(always)]
-    fn closest8_counted(
-        &self,
-        o: Vec3x8,
-        d: Vec3x8,
-        t_max: F8,
-        active: F8,
-        ctr: &mut TraversalCounters,
-    ) -> Hit8 {
-        let mut best = Hit8 {
-            t: t_max,
-            u: F8::ZERO,
-            v: F8::ZERO,
-            prim: I8::splat(-1),
-        };
+    fn closest8_counted(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, ctr: &mut TraversalCounters) -> Hit8 {
+        let mut best = Hit8 { t: t_max, u: F8::ZERO, v: F8::ZERO, prim: I8::splat(-1) };
         for &i in &self.bvh.unbounded {
             self.test8(i, o, d, t_max, active, &mut best);
         }
@@ -143,8 +124,7 @@ impl<'a> Traverser8<'a> {
                 continue;
             }
             if !node.is_leaf() && bits.count_ones() <= HYBRID_LANES {
-                ctr.single_nodes +=
-                    self.finish_closest_by_ray(stack[sp], bits, o, d, inv, t_max, &mut best);
+                ctr.single_nodes += self.finish_closest_by_ray(stack[sp], bits, o, d, inv, t_max, &mut best);
                 continue;
             }
             if node.is_leaf() {
@@ -163,11 +143,7 @@ impl<'a> Traverser8<'a> {
                     _ => d.z,
                 };
                 let neg = dir.to_array()[lane] < 0.0;
-                let (near, far) = if neg {
-                    (node.first + 1, node.first)
-                } else {
-                    (node.first, node.first + 1)
-                };
+                let (near, far) = if neg { (node.first + 1, node.first) } else { (node.first, node.first + 1) };
                 stack[sp] = far;
                 stack[sp + 1] = near;
                 sp += 2;
@@ -179,14 +155,7 @@ impl<'a> Traverser8<'a> {
     /// Per active lane: is anything hit at `0 < t < t_max`? Lanes drop out
     /// of the packet as soon as they are blocked.
     #[inline]
-    pub fn occluded8(
-        &self,
-        o: Vec3x8,
-        d: Vec3x8,
-        t_max: F8,
-        active: F8,
-        out: &mut TraversalCounters,
-    ) -> F8 {
+    pub fn occluded8(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, out: &mut TraversalCounters) -> F8 {
         let mut c = TraversalCounters::default();
         let blocked = self.occluded8_counted(o, d, t_max, active, &mut c);
         out.add(&c);
@@ -194,14 +163,7 @@ impl<'a> Traverser8<'a> {
     }
 
     #[inline(always)]
-    fn occluded8_counted(
-        &self,
-        o: Vec3x8,
-        d: Vec3x8,
-        t_max: F8,
-        active: F8,
-        ctr: &mut TraversalCounters,
-    ) -> F8 {
+    fn occluded8_counted(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, ctr: &mut TraversalCounters) -> F8 {
         let mut blocked = F8::ZERO;
         let mut live = active;
         for &i in &self.bvh.unbounded {
@@ -273,12 +235,8 @@ impl<'a> Traverser8<'a> {
         best: &mut Hit8,
     ) -> u64 {
         let mut visits = 0u64;
-        let (mut bt, mut bu, mut bv, mut bp) = (
-            best.t.to_array(),
-            best.u.to_array(),
-            best.v.to_array(),
-            best.prim.to_array(),
-        );
+        let (mut bt, mut bu, mut bv, mut bp) =
+            (best.t.to_array(), best.u.to_array(), best.v.to_array(), best.prim.to_array());
         let tm = t_max.to_array();
         let mut m = bits;
         while m != 0 {
@@ -309,38 +267,21 @@ impl<'a> Traverser8<'a> {
                         1 => dl.y < 0.0,
                         _ => dl.z < 0.0,
                     };
-                    let (near, far) = if neg {
-                        (node.first + 1, node.first)
-                    } else {
-                        (node.first, node.first + 1)
-                    };
+                    let (near, far) = if neg { (node.first + 1, node.first) } else { (node.first, node.first + 1) };
                     stack[sp] = far;
                     stack[sp + 1] = near;
                     sp += 2;
                 }
             }
         }
-        *best = Hit8 {
-            t: F8::from(bt),
-            u: F8::from(bu),
-            v: F8::from(bv),
-            prim: I8::from(bp),
-        };
+        *best = Hit8 { t: F8::from(bt), u: F8::from(bu), v: F8::from(bv), prim: I8::from(bp) };
         visits
     }
 
     /// The any-hit form of [`Self::finish_closest_by_ray`]; returns the lanes found blocked.
     #[allow(clippy::too_many_arguments)]
     #[inline(never)]
-    fn finish_occluded_by_ray(
-        &self,
-        root: u32,
-        bits: i32,
-        o: Vec3x8,
-        d: Vec3x8,
-        inv: Vec3x8,
-        t_max: F8,
-    ) -> (F8, u64) {
+    fn finish_occluded_by_ray(&self, root: u32, bits: i32, o: Vec3x8, d: Vec3x8, inv: Vec3x8, t_max: F8) -> (F8, u64) {
         let mut visits = 0u64;
         let tm = t_max.to_array();
         let mut out = [0.0f32; crate::lanes::LANES];
@@ -362,10 +303,7 @@ impl<'a> Traverser8<'a> {
                 if node.is_leaf() {
                     let f = node.first as usize;
                     for &i in &self.bvh.prim_ids[f..f + node.count() as usize] {
-                        if self.scene.prims[i as usize]
-                            .intersect::<f32>(ol, dl, tm[l])
-                            .mask
-                        {
+                        if self.scene.prims[i as usize].intersect::<f32>(ol, dl, tm[l]).mask {
                             out[l] = f32::from_bits(u32::MAX);
                             break 'ray;
                         }
@@ -382,20 +320,10 @@ impl<'a> Traverser8<'a> {
 
     /// One ray's closest hit below `t_max` through the 8-wide kernel (lane 0),
     /// for the ray tree's display of a shadow ray's nearest blocker.
-    pub fn closest1(
-        &self,
-        o: crate::vec::Vec3,
-        d: crate::vec::Vec3,
-        t_max: f32,
-    ) -> Option<(u32, f32)> {
+    pub fn closest1(&self, o: crate::vec::Vec3, d: crate::vec::Vec3, t_max: f32) -> Option<(u32, f32)> {
         let mut ctr = TraversalCounters::default();
-        let h = self.closest8(
-            Vec3x8::splat(o),
-            Vec3x8::splat(d),
-            F8::splat(t_max),
-            crate::lanes::mask_first(1),
-            &mut ctr,
-        );
+        let h =
+            self.closest8(Vec3x8::splat(o), Vec3x8::splat(d), F8::splat(t_max), crate::lanes::mask_first(1), &mut ctr);
         let p = h.prim.to_array()[0];
         (p >= 0).then(|| (p as u32, h.t.to_array()[0]))
     }

@@ -1,0 +1,216 @@
+//! Arbitrary output variables (AOVs) for profiling studies: per-pixel
+//! counts that say where a render spends its work, written as false-colour
+//! heat maps ([`crate::output::write_heatmap`]).
+//!
+//! - [`AovKind::Rays`]: every ray of the pixel's ray trees, all `spp`
+//!   samples, shadow rays included — the count the statistics JSON sums.
+//! - [`AovKind::Depth`]: the deepest ray of the pixel's trees (eye ray = 1).
+//! - [`AovKind::Nodes`]: BVH nodes visited by the pixel's primary ray
+//!   (sample 0) in a closest-hit traversal.
+//!
+//! The ray-tree AOVs come from the reference engine
+//! ([`crate::reference::ray_tree`]), so they count exactly the rays both
+//! engines trace. The node count comes from [`counted_closest_hit`], a copy of
+//! the reference's single-ray traversal (same slab test, same near-first
+//! order, planes first) that also counts; its hits equal
+//! [`crate::reference::Traverser::closest_hit`]'s (`tests/aov.rs`).
+
+use crate::accel::bvh::{slab, Bvh, STACK};
+use crate::camera::PrimaryRays;
+use crate::output::{self, OutputError};
+use crate::reference::{self, ClosestHit};
+use crate::render::RenderOptions;
+use crate::scene::Scene;
+use crate::vec::{Vec3, V3};
+use rayon::prelude::*;
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+
+/// Which per-pixel quantity an AOV holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AovKind {
+    /// Rays per pixel: every node of the ray trees of all samples.
+    Rays,
+    /// Deepest ray-tree depth over the pixel's samples (eye ray = 1).
+    Depth,
+    /// BVH nodes visited by the primary ray of sample 0.
+    Nodes,
+}
+
+impl AovKind {
+    /// Every kind, in a fixed order.
+    pub const ALL: [AovKind; 3] = [AovKind::Rays, AovKind::Depth, AovKind::Nodes];
+
+    /// The short name: `"rays"`, `"depth"`, `"nodes"` (what [`FromStr`] parses).
+    pub fn name(self) -> &'static str {
+        match self {
+            AovKind::Rays => "rays",
+            AovKind::Depth => "depth",
+            AovKind::Nodes => "nodes",
+        }
+    }
+
+    /// The heat map legend's label.
+    pub fn label(self) -> &'static str {
+        match self {
+            AovKind::Rays => "rays per pixel",
+            AovKind::Depth => "ray-tree depth",
+            AovKind::Nodes => "BVH nodes per primary ray",
+        }
+    }
+}
+
+impl fmt::Display for AovKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The error of parsing an unknown AOV name; its `Display` lists the valid ones.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParseAovError(pub String);
+
+impl fmt::Display for ParseAovError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "unknown AOV {:?} (expected rays, depth or nodes)", self.0)
+    }
+}
+
+impl std::error::Error for ParseAovError {}
+
+impl FromStr for AovKind {
+    type Err = ParseAovError;
+    /// `rays`, `depth` or `nodes`, any case, surrounding whitespace ignored.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let t = s.trim().to_ascii_lowercase();
+        AovKind::ALL.into_iter().find(|k| k.name() == t).ok_or_else(|| ParseAovError(s.to_string()))
+    }
+}
+
+/// A closest hit and what it took to find it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CountedHit {
+    /// The closest hit, as [`reference::Traverser::closest_hit`] returns it.
+    pub hit: Option<ClosestHit>,
+    /// BVH nodes visited: every node popped and box-tested, whether or not
+    /// the ray entered it (the convention of the wavefront's counters).
+    pub nodes: u32,
+    /// Primitive intersection tests, the unbounded ones (planes) included.
+    pub prim_tests: u32,
+}
+
+#[inline(always)]
+fn recip(d: Vec3) -> Vec3 {
+    V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z)
+}
+
+#[inline(always)]
+fn test(scene: &Scene, i: u32, o: Vec3, d: Vec3, t_max: f32, best: &mut Option<ClosestHit>) {
+    let h = scene.prims[i as usize].intersect::<f32>(o, d, t_max);
+    if h.mask {
+        let better = match best {
+            None => true,
+            Some(b) => h.t < b.t || (h.t == b.t && i < b.prim),
+        };
+        if better {
+            *best = Some(ClosestHit { prim: i, t: h.t, u: h.u, v: h.v });
+        }
+    }
+}
+
+/// The closest hit with `0 < t < t_max` of the ray `o + t·d` against
+/// `scene`'s primitives through `bvh` (the scene's own BVH, or
+/// [`Bvh::flat`]), counting node visits and primitive tests.
+///
+/// The reference's `closest_hit`, step for step: the unbounded primitives
+/// first, then a stack traversal from the root, near child first (by the
+/// sign of `d` on the node's split axis), a node pruned when the shared
+/// [`slab`] test against the best `t` so far fails, ties to the lower index.
+pub fn counted_closest_hit(scene: &Scene, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f32) -> CountedHit {
+    let mut best = None;
+    let mut nodes = 0u32;
+    let mut prim_tests = 0u32;
+    for &i in &bvh.unbounded {
+        test(scene, i, o, d, t_max, &mut best);
+        prim_tests += 1;
+    }
+    if bvh.nodes.is_empty() {
+        return CountedHit { hit: best, nodes, prim_tests };
+    }
+    let inv = recip(d);
+    let neg = [d.x < 0.0, d.y < 0.0, d.z < 0.0];
+    let mut stack = [0u32; STACK];
+    let mut sp = 1;
+    while sp > 0 {
+        sp -= 1;
+        let node = &bvh.nodes[stack[sp] as usize];
+        nodes += 1;
+        let t_best = best.map_or(t_max, |b| b.t);
+        let (hit, _) = slab::<f32>(node.min, node.max, o, inv, t_best);
+        if !hit {
+            continue;
+        }
+        if node.is_leaf() {
+            let f = node.first as usize;
+            for &i in &bvh.prim_ids[f..f + node.count() as usize] {
+                test(scene, i, o, d, t_max, &mut best);
+                prim_tests += 1;
+            }
+        } else {
+            let (near, far) =
+                if neg[node.axis()] { (node.first + 1, node.first) } else { (node.first, node.first + 1) };
+            stack[sp] = far;
+            stack[sp + 1] = near;
+            sp += 2;
+        }
+    }
+    CountedHit { hit: best, nodes, prim_tests }
+}
+
+/// The AOV of one full-frame pixel `(x, y)`.
+pub fn pixel_value(scene: &Scene, opts: &RenderOptions, cam: &PrimaryRays, kind: AovKind, x: u32, y: u32) -> f32 {
+    match kind {
+        AovKind::Rays => {
+            let n: usize = (0..opts.spp).map(|k| reference::ray_tree(scene, opts, x, y, Some(k)).0.nodes.len()).sum();
+            n as f32
+        }
+        AovKind::Depth => (0..opts.spp)
+            .map(|k| reference::ray_tree(scene, opts, x, y, Some(k)).0.nodes.iter().map(|n| n.depth).max().unwrap_or(0))
+            .max()
+            .unwrap_or(0) as f32,
+        AovKind::Nodes => {
+            let (o, d) = cam.ray(x, y, 0);
+            counted_closest_hit(scene, scene.accel(opts.accel), o, d, f32::INFINITY).nodes as f32
+        }
+    }
+}
+
+/// The AOV `kind` over the window of `opts` ([`RenderOptions::window`]):
+/// one value per pixel, row-major, the window's width by its height, rows
+/// spread over rayon's threads. Builds the scene's BVH if needed.
+pub fn compute(scene: &Scene, opts: &RenderOptions, kind: AovKind) -> Vec<f32> {
+    let win = opts.window();
+    let (w, h) = (win.x1.saturating_sub(win.x0), win.y1.saturating_sub(win.y0));
+    let mut out = vec![0.0f32; w as usize * h as usize];
+    if out.is_empty() {
+        return out;
+    }
+    let _ = scene.accel(opts.accel); // build once, before the workers start
+    let cam = PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed);
+    out.par_chunks_mut(w as usize).enumerate().for_each(|(row, vals)| {
+        let y = win.y0 + row as u32;
+        for (i, v) in vals.iter_mut().enumerate() {
+            *v = pixel_value(scene, opts, &cam, kind, win.x0 + i as u32, y);
+        }
+    });
+    out
+}
+
+/// Writes `values` (`width`·`height`, row-major, as [`compute`] returns
+/// them) as a heat-map PNG with a legend labelled by [`AovKind::label`],
+/// through [`output::write_heatmap`]. The PNG is
+/// [`output::heatmap_layout`]`(width, height)`'s size: the map plus the legend.
+pub fn write(values: &[f32], width: u32, height: u32, kind: AovKind, path: &Path) -> Result<(), OutputError> {
+    output::write_heatmap(values, width, height, path, kind.label())
+}
