@@ -16,20 +16,29 @@ impl Sphere {
         Sphere { center, radius, radius2: radius * radius }
     }
 
-    /// With `oc = O − C`, `a = D·D`, `b = oc·D`, `c = oc·oc − r²`,
-    /// `Δ = b² − a·c`: `t = (−b ∓ √Δ)/a`, the nearer root if it is positive.
+    /// With `f = O − C`, `a = D·D`, `b = f·D`, `c = f·f − r²`: the
+    /// discriminant is computed as `Δ = a·(r² − |f − (b/a)·D|²)`, which keeps
+    /// its precision for origins far from the sphere (the textbook `b² − a·c`
+    /// cancels catastrophically there and accepts rays that miss), and the
+    /// roots as `q = −(b + sign(b)·√Δ)`, `t = c/q` and `t = q/a` (Ray Tracing
+    /// Gems, ch. 7); the nearer positive one is the hit.
     #[inline(always)]
     pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
         /* quadratic */
-        let oc = o - V3::splat(self.center);
+        let f = o - V3::splat(self.center);
         let a = dot(d, d);
-        let b = dot(oc, d);
-        let c = dot(oc, oc) - T::splat(self.radius2);
-        let disc = b * b - a * c;
+        let b = dot(f, d);
+        let r2 = T::splat(self.radius2);
+        let c = dot(f, f) - r2;
+        let p = f - d.scale(b / a);
+        let disc = a * (r2 - dot(p, p));
         let s = disc.sqrt();
-        let t0 = (b.neg() - s) / a;
-        let t1 = (b.neg() + s) / a;
+        let q = T::select(b.lt(T::zero()), s - b, (b + s).neg());
+        let ta = c / q;
+        let tb = q / a;
         /* nearer positive root */
+        let t0 = ta.min_cs(tb);
+        let t1 = tb.max_cs(ta);
         let t = T::select(t0.gt(T::zero()), t0, t1);
         Hit { mask: disc.ge(T::zero()) & in_range(t, t_max), t, u: T::zero(), v: T::zero() }
     }
