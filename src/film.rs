@@ -90,12 +90,16 @@ pub struct PixelSum {
     pub r: i128,
     pub g: i128,
     pub b: i128,
+    /// Some deposit held NaN or ±∞: the pixel resolves to NaN, so that
+    /// `--check-finite` reports it instead of the film hiding it.
+    pub non_finite: bool,
 }
 
 impl PixelSum {
     /// Add one contribution `c` (already the product `T ⊙ …`).
     #[inline(always)]
     pub fn deposit(&mut self, c: Vec3) {
+        self.non_finite |= !c.is_finite();
         self.r += to_fixed(c.x);
         self.g += to_fixed(c.y);
         self.b += to_fixed(c.z);
@@ -105,9 +109,13 @@ impl PixelSum {
         self.r += o.r;
         self.g += o.g;
         self.b += o.b;
+        self.non_finite |= o.non_finite;
     }
     /// The pixel value: the sum over `spp` samples divided by `spp`.
     pub fn resolve(&self, spp: u32) -> Vec3 {
+        if self.non_finite {
+            return V3::new(f32::NAN, f32::NAN, f32::NAN);
+        }
         V3::new(fixed_to_f32(self.r, spp), fixed_to_f32(self.g, spp), fixed_to_f32(self.b, spp))
     }
 }

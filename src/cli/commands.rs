@@ -232,20 +232,28 @@ fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), String> {
     output::write_bytes_atomic(path, text.as_bytes()).map_err(|e| e.to_string())
 }
 
-fn report_non_finite(img: &Image, opts: &RenderOptions) -> bool {
-    if let Some((x, y, v)) = img.first_non_finite() {
-        let win = opts.window();
-        eprintln!(
-            "non-finite pixel at ({}, {}): {:?}; see its ray tree with `wavetrace raytree SCENE --pixel {},{}`",
-            x + win.x0,
-            y + win.y0,
-            v,
-            x + win.x0,
-            y + win.y0
-        );
-        return true;
+/// Report the first non-finite pixel, with the ray-tree path that produced
+/// it (the reference's tree of each sample, nodes with a non-finite value marked).
+fn report_non_finite(img: &Image, scene: &Scene, opts: &RenderOptions) -> bool {
+    let Some((x, y, v)) = img.first_non_finite() else {
+        return false;
+    };
+    let win = opts.window();
+    let (fx, fy) = (x + win.x0, y + win.y0);
+    eprintln!("non-finite pixel at ({fx}, {fy}): {v:?}");
+    for k in 0..opts.spp {
+        let (tree, _) = wavetrace::reference::ray_tree(scene, opts, fx, fy, Some(k));
+        let bad = tree.nodes.iter().any(|n| !(n.weight.is_finite() && n.contribution.is_finite() && !n.t.is_nan()));
+        if bad {
+            eprintln!("ray tree of sample {k}:");
+            for line in tree.render_text().lines() {
+                let mark = if line.contains("NaN") || line.contains("inf") { "  <-- non-finite" } else { "" };
+                eprintln!("  {line}{mark}");
+            }
+            break;
+        }
     }
-    false
+    true
 }
 
 pub fn render(a: &RenderArgs) -> Result<i32, String> {
@@ -272,7 +280,7 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
         }
         return Ok(EXIT_INTERRUPTED);
     }
-    if a.check_finite && report_non_finite(&r.image, &o) {
+    if a.check_finite && report_non_finite(&r.image, &scene, &o) {
         return Ok(EXIT_CHECK);
     }
     output::write_image(&r.image, &out, &png).map_err(|e| e.to_string())?;
