@@ -48,6 +48,8 @@ impl Node {
 
 /// Largest number of primitives in a leaf.
 pub const MAX_LEAF: usize = 4;
+/// SAH cost of one box test relative to one primitive test.
+const TRAVERSAL_COST: f32 = 1.0;
 /// Traversal stack size: the build keeps the tree shallower than this.
 pub const STACK: usize = 128;
 const BINS: usize = 16;
@@ -210,21 +212,22 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
             b.0 = b.0.union(&it.bounds);
             b.1 += 1;
         }
+        // Sweep the split planes with suffix boxes, then prefix boxes: O(BINS).
+        let mut right = [(Aabb::EMPTY, 0usize); BINS];
+        let mut acc = (Aabb::EMPTY, 0usize);
+        for k in (1..BINS).rev() {
+            acc = (acc.0.union(&bins[k].0), acc.1 + bins[k].1);
+            right[k] = acc;
+        }
         let mut best = (f32::INFINITY, 0);
+        let mut left = (Aabb::EMPTY, 0usize);
         for s in 1..BINS {
-            let (mut lb, mut ln, mut rb, mut rn) = (Aabb::EMPTY, 0, Aabb::EMPTY, 0);
-            for b in &bins[..s] {
-                lb = lb.union(&b.0);
-                ln += b.1;
-            }
-            for b in &bins[s..] {
-                rb = rb.union(&b.0);
-                rn += b.1;
-            }
-            if ln == 0 || rn == 0 {
+            left = (left.0.union(&bins[s - 1].0), left.1 + bins[s - 1].1);
+            let (rb, rn) = right[s];
+            if left.1 == 0 || rn == 0 {
                 continue;
             }
-            let cost = lb.surface_area() * ln as f32 + rb.surface_area() * rn as f32;
+            let cost = TRAVERSAL_COST * bounds.surface_area() + left.0.surface_area() * left.1 as f32 + rb.surface_area() * rn as f32;
             if cost < best.0 {
                 best = (cost, s);
             }
