@@ -39,7 +39,9 @@ fn frames(c: &mut Criterion) {
         for threads in [1, all] {
             o.threads = threads;
             for engine in [Engine::Recursive, Engine::Wavefront] {
-                g.bench_function(format!("{}/{}t", engine.name(), threads), |bch| bch.iter(|| render(&scene, &o, engine)));
+                g.bench_function(format!("{}/{}t", engine.name(), threads), |bch| {
+                    bch.iter(|| render(&scene, &o, engine))
+                });
             }
         }
         g.finish();

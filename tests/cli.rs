@@ -318,3 +318,40 @@ fn gen_writes_a_scene_that_loads_and_bench_writes_json() {
     assert_eq!(res[0]["rays"], res[1]["rays"]);
     assert_eq!(res[0]["runs"].as_array().unwrap().len(), 2);
 }
+
+#[test]
+fn aov_and_trace_flags_write_their_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("b.png");
+    let tr = dir.path().join("trace.json");
+    let o = run(&[
+        "render",
+        s(&spd("balls_s2.nff")),
+        "-o",
+        s(&out),
+        "--width",
+        "40",
+        "--height",
+        "30",
+        "--quiet",
+        "--aov",
+        "rays",
+        "--aov",
+        "nodes",
+        "--trace",
+        s(&tr),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for k in ["rays", "nodes"] {
+        let img = image::open(dir.path().join(format!("b.aov-{k}.png"))).unwrap();
+        assert_eq!(img.width(), 40);
+        assert!(img.height() > 30, "the legend is below the map");
+    }
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&tr).unwrap()).unwrap();
+    let ev = v["traceEvents"].as_array().unwrap();
+    for stage in ["generate", "intersect/primary", "shade", "shadow", "film"] {
+        assert!(ev.iter().any(|e| e["name"] == stage && e["ph"] == "X"), "no {stage} event");
+    }
+    let o = run(&["render", s(&spd("balls_s2.nff")), "-o", s(&out), "--aov", "bogus"]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -56,13 +56,21 @@ fn zero_area_triangles_and_zero_radius_spheres_render_finite() {
     b.push(Shape::Triangle(Triangle::new(v(0.2, 0.2, 0.2), v(0.2, 0.2, 0.2), v(0.2, 0.2, 0.2), None)), m);
     // Smooth triangle whose vertex normals cancel.
     b.push(
-        Shape::Triangle(Triangle::new(v(-2.0, 0.0, -1.0), v(2.0, 0.0, -1.0), v(0.0, 2.0, -1.0), Some([v(0.0, 0.0, 1.0), v(0.0, 0.0, -1.0), Vec3::ZERO]))),
+        Shape::Triangle(Triangle::new(
+            v(-2.0, 0.0, -1.0),
+            v(2.0, 0.0, -1.0),
+            v(0.0, 2.0, -1.0),
+            Some([v(0.0, 0.0, 1.0), v(0.0, 0.0, -1.0), Vec3::ZERO]),
+        )),
         m,
     );
     b.push(Shape::Sphere(Sphere::new(v(0.5, 0.5, 0.5), 0.0)), g);
     b.push(Shape::Sphere(Sphere::new(v(-0.5, 0.5, 0.5), 1e-30)), m);
     // Collinear polygon.
-    b.push(Shape::Polygon(Polygon::new(vec![v(0.0, 0.0, 1.0), v(1.0, 0.0, 1.0), v(2.0, 0.0, 1.0), v(3.0, 0.0, 1.0)])), m);
+    b.push(
+        Shape::Polygon(Polygon::new(vec![v(0.0, 0.0, 1.0), v(1.0, 0.0, 1.0), v(2.0, 0.0, 1.0), v(3.0, 0.0, 1.0)])),
+        m,
+    );
     // A cylinder of radius zero and a cone whose apex radius is zero.
     b.push(Shape::Cone(Cone::new(v(0.0, -1.0, 0.0), 0.0, v(0.0, 2.0, 0.0), 1e-9)), m);
     b.push(Shape::Cone(Cone::new(v(1.0, 0.0, 0.0), 0.5, v(1.0, 1.0, 0.0), 0.0)), g);
@@ -78,7 +86,10 @@ fn rays_along_edges_and_grazing_planes_render_finite() {
     let m = b.material(Material { kr: v(0.5, 0.5, 0.5), ..Material::default() });
     let g = b.material(glass());
     b.push(Shape::Plane(Plane { normal: v(0.0, 1.0, 0.0), d: 0.0 }), m);
-    b.push(Shape::Polygon(Polygon::new(vec![v(-1.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(1.0, 1.0, 0.0), v(-1.0, 1.0, 0.0)])), g);
+    b.push(
+        Shape::Polygon(Polygon::new(vec![v(-1.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(1.0, 1.0, 0.0), v(-1.0, 1.0, 0.0)])),
+        g,
+    );
     b.push(Shape::Triangle(Triangle::new(v(-1.0, 0.0, -1.0), v(1.0, 0.0, -1.0), v(0.0, 0.0, -2.0), None)), g);
     b.push(Shape::Sphere(Sphere::new(v(0.0, 1.0, 0.0), 1.0)), g);
     check(&b.build(), "grazing");

@@ -227,7 +227,9 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
             if left.1 == 0 || rn == 0 {
                 continue;
             }
-            let cost = TRAVERSAL_COST * bounds.surface_area() + left.0.surface_area() * left.1 as f32 + rb.surface_area() * rn as f32;
+            let cost = TRAVERSAL_COST * bounds.surface_area()
+                + left.0.surface_area() * left.1 as f32
+                + rb.surface_area() * rn as f32;
             if cost < best.0 {
                 best = (cost, s);
             }

@@ -259,6 +259,11 @@ fn report_non_finite(img: &Image, scene: &Scene, opts: &RenderOptions) -> bool {
 pub fn render(a: &RenderArgs) -> Result<i32, String> {
     let ctl = control(); // Ctrl-C is ours from here on, loading included.
     let out = a.output.clone().unwrap_or_else(|| default_output(&a.scene));
+    let aovs = a
+        .aov
+        .iter()
+        .map(|k| k.parse::<wavetrace::aov::AovKind>().map_err(|e| format!("--aov: {e}")))
+        .collect::<Result<Vec<_>, _>>()?;
     output::format_for(&out).map_err(|e| e.to_string())?;
     let (scene, o, load_s) = prepare(a)?;
     output::check_writable(&out).map_err(|e| e.to_string())?;
@@ -286,6 +291,16 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
     output::write_image(&r.image, &out, &png).map_err(|e| e.to_string())?;
     if let Some(s) = &a.stats {
         write_json(s, &stats_json(&a.scene, engine, &o, load_s, &r, &scene))?;
+    }
+    for kind in aovs {
+        let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
+        let path = out.with_file_name(format!("{stem}.aov-{}.png", kind.name()));
+        let values = wavetrace::aov::compute(&scene, &o, kind);
+        let win = o.window();
+        wavetrace::aov::write(&values, win.x1 - win.x0, win.y1 - win.y0, kind, &path).map_err(|e| e.to_string())?;
+        if !a.quiet {
+            eprintln!("{}: {}", path.display(), kind.label());
+        }
     }
     if let Some(t) = &a.trace {
         if engine != Engine::Wavefront {

@@ -122,6 +122,11 @@ pub struct RenderArgs {
     /// Acceleration: the BVH, or none (brute force over every primitive).
     #[arg(long, value_enum, default_value = "bvh")]
     pub accel: AccelArg,
+    /// Also write heat maps with a legend: rays (rays per pixel), depth
+    /// (ray-tree depth) or nodes (BVH nodes per primary ray); repeatable.
+    /// Written next to the output as OUTPUT-stem.aov-KIND.png.
+    #[arg(long, value_name = "KIND")]
+    pub aov: Vec<String>,
     /// Do not sort the wavefront queues before traversal (for profiling studies).
     #[arg(long = "no-reorder")]
     pub no_reorder: bool,
