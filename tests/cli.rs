@@ -344,8 +344,9 @@ fn aov_and_trace_flags_write_their_files() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     for k in ["rays", "nodes"] {
         let img = image::open(dir.path().join(format!("b.aov-{k}.png"))).unwrap();
-        assert_eq!(img.width(), 40);
-        assert!(img.height() > 30, "the legend is below the map");
+        let l = wavetrace::output::heatmap_layout(40, 30);
+        assert_eq!((img.width(), img.height()), (l.width, l.height), "the legend is below the map");
+        assert!(img.height() > 30);
     }
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&tr).unwrap()).unwrap();
     let ev = v["traceEvents"].as_array().unwrap();
