@@ -356,3 +356,32 @@ fn aov_and_trace_flags_write_their_files() {
     let o = run(&["render", s(&spd("balls_s2.nff")), "-o", s(&out), "--aov", "bogus"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn killing_a_render_leaves_the_previous_file_intact() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("keep.png");
+    let o = run(&["render", s(&scene("cornell.toml")), "-o", s(&out), "--width", "32", "--height", "24", "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let before = std::fs::read(&out).unwrap();
+    let mut child = bin()
+        .args([
+            "render",
+            s(&scene("cornell.toml")),
+            "-o",
+            s(&out),
+            "--width",
+            "3000",
+            "--height",
+            "3000",
+            "--spp",
+            "16",
+            "--quiet",
+        ])
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    child.kill().unwrap(); // SIGKILL: no handler runs
+    let _ = child.wait();
+    assert_eq!(std::fs::read(&out).unwrap(), before, "the previous image changed");
+}

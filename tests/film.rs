@@ -291,6 +291,7 @@ fn resolve_is_fixed_to_f32_per_channel() {
             r: (r.next_u64() >> r.below(64)) as i128,
             g: -((r.next_u64() >> r.below(64)) as i128),
             b: ((r.next_u64() as i128) << 30) >> r.below(64),
+            non_finite: false,
         };
         let spp = 1 + r.below(64);
         let v = s.resolve(spp);
@@ -355,4 +356,17 @@ fn pixelsum_many_huge_deposits_do_not_overflow() {
         assert!(v.x > 1e18, "pixel of {spp}×{x:e} resolved to {}", v.x);
         assert_eq!(v.y, 1.0);
     }
+}
+
+#[test]
+fn a_non_finite_deposit_makes_the_pixel_nan_instead_of_vanishing() {
+    let mut s = PixelSum::default();
+    s.deposit(V3::new(0.5, 0.5, 0.5));
+    assert!(s.resolve(1).is_finite());
+    s.deposit(V3::new(f32::NAN, 0.0, 0.0));
+    let v = s.resolve(1);
+    assert!(v.x.is_nan() && v.y.is_nan() && v.z.is_nan());
+    let mut t = PixelSum::default();
+    t.deposit(V3::new(0.0, f32::INFINITY, 0.0));
+    assert!(t.resolve(2).y.is_nan());
 }
