@@ -58,7 +58,11 @@ pub fn fixed_to_f32(n: i128, spp: u32) -> f32 {
     // Shift so that the quotient has at least 26 bits (and at most 28 + a few).
     let s = (26 + d_bits - a_bits).max(0);
     let num = a << s; // a_bits + s ≤ max(a_bits, 26 + 17) < 128
-    let (mut q, r) = if num <= u64::MAX as u128 {
+    let (mut q, r) = if d.is_power_of_two() {
+        // spp = 1, 2, 4, …: a shift, and the shifted-out bits are the sticky bit.
+        let k = d.trailing_zeros();
+        (num >> k, num & (d - 1) != 0)
+    } else if num <= u64::MAX as u128 {
         let (nu, du) = (num as u64, d as u64);
         ((nu / du) as u128, nu % du != 0)
     } else {

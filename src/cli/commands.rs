@@ -190,6 +190,16 @@ pub fn stats_json(
     v
 }
 
+/// Traversal lane occupancy: lanes entering a node per packet node visit, over the lane width.
+fn occupancy(s: &wavetrace::wavefront::KernelStats) -> f64 {
+    s.work.active_lanes as f64 / (s.work.nodes.max(1) as f64 * wavetrace::lanes::LANES as f64)
+}
+
+fn occupancy2(a: &wavetrace::wavefront::KernelStats, b: &wavetrace::wavefront::KernelStats) -> f64 {
+    (a.work.active_lanes + b.work.active_lanes) as f64
+        / ((a.work.nodes + b.work.nodes).max(1) as f64 * wavetrace::lanes::LANES as f64)
+}
+
 /// Per-kernel figures of the wavefront engine: mean rays per kernel call,
 /// lane occupancy of the ray blocks and of traversal, nodes and primitive
 /// tests per ray.
@@ -450,6 +460,20 @@ pub fn bench(a: &BenchArgs) -> Result<i32, String> {
             mr(c.total(), max),
             mr(c.total(), min)
         );
+        if let Some(w) = &warm[k].wave {
+            let st = &w.stages;
+            let per = |rays: u64, secs: f64| if secs > 0.0 { rays as f64 / secs / 1e6 } else { 0.0 };
+            println!(
+                "          traversal kernels (warm-up run, stage timers): primary {:.2}, reflection {:.2}, refraction {:.2}, shadow {:.2} Mrays/s; lane occupancy primary {:.0}%, secondary {:.0}%, shadow {:.0}%",
+                per(w.primary.rays, st.intersect_primary),
+                per(w.reflection.rays, st.intersect_reflection),
+                per(w.refraction.rays, st.intersect_refraction),
+                per(w.shadow.rays, st.shadow),
+                occupancy(&w.primary) * 100.0,
+                occupancy2(&w.reflection, &w.refraction) * 100.0,
+                occupancy(&w.shadow) * 100.0,
+            );
+        }
         let mut timed = warm[k].clone();
         timed.seconds = med;
         let mut v = stats_json(&a.render.scene, engine, &o, load_s, &timed, &scene);
