@@ -51,8 +51,15 @@ pub fn fixed_to_f32(n: i128, spp: u32) -> f32 {
     if n == 0 {
         return 0.0;
     }
+    let spp = spp.max(1);
+    if spp.is_power_of_two() && n.unsigned_abs() < (1u128 << 53) {
+        // |n| < 2^53 is exact in f64 and so is the power-of-two scale
+        // 2^-(32 + log2 spp): the conversion to f32 is the one rounding.
+        let scale = f64::from_bits(((1023 - FRAC_BITS as i32 - spp.trailing_zeros() as i32) as u64) << 52);
+        return (n as f64 * scale) as f32;
+    }
     let a = n.unsigned_abs();
-    let d = spp.max(1) as u128;
+    let d = spp as u128;
     let a_bits = 128 - a.leading_zeros() as i32;
     let d_bits = 128 - d.leading_zeros() as i32;
     // Shift so that the quotient has at least 26 bits (and at most 28 + a few).

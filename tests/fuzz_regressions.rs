@@ -177,5 +177,10 @@ fn open_cylinder_rejects_far_misses() {
             }
         }
     }
-    assert!(accepted.is_empty(), "{} of 4000 missing rays hit, e.g. (distance, miss height, t) {:?}", accepted.len(), &accepted[..accepted.len().min(5)]);
+    assert!(
+        accepted.is_empty(),
+        "{} of 4000 missing rays hit, e.g. (distance, miss height, t) {:?}",
+        accepted.len(),
+        &accepted[..accepted.len().min(5)]
+    );
 }

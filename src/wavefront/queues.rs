@@ -32,13 +32,20 @@ impl<T: Copy + Pod + Default> Column<T>
 where
     Block<T>: Pod,
 {
+    /// Value `i`. The queue's stages index only below its length, and every
+    /// column is resized with it, so the check is a debug assertion.
     #[inline(always)]
     pub fn get(&self, i: usize) -> T {
-        self.blocks[i / LANES].0[i % LANES]
+        debug_assert!(i / LANES < self.blocks.len());
+        // SAFETY: `i` is below the queue length, and `resize` keeps
+        // `blocks.len() · LANES` at or above it.
+        unsafe { self.blocks.get_unchecked(i / LANES).0[i % LANES] }
     }
     #[inline(always)]
     pub fn set(&mut self, i: usize, v: T) {
-        self.blocks[i / LANES].0[i % LANES] = v;
+        debug_assert!(i / LANES < self.blocks.len());
+        // SAFETY: as in `get`.
+        unsafe { self.blocks.get_unchecked_mut(i / LANES).0[i % LANES] = v }
     }
     /// Make room for `n` values (whole blocks, zero-filled padding).
     #[inline]

@@ -170,8 +170,11 @@ impl<'a> Traverser8<'a> {
             let h = self.scene.prims[i as usize].intersect::<F8>(o, d, t_max);
             blocked = blocked | (h.mask & live);
             live = live & !blocked;
+            ctr.prims += 1;
+            if live.none() {
+                return blocked;
+            }
         }
-        ctr.prims += self.bvh.unbounded.len() as u64;
         if self.bvh.nodes.is_empty() || live.none() {
             return blocked;
         }
