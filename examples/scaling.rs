@@ -1,12 +1,13 @@
 //! How render time per ray grows with scene size, for both engines: the
 //! sphereflake at levels 1–5 (10 to 66,430 spheres, made by `wavetrace::gen`,
 //! identical to SPD's balls_s1–s5) and the Stanford dragon ladder (11k to
-//! 871k triangles, from ../shared/assets/mesh). One thread, 256×256, depth 5;
+//! 871k triangles, from ../shared/assets/mesh). One thread, SIZE×SIZE (513 by
+//! default, Haines' rule), depth 5;
 //! each point is the median of interleaved runs after a warm-up that checks
 //! the engines agree bit for bit. Prints a Markdown table and writes the plot
 //! `docs/perf/scaling.png` (Mrays/s against primitive count).
 //!
-//! Run: `cargo run --release --example scaling [-- RUNS]`
+//! Run: `cargo run --release --example scaling [-- RUNS [SIZE]]`
 
 use std::path::{Path, PathBuf};
 use wavetrace::plot::{write_plot, Series};
@@ -18,10 +19,10 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// (primitives, wavefront Mrays/s, recursive Mrays/s, µs per ray wavefront, recursive).
-fn measure(scene: &Scene, runs: usize) -> (usize, f64, f64, f64, f64) {
+fn measure(scene: &Scene, runs: usize, size: u32) -> (usize, f64, f64, f64, f64) {
     let mut o = RenderOptions::for_scene(scene);
-    o.width = 256;
-    o.height = 256;
+    o.width = size;
+    o.height = size;
     o.threads = 1;
     let a = render(scene, &o, Engine::Recursive);
     let b = render(scene, &o, Engine::Wavefront);
@@ -74,6 +75,7 @@ translate = [0.0, -2.6, 0.0]
 
 fn main() {
     let runs: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(3);
+    let size: u32 = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(513);
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let shared = std::env::var_os("WAVETRACE_SHARED").map(PathBuf::from).unwrap_or_else(|| root.join("../shared"));
     let mut flake =
@@ -89,7 +91,7 @@ fn main() {
     for level in 1..=5 {
         let text = wavetrace::gen::sphereflake(level);
         let scene = wavetrace::scene::nff::parse(&text, Path::new("sphereflake.nff")).expect("sphereflake");
-        let m = measure(&scene, runs);
+        let m = measure(&scene, runs, size);
         row(&format!("sphereflake level {level}"), m);
         flake.0.points.push((m.0 as f64, m.1));
         flake.1.points.push((m.0 as f64, m.2));
@@ -100,14 +102,22 @@ fn main() {
             eprintln!("skipping {} (not found)", f.display());
             continue;
         }
-        let m = measure(&dragon(&f), runs);
+        let m = measure(&dragon(&f), runs, size);
         row(&format!("dragon {k}"), m);
         drag.0.points.push((m.0 as f64, m.1));
         drag.1.points.push((m.0 as f64, m.2));
     }
     let out = root.join("docs/perf/scaling.png");
     let _ = std::fs::create_dir_all(out.parent().unwrap());
-    write_plot(&[flake.0, flake.1, drag.0, drag.1], "primitives", "Mrays/s (1 thread)", true, 720, 420, &out)
-        .expect("plot");
+    write_plot(
+        &[flake.0, flake.1, drag.0, drag.1],
+        "primitives",
+        &format!("Mrays/s (1 thread, {size}x{size})"),
+        true,
+        720,
+        420,
+        &out,
+    )
+    .expect("plot");
     eprintln!("wrote {}", out.display());
 }

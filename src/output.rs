@@ -588,8 +588,8 @@ pub fn viridis(t: f32) -> [u8; 3] {
 }
 
 /// 5x7 glyphs, one row per byte (bit 4 = leftmost column). Lower-case
-/// letters other than `e` are drawn as capitals.
-fn glyph(c: char) -> Option<[u8; 7]> {
+/// letters other than `e` are drawn as capitals. Shared with `plot.rs`.
+pub fn glyph(c: char) -> Option<[u8; 7]> {
     Some(match c {
         '0' => [0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E],
         '1' => [0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E],
