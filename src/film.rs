@@ -56,7 +56,7 @@ pub fn fixed_to_f32(n: i128, spp: u32) -> f32 {
         // |n| < 2^53 is exact in f64 and so is the power-of-two scale
         // 2^-(32 + log2 spp): the conversion to f32 is the one rounding.
         let scale = f64::from_bits(((1023 - FRAC_BITS as i32 - spp.trailing_zeros() as i32) as u64) << 52);
-        return (n as f64 * scale) as f32;
+        return (n as i64 as f64 * scale) as f32; // via i64: one instruction, not a libcall
     }
     let a = n.unsigned_abs();
     let d = spp as u128;

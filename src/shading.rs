@@ -52,8 +52,14 @@ pub fn light_sample(light: &Light, p: Vec3) -> (Vec3, f32, Vec3) {
 /// Only called when `N·L > 0`.
 #[inline]
 pub fn light_contribution(kd: Vec3, m: &Material, n: Vec3, l: Vec3, ndl: f32, d: Vec3, e: Vec3) -> Vec3 {
-    let r = n.scale(2.0 * ndl) - l;
-    let ph = crate::optics::phong(dot(r, d.neg()), m.shininess);
+    // Without a glossy part the lobe is multiplied by zero: skip its powf.
+    // (kd·(N·L) + 0·phong = kd·(N·L) + 0, the same bits either way.)
+    let ph = if m.ks.is_nonzero() {
+        let r = n.scale(2.0 * ndl) - l;
+        crate::optics::phong(dot(r, d.neg()), m.shininess)
+    } else {
+        0.0
+    };
     let brdf = V3::new(kd.x * ndl + m.ks.x * ph, kd.y * ndl + m.ks.y * ph, kd.z * ndl + m.ks.z * ph);
     e.hadamard(brdf)
 }

@@ -142,10 +142,44 @@ fn render_compare_inputs() {
 
 /* ---------- open: bugs found and not yet fixed ---------- */
 
+/// A non-planar NFF polygon (plane from its first three vertices, a fourth
+/// far off it) is hit where the box of its vertices does not reach: the BVH
+/// missed hits brute force found, and the engines disagreed
+/// (`render_compare/nonplanar_polygon_bounds.nff`). Its bounds now cover
+/// the vertices lifted onto the plane; every traversal equals brute force.
 #[test]
-#[ignore = "open: Cone::intersect accepts misses from far origins (fuzz/README.md)"]
+fn nonplanar_polygon_bvh_equals_brute_force() {
+    use wavetrace::randscene::Rng;
+    use wavetrace::reference::Traverser;
+    use wavetrace::vec::normalize;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_inputs/render_compare/nonplanar_polygon_bounds.nff");
+    let scene = nff::parse(&text_of(&path), &path).unwrap();
+    let tr = Traverser::new(&scene);
+    let mut r = Rng::new(7);
+    let mut bad = 0;
+    for _ in 0..200_000 {
+        let o = r.v3(-15.0, 15.0);
+        let d = normalize(r.v3(-1.0, 1.0));
+        if tr.closest_hit(o, d, f32::INFINITY) != tr.closest_hit_brute(o, d, f32::INFINITY) {
+            bad += 1;
+        }
+    }
+    assert_eq!(bad, 0, "{bad} of 200000 rays: BVH closest hit differs from brute force");
+}
+
+/// Open (fuzz/README.md, "Found"): the engines disagree on
+/// `far_cone_cancellation.nff` (cone quadratic, far origins); the other two
+/// render NaN pixels (`ks = 0` times a Phong lobe `x^α = ∞` for `x` rounded
+/// above 1 and a huge `α`; Schlick's cosine `√k > 1` with a huge `η`).
+#[test]
+#[ignore = "open bugs: cone far-origin cancellation; NaN from Phong/Schlick out of domain (fuzz/README.md)"]
 fn open_render_compare_inputs() {
-    run_all("open/render_compare", render_case);
+    let failed: Vec<String> = inputs("open/render_compare")
+        .into_iter()
+        .filter(|p| std::panic::catch_unwind(|| render_case(p)).is_err())
+        .map(|p| p.display().to_string())
+        .collect();
+    assert!(failed.is_empty(), "still failing: {failed:?}");
 }
 
 /// The cause of `open/render_compare/far_cylinder_cancellation.nff`, without
@@ -156,7 +190,7 @@ fn open_render_compare_inputs() {
 /// depending on traversal order. (The sphere had the same flaw, fixed by
 /// its robust discriminant.)
 #[test]
-#[ignore = "open: Cone::intersect accepts misses from far origins (fuzz/README.md)"]
+#[ignore = "open bug: Cone::intersect accepts misses from far origins (fuzz/README.md)"]
 fn open_cylinder_rejects_far_misses() {
     use wavetrace::geometry::Cone;
     use wavetrace::vec::V3;

@@ -272,6 +272,10 @@ fn count_depth(stats: &mut WaveStats, depth: u32, n: usize) {
     stats.rays_per_depth[d] += n as u64;
 }
 
+/// Below this many BVH nodes, queues are not reordered (the sort would cost
+/// more than the coherence it buys).
+const REORDER_MIN_NODES: usize = 64;
+
 /// What every tile of one render shares.
 struct Ctx<'a> {
     scene: &'a Scene,
@@ -290,7 +294,8 @@ impl<'a> Ctx<'a> {
             cam: PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed),
             spp: opts.spp.max(1),
             max_depth: opts.max_depth.max(1),
-            reorder: opts.reorder,
+            // Sorting pays only where there is a hierarchy to be coherent in.
+            reorder: opts.reorder && scene.accel(opts.accel).nodes.len() >= REORDER_MIN_NODES,
         }
     }
 }
