@@ -86,10 +86,24 @@ impl Polygon {
         Hit { mask, t, u: pu, v: pv }
     }
 
+    /// The vertices' box, grown by each vertex lifted along the dropped axis
+    /// onto the plane: the hits lie on the plane, inside the projection, so
+    /// within the lifted vertices' hull even when a vertex is off the plane
+    /// (a non-planar NFF polygon), where the vertices' own box would miss them.
     pub fn bounds(&self) -> Aabb {
         let mut b = Aabb::EMPTY;
+        let (u, v) = self.axes;
+        let w = 3 - u - v;
+        let (nu, nv, nw) = (comp(self.n, u), comp(self.n, v), comp(self.n, w));
+        let v0 = self.vertices[0];
         for &p in &self.vertices {
             b.grow(p);
+            if nw != 0.0 {
+                let lift = comp(v0, w) - (nu * (comp(p, u) - comp(v0, u)) + nv * (comp(p, v) - comp(v0, v))) / nw;
+                let mut q = [p.x, p.y, p.z];
+                q[w] = lift;
+                b.grow(V3::new(q[0], q[1], q[2]));
+            }
         }
         b
     }
