@@ -3,6 +3,9 @@
 //! ([`reference`]) and an 8-wide wavefront engine ([`wavefront`]). See
 //! ARCHITECTURE.md for the data flow and for why the two agree.
 
+// `!(x > 0.0)` is deliberate throughout: unlike `x <= 0.0` it is true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod accel;
 pub mod aov;
 pub mod camera;
