@@ -58,7 +58,7 @@ fn available_memory() -> Option<u64> {
 }
 
 /// Bytes a render will hold: the f32 framebuffer, per-worker queues and film
-/// of one tile, and the scene's primitives.
+/// of one tile, the scene's primitives and the BVH.
 pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u64 {
     let win = opts.window();
     let pixels = (win.x1 - win.x0) as u64 * (win.y1 - win.y0) as u64;
@@ -66,7 +66,8 @@ pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u
     let tile_rays = (opts.tile as u64).pow(2) * opts.spp as u64;
     // Six ray-sized queues of ~64 bytes a ray, shadows per light, and the tile film.
     let per_worker = tile_rays * 64 * (6 + scene.lights.len() as u64) + (opts.tile as u64).pow(2) * 48;
-    let prims = scene.prims.len() as u64 * 160;
+    // Primitives (~160 B each) and their BVH (at most 2 nodes of 32 B per primitive, plus the index).
+    let prims = scene.prims.len() as u64 * (160 + 2 * 32 + 4);
     frame + per_worker * threads as u64 + prims
 }
 
