@@ -126,10 +126,13 @@ pub fn refraction_weight(m: &Material, f: f32) -> Vec3 {
     m.kt.scale(1.0 - f)
 }
 
-/// `T = e·D + (e·c1 − √k)·N` for a non-TIR dielectric event.
+/// `T = e·D + (e·c1 − √k)·N` for a non-TIR dielectric event, normalized:
+/// `|T| = 1` in exact arithmetic, but with a large `e` (a huge index of
+/// refraction) rounding leaves it far from unit, and the next hit's `c1`
+/// would leave `[0, 1]` and drive `F` outside `[0, 1]`.
 #[inline]
 pub fn refracted_direction(d: Vec3, n: Vec3, de: &Dielectric) -> Vec3 {
-    d.scale(de.e) + n.scale(de.e * de.c1 - de.k.sqrt())
+    crate::vec::normalize(d.scale(de.e) + n.scale(de.e * de.c1 - de.k.sqrt()))
 }
 
 /// The medium a refraction ray travels in: the material's `σ` when entering, air when leaving.

@@ -15,6 +15,8 @@ pub struct Cone {
     pub r1: f32,
     /// `k = (r1 − r0)/h`, the radius gained per unit of height.
     pub slope: f32,
+    /// The middle of the axis, where rays are re-origined.
+    pub mid: Vec3,
 }
 
 impl Cone {
@@ -23,21 +25,27 @@ impl Cone {
         let a = apex - base;
         let height = length(a);
         let axis = V3::new(a.x / height, a.y / height, a.z / height);
-        Cone { base, apex, axis, height, r0, r1, slope: (r1 - r0) / height }
+        Cone { base, apex, axis, height, r0, r1, slope: (r1 - r0) / height, mid: (base + apex).scale(0.5) }
     }
 
-    /// With `W = O − base`, axial parts `da = D·a`, `wa = W·a`, radial parts
-    /// `Dr = D − da·a`, `Wr = W − wa·a`, and radius `ρ(s) = r0 + k·s`:
+    /// The ray is first moved to its point nearest the cone's middle `M`,
+    /// `t_s = (M − O)·D / D·D`, `O' = O + t_s·D` (so a far origin does not
+    /// cancel the quadratic's precision away), then with `W = O' − base`,
+    /// axial parts `da = D·a`, `wa = W·a`, radial parts `Dr = D − da·a`,
+    /// `Wr = W − wa·a`, and radius `ρ(s) = r0 + k·s`:
     /// `A = Dr·Dr − k²da²`, `B = Dr·Wr − k·da·ρ(wa)`, `C = Wr·Wr − ρ(wa)²`,
-    /// `t = (−B ∓ √(B² − AC))/A`; the nearer root whose axial coordinate
-    /// `s = wa + t·da` lies in `[0, h]`.
+    /// `t' = (−B ∓ √(B² − AC))/A`, `t = t_s + t'`; the nearer root whose axial
+    /// coordinate `s = wa + t'·da` lies in `[0, h]`.
     #[inline(always)]
     pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
         let a = V3::splat(self.axis);
         let k = T::splat(self.slope);
         let h = T::splat(self.height);
+        /* re-origin near the cone */
+        let ts = dot(V3::splat(self.mid) - o, d) / dot(d, d);
+        let o2 = o + d.scale(ts);
         /* axial and radial parts */
-        let w = o - V3::splat(self.base);
+        let w = o2 - V3::splat(self.base);
         let da = dot(d, a);
         let wa = dot(w, a);
         let dr = d - a.scale(da);
@@ -49,12 +57,13 @@ impl Cone {
         let qc = dot(wr, wr) - rho * rho;
         let disc = qb * qb - qa * qc;
         let sq = disc.sqrt();
-        let t0 = (qb.neg() - sq) / qa;
-        let t1 = (qb.neg() + sq) / qa;
-        let (lo, hi) = (T::select(t0.lt(t1), t0, t1), T::select(t0.lt(t1), t1, t0));
+        let u0 = (qb.neg() - sq) / qa;
+        let u1 = (qb.neg() + sq) / qa;
+        let (ulo, uhi) = (u0.min_cs(u1), u1.max_cs(u0));
+        let (lo, hi) = (ts + ulo, ts + uhi);
         /* height range, nearer root first */
-        let s_lo = wa + lo * da;
-        let s_hi = wa + hi * da;
+        let s_lo = wa + ulo * da;
+        let s_hi = wa + uhi * da;
         let ok_lo = in_range(lo, t_max) & s_lo.ge(T::zero()) & s_lo.le(h);
         let ok_hi = in_range(hi, t_max) & s_hi.ge(T::zero()) & s_hi.le(h);
         let t = T::select(ok_lo, lo, hi);
