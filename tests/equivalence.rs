@@ -20,7 +20,7 @@ fn assert_identical(scene: &Scene, opts: &RenderOptions, label: &str) {
             diff.set(dx, dy, wavetrace::vec::Vec3::ONE);
         }
         let path = std::env::temp_dir().join(format!("wavetrace-diff-{}.pfm", label.replace(['/', ' '], "_")));
-        //WRITE let _ = wavetrace::output::write_image(&diff, &path, &Default::default());
+        let _ = wavetrace::output::write_image(&diff, &path, &Default::default());
         panic!(
             "{label}: {} pixels differ; first at ({x}, {y}): reference {:?} {:x?}, wavefront {:?} {:x?}; diff image {}",
             diffs.len(),
@@ -120,5 +120,24 @@ fn random_scenes_wavefront_equals_reference_at_every_thread_count_and_spp() {
     assert!(cov.camera_in_glass > 0, "no camera inside glass");
     for k in Kind::ALL {
         assert!(cov.kinds.contains(&k), "no hit on a {}", k.name());
+    }
+}
+
+/// The long sweep, outside the normal suite: 2000 more seeds at 64×48, spp 1
+/// and 2, 2 threads. Run with
+/// `cargo test --release --test equivalence -- --ignored` (a few minutes).
+#[test]
+#[ignore = "long sweep; run with --ignored"]
+fn random_scenes_long_sweep_wavefront_equals_reference() {
+    for seed in 1000..3000u64 {
+        let scene = random_scene(seed, 64, 48);
+        let mut opts = RenderOptions::for_scene(&scene);
+        opts.max_depth = 1 + (seed % 7) as u32;
+        opts.threads = 2;
+        for spp in [1, 2] {
+            opts.spp = spp;
+            opts.seed = seed;
+            assert_identical(&scene, &opts, &format!("long sweep seed {seed} spp {spp}"));
+        }
     }
 }
