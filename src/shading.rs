@@ -4,7 +4,7 @@
 //! every value comes from the same function with the same inputs, the
 //! deposits are the same bits.
 
-use crate::optics::{fresnel, refract_discriminant, FresnelModel};
+use crate::optics::{fresnel, refract_discriminant};
 use crate::scene::{Falloff, Light, Material};
 use crate::vec::{dot, Vec3, V3};
 
@@ -145,5 +145,3 @@ pub fn refracted_sigma(m: &Material, entering: bool) -> Vec3 {
     }
 }
 
-#[allow(unused)]
-fn _model_is_shared(_: FresnelModel) {}
