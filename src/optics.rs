@@ -88,11 +88,15 @@ pub fn fresnel<T: Real>(model: FresnelModel, n1: T, n2: T, c1: T, k: T) -> T {
 
 /// Phong's lobe: `0` when `x ≤ 0`, else `x^α` by std's `f32::powf`
 /// (never a SIMD approximation; the 8-wide engine calls this per lane).
+/// `x = R·V` of unit vectors is at most 1; rounding can put it a hair above,
+/// where a huge `α` would give `∞`, so `x` is clamped to 1 first (no effect
+/// on any `x` in range).
 #[inline(always)]
 pub fn phong(x: f32, alpha: f32) -> f32 {
     if x <= 0.0 {
         0.0
     } else {
+        let x = if x > 1.0 { 1.0 } else { x };
         x.powf(alpha)
     }
 }

@@ -102,7 +102,11 @@ impl Dielectric {
     pub fn at(m: &Material, n: Vec3, d: Vec3, entering: bool) -> Dielectric {
         let (n1, n2) = if entering { (1.0, m.ior) } else { (m.ior, 1.0) };
         let e = n1 / n2;
+        // c1 ≤ 1 for unit D and N; rounding can push it just above, and with a
+        // large e that alone makes k > 1 and F leave [0, 1]. Clamp to the
+        // mathematical range (no effect on any value that is in it).
         let c1 = -dot(d, n);
+        let c1 = if c1 > 1.0 { 1.0 } else { c1 };
         let k = refract_discriminant(c1, e);
         let f = fresnel::<f32>(m.fresnel, n1, n2, c1, k);
         Dielectric { e, c1, k, fresnel: f }
@@ -144,4 +148,3 @@ pub fn refracted_sigma(m: &Material, entering: bool) -> Vec3 {
         Vec3::ZERO
     }
 }
-

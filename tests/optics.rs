@@ -308,3 +308,34 @@ fn phong_nonpositive_is_zero_positive_is_powf() {
     assert_eq!(phong(1.0, 37.0), 1.0);
     assert_eq!(phong(0.5, 2.0), 0.25);
 }
+
+#[test]
+fn phong_of_a_dot_rounded_above_one_stays_finite_for_huge_exponents() {
+    let x = f32::from_bits(1.0f32.to_bits() + 1);
+    assert_eq!(wavetrace::optics::phong(x, 1e6), 1.0);
+    assert_eq!(wavetrace::optics::phong(0.5, 2.0), 0.25);
+}
+
+#[test]
+fn fresnel_stays_in_unit_range_for_huge_ior_and_rounded_cosines() {
+    use wavetrace::scene::Material;
+    use wavetrace::shading::Dielectric;
+    use wavetrace::vec::V3;
+    for fresnel in [wavetrace::optics::FresnelModel::Schlick, wavetrace::optics::FresnelModel::Exact] {
+        let m = Material {
+            kd: V3::new(0.0, 0.0, 0.0),
+            kt: V3::new(1.0, 1.0, 1.0),
+            ior: 7666.0,
+            fresnel,
+            ..Material::default()
+        };
+        // D = −N, but with components whose dot product rounds above 1.
+        let n = wavetrace::vec::normalize(V3::new(0.3f32, 0.4, 0.866));
+        let d = n.neg();
+        for entering in [true, false] {
+            let de = Dielectric::at(&m, n, d, entering);
+            assert!(de.c1 <= 1.0);
+            assert!((0.0..=1.0).contains(&de.fresnel), "{fresnel:?} entering {entering}: F = {}", de.fresnel);
+        }
+    }
+}
