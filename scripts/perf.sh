@@ -20,6 +20,7 @@ for t in 1 2; do
   done
 done
 target/release/examples/scaling 5 513 > "$D/scaling.md"
+target/release/examples/ray_kinds $(for s in balls_s4 gears_s4 mount_s6 rings_s7 teapot_s12 tetra_s6 tree_s11; do echo "$SPD/$s.nff"; done) --size 513 --runs 5 > "$D/kinds.md"
 for n in 512 4096; do
   /usr/bin/time -v $W render scenes/whitted1980.toml --width $n --height $n -o "$D/m$n.png" --quiet 2> "$D/mem$n.txt"
 done

@@ -126,9 +126,22 @@ impl Recorder {
 
 pub type TreeLog = Option<Recorder>;
 
+/// A ray as the engine traced it, in queue order (for benchmarks that time
+/// traversal alone on real rays, per ray kind).
+#[derive(Clone, Copy, Debug)]
+pub struct CapturedRay {
+    pub kind: RayKind,
+    pub o: Vec3,
+    pub d: Vec3,
+    /// `∞` for closest-hit rays, `dℓ − ε` for shadow rays.
+    pub t_max: f32,
+}
+
 /// One worker's queues and film, reused from tile to tile.
 struct Workspace {
     clock: profile::Clock,
+    /// Every traced ray, when capturing ([`capture_rays`]).
+    capture: Option<Vec<CapturedRay>>,
     primary: RayQueue,
     reflection: RayQueue,
     refraction: RayQueue,
@@ -148,6 +161,7 @@ impl Workspace {
     fn new(clock: profile::Clock) -> Self {
         Workspace {
             clock,
+            capture: None,
             primary: Default::default(),
             reflection: Default::default(),
             refraction: Default::default(),
@@ -233,6 +247,13 @@ impl Workspace {
             RayKind::Reflection => (&mut self.stats.reflection, Stage::IntersectReflection),
             _ => (&mut self.stats.refraction, Stage::IntersectRefraction),
         };
+        if let Some(c) = self.capture.as_mut() {
+            for i in 0..rays.len {
+                let o = Vec3::new(rays.ox.get(i), rays.oy.get(i), rays.oz.get(i));
+                let d = Vec3::new(rays.dx.get(i), rays.dy.get(i), rays.dz.get(i));
+                c.push(CapturedRay { kind, o, d, t_max: f32::INFINITY });
+            }
+        }
         let t = Instant::now();
         intersect::intersect(&ctx.tr, rays, &mut self.hits, kstats);
         self.clock.stop(stage, t);
@@ -258,6 +279,14 @@ impl Workspace {
             self.reorder.shadows(&mut self.shadow, &mut self.scratch_shadow, ctx.scene.lights.len());
         }
         self.clock.stop(Stage::Reorder, t);
+        if let Some(c) = self.capture.as_mut() {
+            let q = &self.shadow;
+            for i in 0..q.len {
+                let o = Vec3::new(q.ox.get(i), q.oy.get(i), q.oz.get(i));
+                let d = Vec3::new(q.dx.get(i), q.dy.get(i), q.dz.get(i));
+                c.push(CapturedRay { kind: RayKind::Shadow, o, d, t_max: q.tmax.get(i) });
+            }
+        }
         let t = Instant::now();
         shadow::shadow(&ctx.tr, &self.shadow, &mut self.occlusion, &mut self.film, &mut self.stats.shadow, tree);
         self.clock.stop(Stage::Shadow, t);
@@ -369,6 +398,25 @@ pub fn render_with_stats(
             },
         );
     (image, counts, stats, events)
+}
+
+/// Render the window of `opts` on the calling thread and return every ray
+/// traced, in the order the queues held them (after reordering), tile by
+/// tile. For traversal benchmarks on real rays; the image is discarded.
+pub fn capture_rays(scene: &Scene, opts: &RenderOptions) -> Vec<CapturedRay> {
+    let ctx = Ctx::new(scene, opts);
+    let win = opts.window();
+    let ts = opts.tile.max(1);
+    let mut ws = Workspace::new(profile::Clock::new(Instant::now(), false));
+    ws.capture = Some(Vec::new());
+    let mut counts = RayCounts::default();
+    for y0 in (win.y0..win.y1).step_by(ts as usize) {
+        for x0 in (win.x0..win.x1).step_by(ts as usize) {
+            let tile = Tile { x0, y0, w: ts.min(win.x1 - x0), h: ts.min(win.y1 - y0) };
+            ws.render_tile(&ctx, &tile, &mut counts, &mut None);
+        }
+    }
+    ws.capture.take().unwrap_or_default()
 }
 
 /// The ray tree of one sample of one full-frame pixel, recorded by the wavefront engine.
