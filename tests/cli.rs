@@ -385,3 +385,22 @@ fn killing_a_render_leaves_the_previous_file_intact() {
     let _ = child.wait();
     assert_eq!(std::fs::read(&out).unwrap(), before, "the previous image changed");
 }
+
+#[test]
+fn reflectances_above_one_are_refused_with_their_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let nff = dir.path().join("hot.nff");
+    std::fs::write(
+        &nff,
+        "v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\nangle 40\nhither 1\nresolution 8 8\nf 1 1 1 0.5 0.5 3 2 1.5\ns 0 0 0 1\n",
+    )
+    .unwrap();
+    let o = run(&["render", s(&nff), "-o", s(&dir.path().join("x.png")), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("hot.nff:8:") && stderr(&o).contains("at most 1"), "{}", stderr(&o));
+    let toml = dir.path().join("hot.toml");
+    std::fs::write(&toml, "[camera]\nfrom = [0, 0, 5]\nat = [0, 0, 0]\nfov = 40\n\n[materials.m]\nkr = [1.5, 0, 0]\n\n[[object]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n").unwrap();
+    let o = run(&["render", s(&toml), "-o", s(&dir.path().join("y.png")), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("hot.toml:7:") && stderr(&o).contains("at most 1"), "{}", stderr(&o));
+}

@@ -152,7 +152,8 @@ fn nonplanar_polygon_bvh_equals_brute_force() {
     use wavetrace::randscene::Rng;
     use wavetrace::reference::Traverser;
     use wavetrace::vec::normalize;
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_inputs/render_compare/nonplanar_polygon_bounds.nff");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_inputs/render_compare/nonplanar_polygon_bounds.nff");
     let scene = nff::parse(&text_of(&path), &path).unwrap();
     let tr = Traverser::new(&scene);
     let mut r = Rng::new(7);
@@ -167,31 +168,15 @@ fn nonplanar_polygon_bvh_equals_brute_force() {
     assert_eq!(bad, 0, "{bad} of 200000 rays: BVH closest hit differs from brute force");
 }
 
-/// Open (fuzz/README.md, "Found"): the engines disagree on
-/// `far_cone_cancellation.nff` (cone quadratic, far origins); the other two
-/// render NaN pixels (`ks = 0` times a Phong lobe `x^α = ∞` for `x` rounded
-/// above 1 and a huge `α`; Schlick's cosine `√k > 1` with a huge `η`).
-#[test]
-#[ignore = "open bugs: cone far-origin cancellation; NaN from Phong/Schlick out of domain (fuzz/README.md)"]
-fn open_render_compare_inputs() {
-    let failed: Vec<String> = inputs("open/render_compare")
-        .into_iter()
-        .filter(|p| std::panic::catch_unwind(|| render_case(p)).is_err())
-        .map(|p| p.display().to_string())
-        .collect();
-    assert!(failed.is_empty(), "still failing: {failed:?}");
-}
-
-/// The cause of `open/render_compare/far_cylinder_cancellation.nff`, without
-/// the renderer: a thin cylinder seen from 770 and 5000 units away. Every ray
+/// The cause of `render_compare/far_cone_cancellation.nff`, without the
+/// renderer: a thin cylinder seen from 770 and 5000 units away. Every ray
 /// passes at least 0.12 from its axis line (radius 0.074), so none may hit;
-/// the textbook quadratic `B² − A·C` cancels and accepts some, at points
+/// the textbook quadratic `B² − A·C` cancelled and accepted some, at points
 /// outside the cylinder's padded box, where a BVH may or may not look
-/// depending on traversal order. (The sphere had the same flaw, fixed by
-/// its robust discriminant.)
+/// depending on traversal order. (Fixed by re-originating the ray near the
+/// cone, as the sphere's robust discriminant fixed the sphere.)
 #[test]
-#[ignore = "open bug: Cone::intersect accepts misses from far origins (fuzz/README.md)"]
-fn open_cylinder_rejects_far_misses() {
+fn cylinder_rejects_far_misses() {
     use wavetrace::geometry::Cone;
     use wavetrace::vec::V3;
     let base = V3::new(0.930995f32, 2.61313, 0.0);
@@ -216,5 +201,61 @@ fn open_cylinder_rejects_far_misses() {
         "{} of 4000 missing rays hit, e.g. (distance, miss height, t) {:?}",
         accepted.len(),
         &accepted[..accepted.len().min(5)]
+    );
+}
+
+/* ---------- open: bugs found and not yet fixed ---------- */
+
+/// Inputs of bugs found and not yet fixed (none at the moment: the long-cone
+/// and huge-coefficient inputs moved up once the cone re-origins at the axis
+/// and the loaders refuse reflectances above 1).
+#[test]
+#[ignore = "open bugs (fuzz/README.md); empty when every finding is fixed"]
+fn open_render_compare_inputs() {
+    let failed: Vec<String> = inputs("open/render_compare")
+        .into_iter()
+        .filter(|p| std::panic::catch_unwind(|| render_case(p)).is_err())
+        .map(|p| p.display().to_string())
+        .collect();
+    assert!(failed.is_empty(), "still failing: {failed:?}");
+}
+
+/// The cause of `render_compare/long_cone_far_from_middle.nff`: every
+/// hit `Cone::intersect` accepts on a long needle (base (1, 1, 0.24),
+/// radius 0.0625, apex (1, 18, 7625)) must lie in its box, widened by 0.01;
+/// rays from ±15 aimed near the base find accepted hits a unit outside it.
+#[test]
+fn long_cone_hits_stay_in_its_box() {
+    use wavetrace::geometry::Cone;
+    use wavetrace::randscene::Rng;
+    use wavetrace::vec::{normalize, V3};
+    let c = Cone::new(V3::new(1.0, 1.0, 0.24), 0.0625, V3::new(1.0, 18.0, 7625.0), 0.0);
+    let b = c.bounds();
+    let slack = 0.01;
+    let mut r = Rng::new(3);
+    let mut outside = Vec::new();
+    for _ in 0..200_000 {
+        let o = r.v3(-15.0, 15.0);
+        let d = normalize(r.v3(-3.0, 3.0) - o);
+        let h = c.intersect::<f32>(o, d, f32::INFINITY);
+        if h.mask {
+            let p = V3::new(o.x + h.t * d.x, o.y + h.t * d.y, o.z + h.t * d.z);
+            let inside = p.x >= b.min.x - slack
+                && p.x <= b.max.x + slack
+                && p.y >= b.min.y - slack
+                && p.y <= b.max.y + slack
+                && p.z >= b.min.z - slack
+                && p.z <= b.max.z + slack;
+            if !inside {
+                outside.push(p);
+            }
+        }
+    }
+    assert!(
+        outside.is_empty(),
+        "{} accepted hits outside the box {:?}, e.g. {:?}",
+        outside.len(),
+        b,
+        &outside[..outside.len().min(3)]
     );
 }

@@ -28,9 +28,11 @@ impl Cone {
         Cone { base, apex, axis, height, r0, r1, slope: (r1 - r0) / height, mid: (base + apex).scale(0.5) }
     }
 
-    /// The ray is first moved to its point nearest the cone's middle `M`,
-    /// `t_s = (M − O)·D / D·D`, `O' = O + t_s·D` (so a far origin does not
-    /// cancel the quadratic's precision away), then with `W = O' − base`,
+    /// The ray is first moved to its closest approach to the axis line,
+    /// `t_s = −(W₀·D⊥)/(D⊥·D⊥)` with `W₀ = O − base`, `D⊥ = D − (D·a)·a`
+    /// (or, for a ray along the axis, to its point nearest the middle `M`),
+    /// `O' = O + t_s·D`, so a far origin does not cancel the quadratic's
+    /// precision away; then with `W = O' − base`,
     /// axial parts `da = D·a`, `wa = W·a`, radial parts `Dr = D − da·a`,
     /// `Wr = W − wa·a`, and radius `ρ(s) = r0 + k·s`:
     /// `A = Dr·Dr − k²da²`, `B = Dr·Wr − k·da·ρ(wa)`, `C = Wr·Wr − ρ(wa)²`,
@@ -41,8 +43,14 @@ impl Cone {
         let a = V3::splat(self.axis);
         let k = T::splat(self.slope);
         let h = T::splat(self.height);
-        /* re-origin near the cone */
-        let ts = dot(V3::splat(self.mid) - o, d) / dot(d, d);
+        /* re-origin near the cone: at the ray's closest approach to the axis
+        line (at its point nearest the middle for rays along the axis) */
+        let ts_mid = dot(V3::splat(self.mid) - o, d) / dot(d, d);
+        let w0 = o - V3::splat(self.base);
+        let dr0 = d - a.scale(dot(d, a));
+        let den = dot(dr0, dr0);
+        let ts_axis = dot(w0, dr0).neg() / den;
+        let ts = T::select(den.gt(T::splat(1e-6) * dot(d, d)), ts_axis, ts_mid);
         let o2 = o + d.scale(ts);
         /* axial and radial parts */
         let w = o2 - V3::splat(self.base);

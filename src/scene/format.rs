@@ -296,7 +296,7 @@ impl Cx<'_> {
             fresnel: FresnelModel::Schlick,
             checker: None,
         };
-        /* the preset (WHITTED.md §4), then the explicit fields over it */
+        /* the preset (WHITTED.md §4), then the explicit fields over it (checked at the end) */
         let preset = d.preset.as_ref().map(|p| p.get_ref().as_str());
         if let (Some(g), false) = (&d.glossy, preset == Some("glossy")) {
             return Err(self.err(g.span(), "'glossy' needs preset = \"glossy\""));
@@ -373,6 +373,27 @@ impl Cx<'_> {
                 return Err(self.err(cd.scale.span(), "checker 'scale' must be positive"));
             }
             m.checker = Some(Checker { a: self.colour(&cd.a, "a")?, b: self.colour(&cd.b, "b")?, scale });
+        }
+        // Reflectances above 1 add energy at every bounce and can overflow the
+        // ray weights; WHITTED.md's materials all lie in [0, 1].
+        let over = |v: Vec3| v.x > 1.0 || v.y > 1.0 || v.z > 1.0;
+        let checker_over = m.checker.as_ref().is_some_and(|c| over(c.a) || over(c.b));
+        if over(m.kd) || over(m.ks) || over(m.kr) || over(m.kt) || checker_over {
+            let span = d
+                .preset
+                .as_ref()
+                .map(|p| p.span())
+                .or(d.kd.as_ref().map(|v| v.span()))
+                .or(d.ks.as_ref().map(|v| v.span()))
+                .or(d.kr.as_ref().map(|v| v.span()))
+                .or(d.kt.as_ref().map(|v| v.span()))
+                .or(d.color.as_ref().map(|v| v.span()))
+                .or(d.checker.as_ref().map(|v| v.a.span()));
+            let msg = "kd, ks, kr, kt and checker colours must be at most 1 per channel (a larger one adds energy at every bounce); make the lights brighter instead";
+            return Err(match span {
+                Some(sp) => self.err(sp, msg),
+                None => SceneError::new(self.path, None, msg),
+            });
         }
         Ok(m)
     }

@@ -253,6 +253,13 @@ impl<'a, 'p> Parser<'a, 'p> {
                     if shine < 0.0 {
                         return Err(self.err(line, "'f' Phong exponent (Shine) must be non-negative"));
                     }
+                    if kd * r > 1.0 || kd * g > 1.0 || kd * bl > 1.0 || ks > 1.0 || t > 1.0 {
+                        return Err(self.err(
+                            line,
+                            "'f' reflectances must be at most 1 (Kd·r, Kd·g, Kd·b, Ks and T): a larger one adds energy \
+                             at every bounce; make the lights brighter instead",
+                        ));
+                    }
                     if t > 0.0 && ior <= 0.0 {
                         return Err(self.err(line, "'f' index of refraction must be positive when T > 0"));
                     }
