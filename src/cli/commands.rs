@@ -71,34 +71,40 @@ pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u
     frame + per_worker * threads as u64 + prims
 }
 
+/// Check the frame options and set them on `o`.
+fn apply_frame(f: &super::FrameArgs, scene: &Scene, o: &mut RenderOptions) -> Result<(), String> {
+    o.width = f.width.unwrap_or(scene.width);
+    o.height = f.height.unwrap_or(scene.height);
+    if o.width == 0 || o.height == 0 || o.width > MAX_EDGE || o.height > MAX_EDGE {
+        return Err(format!("image size {}x{} is out of range: each edge must be 1 to {MAX_EDGE}", o.width, o.height));
+    }
+    if f.spp == 0 || f.spp > MAX_SPP {
+        return Err(format!("--spp {} is out of range: use 1 to {MAX_SPP}", f.spp));
+    }
+    if f.max_depth == 0 || f.max_depth > MAX_DEPTH {
+        return Err(format!(
+            "--max-depth {} is out of range: use 1 to {MAX_DEPTH} (the eye ray is depth 1)",
+            f.max_depth
+        ));
+    }
+    o.spp = f.spp;
+    o.max_depth = f.max_depth;
+    o.seed = f.seed;
+    Ok(())
+}
+
 /// Load the scene and turn the arguments into checked render options.
 fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
     let (scene, load_s) = load_scene(&a.scene)?;
     let mut o = RenderOptions::for_scene(&scene);
-    o.width = a.width.unwrap_or(scene.width);
-    o.height = a.height.unwrap_or(scene.height);
-    if o.width == 0 || o.height == 0 || o.width > MAX_EDGE || o.height > MAX_EDGE {
-        return Err(format!("image size {}x{} is out of range: each edge must be 1 to {MAX_EDGE}", o.width, o.height));
-    }
-    if a.spp == 0 || a.spp > MAX_SPP {
-        return Err(format!("--spp {} is out of range: use 1 to {MAX_SPP}", a.spp));
-    }
-    if a.max_depth == 0 || a.max_depth > MAX_DEPTH {
-        return Err(format!(
-            "--max-depth {} is out of range: use 1 to {MAX_DEPTH} (the eye ray is depth 1)",
-            a.max_depth
-        ));
-    }
+    apply_frame(&a.frame, &scene, &mut o)?;
     if a.tile == 0 || a.tile > 4096 {
         return Err(format!("--tile {} is out of range: use 1 to 4096 (32 or more is normal)", a.tile));
     }
     if !(a.exposure.is_finite() && a.exposure >= 0.0) {
         return Err(format!("--exposure {} must be a finite number >= 0", a.exposure));
     }
-    o.spp = a.spp;
-    o.max_depth = a.max_depth;
     o.threads = a.threads.unwrap_or(0);
-    o.seed = a.seed;
     o.tile = a.tile;
     o.trace = a.trace.is_some();
     o.reorder = !a.no_reorder;
@@ -508,11 +514,7 @@ fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
 pub fn raytree(a: &RaytreeArgs) -> Result<i32, String> {
     let (scene, _) = load_scene(&a.scene)?;
     let mut o = RenderOptions::for_scene(&scene);
-    o.width = a.width.unwrap_or(scene.width);
-    o.height = a.height.unwrap_or(scene.height);
-    o.spp = a.spp.clamp(1, MAX_SPP);
-    o.max_depth = a.max_depth.clamp(1, MAX_DEPTH);
-    o.seed = a.seed;
+    apply_frame(&a.frame, &scene, &mut o)?;
     let (x, y) = parse_pixel(&a.pixel)?;
     if x >= o.width || y >= o.height {
         return Err(format!("--pixel {x},{y} is outside the {}x{} frame", o.width, o.height));

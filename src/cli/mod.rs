@@ -68,15 +68,10 @@ pub enum AccelArg {
     None,
 }
 
+/// The options that fix which rays a frame traces, shared by every command
+/// that renders (render, compare, bench, raytree).
 #[derive(Args, Debug, Clone)]
-pub struct RenderArgs {
-    /// Scene file: .nff or .toml.
-    pub scene: PathBuf,
-    /// Output image: .png (8-bit sRGB), .pfm or .exr (linear f32). Default: SCENE-stem.png.
-    #[arg(short, long)]
-    pub output: Option<PathBuf>,
-    #[arg(long, value_enum, default_value = "wavefront")]
-    pub engine: EngineArg,
+pub struct FrameArgs {
     /// Override the scene's width.
     #[arg(long)]
     pub width: Option<u32>,
@@ -89,6 +84,22 @@ pub struct RenderArgs {
     /// Ray tree depth, eye ray = 1.
     #[arg(long = "max-depth", default_value_t = 5)]
     pub max_depth: u32,
+    /// Seed of the sample pattern (spp > 1).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct RenderArgs {
+    /// Scene file: .nff or .toml.
+    pub scene: PathBuf,
+    /// Output image: .png (8-bit sRGB), .pfm or .exr (linear f32). Default: SCENE-stem.png.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    #[arg(long, value_enum, default_value = "wavefront")]
+    pub engine: EngineArg,
+    #[command(flatten)]
+    pub frame: FrameArgs,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -98,9 +109,6 @@ pub struct RenderArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// Seed of the sample pattern (spp > 1).
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
     /// Render only the window X0,Y0,X1,Y1 of the full frame (X1, Y1 exclusive).
     #[arg(long)]
     pub crop: Option<String>,
@@ -164,16 +172,8 @@ pub struct RaytreeArgs {
     /// Which sample of the pixel (spp > 1).
     #[arg(long)]
     pub sample: Option<u32>,
-    #[arg(long)]
-    pub width: Option<u32>,
-    #[arg(long)]
-    pub height: Option<u32>,
-    #[arg(long, default_value_t = 1)]
-    pub spp: u32,
-    #[arg(long = "max-depth", default_value_t = 5)]
-    pub max_depth: u32,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    #[command(flatten)]
+    pub frame: FrameArgs,
 }
 
 #[derive(Args, Debug, Clone)]
