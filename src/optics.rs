@@ -20,9 +20,16 @@ pub fn reflect<T: Real>(d: V3<T>, n: V3<T>) -> V3<T> {
 #[inline(always)]
 pub fn refract<T: Real>(d: V3<T>, n: V3<T>, e: T) -> (V3<T>, T) {
     let c1 = dot(d, n).neg();
-    let k = T::one() - e * e * (T::one() - c1 * c1);
-    let t = d.scale(e) + n.scale(e * c1 - k.sqrt());
-    (t, k)
+    let k = refract_discriminant(c1, e);
+    (refract_from(d, n, e, c1, k), k)
+}
+
+/// `T = e·D + (e·c1 − √k)·N` from an already computed `c1` and `k`: the one
+/// written form of the transmitted direction (the engines' shared
+/// `shading::refracted_direction` normalizes it).
+#[inline(always)]
+pub fn refract_from<T: Real>(d: V3<T>, n: V3<T>, e: T, c1: T, k: T) -> V3<T> {
+    d.scale(e) + n.scale(e * c1 - k.sqrt())
 }
 
 /// `k = 1 − e²(1 − c1²)`, the discriminant of [`refract`]; `k < 0` is TIR.

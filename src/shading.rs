@@ -136,7 +136,7 @@ pub fn refraction_weight(m: &Material, f: f32) -> Vec3 {
 /// would leave `[0, 1]` and drive `F` outside `[0, 1]`.
 #[inline]
 pub fn refracted_direction(d: Vec3, n: Vec3, de: &Dielectric) -> Vec3 {
-    crate::vec::normalize(d.scale(de.e) + n.scale(de.e * de.c1 - de.k.sqrt()))
+    crate::vec::normalize(crate::optics::refract_from(d, n, de.e, de.c1, de.k))
 }
 
 /// The medium a refraction ray travels in: the material's `σ` when entering, air when leaving.

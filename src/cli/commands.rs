@@ -176,7 +176,8 @@ pub fn stats_json(
     let c = &r.counts;
     let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
     let win = o.window();
-    let bvh = scene.bvh();
+    // The structure this render traversed (no BVH is built for --accel none).
+    let bvh = scene.accel(o.accel);
     let mut v = json!({
         "engine": engine.name(),
         "scene": scene_path.display().to_string(),

@@ -203,7 +203,14 @@ impl Workspace {
         counts.primary += self.primary.len as u64;
         self.wave(ctx, RayKind::Primary, counts, tree);
 
-        /* bounce: the reflection and refraction queues become the next wave */
+        self.bounce(ctx, counts, tree);
+        self.stats.tiles += 1;
+        self.stats.queue_bytes = self.stats.queue_bytes.max(self.memory_bytes());
+    }
+
+    /// bounce: the reflection and refraction queues become the next wave,
+    /// reordered, until both are empty (the depth cap stops their growth).
+    fn bounce(&mut self, ctx: &Ctx, counts: &mut RayCounts, tree: &mut TreeLog) {
         while !(self.next_reflection.is_empty() && self.next_refraction.is_empty()) {
             std::mem::swap(&mut self.reflection, &mut self.next_reflection);
             std::mem::swap(&mut self.refraction, &mut self.next_refraction);
@@ -221,8 +228,6 @@ impl Workspace {
             self.wave(ctx, RayKind::Reflection, counts, tree);
             self.wave(ctx, RayKind::Refraction, counts, tree);
         }
-        self.stats.tiles += 1;
-        self.stats.queue_bytes = self.stats.queue_bytes.max(self.memory_bytes());
     }
 
     /// intersect → shade → shadow for the queue of `kind`.
@@ -421,9 +426,8 @@ pub fn capture_rays(scene: &Scene, opts: &RenderOptions) -> Vec<CapturedRay> {
 
 /// The ray tree of one sample of one full-frame pixel, recorded by the wavefront engine.
 pub fn ray_tree(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: Option<u32>) -> (RayTree, Vec3) {
-    let mut o = opts.clone();
-    let ctx = Ctx::new(scene, &o);
-    o.spp = 1;
+    // The camera keeps opts.spp: sample k's offset depends on it.
+    let ctx = Ctx::new(scene, opts);
     let mut ws = Workspace::new(profile::Clock::new(Instant::now(), false));
     let mut counts = RayCounts::default();
     let mut log: TreeLog = Some(Recorder { tree: RayTree::default(), hit_weight: Vec::new() });
@@ -434,14 +438,7 @@ pub fn ray_tree(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: Opt
     ws.primary.clear();
     ws.primary.push(ro.x, ro.y, ro.z, rd.x, rd.y, rd.z, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0, 1, u32::MAX);
     ws.wave(&ctx, RayKind::Primary, &mut counts, &mut log);
-    while !(ws.next_reflection.is_empty() && ws.next_refraction.is_empty()) {
-        std::mem::swap(&mut ws.reflection, &mut ws.next_reflection);
-        std::mem::swap(&mut ws.refraction, &mut ws.next_refraction);
-        ws.next_reflection.clear();
-        ws.next_refraction.clear();
-        ws.wave(&ctx, RayKind::Reflection, &mut counts, &mut log);
-        ws.wave(&ctx, RayKind::Refraction, &mut counts, &mut log);
-    }
+    ws.bounce(&ctx, &mut counts, &mut log);
     let v = ws.film[0].resolve(1);
     (log.map(|l| l.tree).unwrap_or_default(), v)
 }
