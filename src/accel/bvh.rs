@@ -9,6 +9,7 @@
 //! ignored rather than trusted). So every traversal order, scalar or 8-wide,
 //! finds the brute-force answer, ties included.
 
+use super::wide::WideBvh;
 use crate::geometry::Aabb;
 use crate::lanes::Real;
 use crate::scene::Scene;
@@ -61,6 +62,8 @@ pub struct Bvh {
     pub prim_ids: Vec<u32>,
     /// Unbounded primitives (planes), tested by every ray.
     pub unbounded: Vec<u32>,
+    /// The same tree collapsed to 8-wide nodes, for single-ray traversal.
+    pub wide: WideBvh,
     pub build_seconds: f64,
 }
 
@@ -73,12 +76,21 @@ pub struct Bvh {
 /// `t_enter ≤ t_best`.
 #[inline(always)]
 pub fn slab<T: Real>(min: [f32; 3], max: [f32; 3], o: V3<T>, inv: V3<T>, t_best: T) -> (T::Mask, T) {
+    let splat = |p: [f32; 3]| V3::new(T::splat(p[0]), T::splat(p[1]), T::splat(p[2]));
+    slab_v(splat(min), splat(max), o, inv, t_best)
+}
+
+/// [`slab`] with a box per lane: one ray (splat across the lanes) against
+/// the eight child boxes of a [`WideNode`](super::wide::WideNode), or eight
+/// rays against one box. The same operations in the same order.
+#[inline(always)]
+pub fn slab_v<T: Real>(min: V3<T>, max: V3<T>, o: V3<T>, inv: V3<T>, t_best: T) -> (T::Mask, T) {
     let mut enter = T::splat(f32::NEG_INFINITY);
     let mut exit = T::splat(f32::INFINITY);
-    let axes = [(o.x, inv.x), (o.y, inv.y), (o.z, inv.z)];
-    for (k, (oc, ic)) in axes.into_iter().enumerate() {
-        let t0 = (T::splat(min[k]) - oc) * ic;
-        let t1 = (T::splat(max[k]) - oc) * ic;
+    let axes = [(min.x, max.x, o.x, inv.x), (min.y, max.y, o.y, inv.y), (min.z, max.z, o.z, inv.z)];
+    for (bmin, bmax, oc, ic) in axes {
+        let t0 = (bmin - oc) * ic;
+        let t1 = (bmax - oc) * ic;
         // Compare-and-select: `lo = t0 < t1 ? t0 : t1`, `hi = t1 > t0 ? t1 : t0`.
         let lo = t0.min_cs(t1);
         let hi = t1.max_cs(t0);
@@ -142,6 +154,7 @@ impl Bvh {
             let (nodes, ids) = build_subtree(&mut items, 0);
             bvh.nodes = nodes;
             bvh.prim_ids = ids;
+            bvh.wide = WideBvh::collapse(&bvh);
         }
         bvh.build_seconds = t0.elapsed().as_secs_f64();
         bvh

@@ -4,5 +4,7 @@
 //! test [`slab`], written once over [`Real`](crate::lanes::Real).
 
 pub mod bvh;
+pub mod wide;
 
-pub use bvh::{slab, Bvh, Node};
+pub use bvh::{slab, slab_v, Bvh, Node};
+pub use wide::{WideBvh, WideNode};

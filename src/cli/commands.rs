@@ -224,6 +224,7 @@ fn wave_json(w: &wavetrace::wavefront::WaveStats) -> serde_json::Value {
             "packet_nodes_per_ray": s.work.nodes as f64 / s.rays.max(1) as f64,
             "packet_prim_tests_per_ray": s.work.prims as f64 / s.rays.max(1) as f64,
             "single_ray_nodes_per_ray": s.work.single_nodes as f64 / s.rays.max(1) as f64,
+            "single_ray_prim_tests_per_ray": s.work.single_prims as f64 / s.rays.max(1) as f64,
         })
     };
     let st = &w.stages;

@@ -3,7 +3,9 @@
 //! an exact tie). With the conservative shared box test this finds exactly
 //! the brute-force answer ([`Traverser::closest_hit_brute`], kept for reference).
 
-use crate::accel::bvh::{slab, Bvh, STACK};
+use crate::accel::bvh::{slab, Bvh};
+use crate::accel::wide::{WideNode, SLOT_USED, WIDTH};
+use std::cell::RefCell;
 use crate::scene::Scene;
 use crate::vec::{Vec3, V3};
 
@@ -19,6 +21,27 @@ pub struct ClosestHit {
 pub struct Traverser<'a> {
     scene: &'a Scene,
     bvh: &'a Bvh,
+}
+
+/// A stack entry: a child (as in [`WideNode`]) and where the ray enters its box.
+#[derive(Clone, Copy)]
+struct Entry {
+    child: u32,
+    meta: u32,
+    t: f32,
+}
+
+thread_local! {
+    /// The traversal stack, one per thread, reused by every ray.
+    static STACK: RefCell<Vec<Entry>> = const { RefCell::new(Vec::new()) };
+}
+
+fn slot_min(n: &WideNode, k: usize) -> [f32; 3] {
+    [n.min[0][k], n.min[1][k], n.min[2][k]]
+}
+
+fn slot_max(n: &WideNode, k: usize) -> [f32; 3] {
+    [n.max[0][k], n.max[1][k], n.max[2][k]]
 }
 
 #[inline(always)]
@@ -56,74 +79,78 @@ impl<'a> Traverser<'a> {
         for &i in &self.bvh.unbounded {
             self.test(i, o, d, t_max, &mut best);
         }
-        if self.bvh.nodes.is_empty() {
+        let nodes = &self.bvh.wide.nodes;
+        if nodes.is_empty() {
             return best;
         }
         let inv = recip(d);
-        let neg = [d.x < 0.0, d.y < 0.0, d.z < 0.0];
-        let mut stack = [0u32; STACK];
-        let mut sp = 1;
-        while sp > 0 {
-            sp -= 1;
-            let node = &self.bvh.nodes[stack[sp] as usize];
-            let t_best = best.map_or(t_max, |b| b.t);
-            let (hit, _) = slab::<f32>(node.min, node.max, o, inv, t_best);
-            if !hit {
-                continue;
-            }
-            if node.is_leaf() {
-                let f = node.first as usize;
-                for &i in &self.bvh.prim_ids[f..f + node.count() as usize] {
-                    self.test(i, o, d, t_max, &mut best);
+        STACK.with_borrow_mut(|stack| {
+            stack.clear();
+            stack.push(Entry { child: 0, meta: SLOT_USED, t: f32::NEG_INFINITY });
+            while let Some(e) = stack.pop() {
+                let t_best = best.map_or(t_max, |b| b.t);
+                // Skip a box entered strictly beyond the best hit (WHITTED.md §3).
+                if e.t > t_best {
+                    continue;
                 }
-            } else {
-                // Near child last on the stack, so it is visited first.
-                let (near, far) =
-                    if neg[node.axis()] { (node.first + 1, node.first) } else { (node.first, node.first + 1) };
-                stack[sp] = far;
-                stack[sp + 1] = near;
-                sp += 2;
+                let leaf = e.meta & !SLOT_USED;
+                if leaf > 0 {
+                    for &i in &self.bvh.prim_ids[e.child as usize..(e.child + leaf) as usize] {
+                        self.test(i, o, d, t_max, &mut best);
+                    }
+                    continue;
+                }
+                let node = &nodes[e.child as usize];
+                // Push the children the ray enters, farthest first, so the nearest is visited next.
+                let first = stack.len();
+                for k in (0..WIDTH).take_while(|&k| node.used(k)) {
+                    let (hit, t) = slab::<f32>(slot_min(node, k), slot_max(node, k), o, inv, t_best);
+                    if hit {
+                        stack.push(Entry { child: node.child[k], meta: node.meta[k], t });
+                    }
+                }
+                stack[first..].sort_unstable_by(|a, b| b.t.total_cmp(&a.t));
             }
-        }
+        });
         best
     }
 
     /// Any hit with `0 < t < t_max`: the first blocker found, and its `t`.
     pub fn any_hit(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, f32)> {
         let scene = self.scene;
-        for &i in &self.bvh.unbounded {
+        let hit = |i: u32| {
             let h = scene.prims[i as usize].intersect::<f32>(o, d, t_max);
-            if h.mask {
-                return Some((i, h.t));
-            }
+            h.mask.then_some((i, h.t))
+        };
+        if let Some(h) = self.bvh.unbounded.iter().find_map(|&i| hit(i)) {
+            return Some(h);
         }
-        if self.bvh.nodes.is_empty() {
+        let nodes = &self.bvh.wide.nodes;
+        if nodes.is_empty() {
             return None;
         }
         let inv = recip(d);
-        let mut stack = [0u32; STACK];
-        let mut sp = 1;
-        while sp > 0 {
-            sp -= 1;
-            let node = &self.bvh.nodes[stack[sp] as usize];
-            if !slab::<f32>(node.min, node.max, o, inv, t_max).0 {
-                continue;
-            }
-            if node.is_leaf() {
-                let f = node.first as usize;
-                for &i in &self.bvh.prim_ids[f..f + node.count() as usize] {
-                    let h = scene.prims[i as usize].intersect::<f32>(o, d, t_max);
-                    if h.mask {
-                        return Some((i, h.t));
+        STACK.with_borrow_mut(|stack| {
+            stack.clear();
+            stack.push(Entry { child: 0, meta: SLOT_USED, t: 0.0 });
+            while let Some(e) = stack.pop() {
+                let leaf = e.meta & !SLOT_USED;
+                if leaf > 0 {
+                    let ids = &self.bvh.prim_ids[e.child as usize..(e.child + leaf) as usize];
+                    if let Some(h) = ids.iter().find_map(|&i| hit(i)) {
+                        return Some(h);
+                    }
+                    continue;
+                }
+                let node = &nodes[e.child as usize];
+                for k in (0..WIDTH).take_while(|&k| node.used(k)) {
+                    if slab::<f32>(slot_min(node, k), slot_max(node, k), o, inv, t_max).0 {
+                        stack.push(Entry { child: node.child[k], meta: node.meta[k], t: 0.0 });
                     }
                 }
-            } else {
-                stack[sp] = node.first;
-                stack[sp + 1] = node.first + 1;
-                sp += 2;
             }
-        }
-        None
+            None
+        })
     }
 
     /// Brute force over every primitive, the plain version kept for reference

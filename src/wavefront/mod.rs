@@ -260,7 +260,8 @@ impl Workspace {
             }
         }
         let t = Instant::now();
-        intersect::intersect(&ctx.tr, rays, &mut self.hits, kstats);
+        let by_ray = if kind == RayKind::Primary { std::env::var_os("WT_PRI").is_some() } else { std::env::var_os("WT_SEC_PACKET").is_none() };
+        intersect::intersect(&ctx.tr, rays, &mut self.hits, kstats, by_ray);
         self.clock.stop(stage, t);
 
         /* shade */
@@ -293,7 +294,15 @@ impl Workspace {
             }
         }
         let t = Instant::now();
-        shadow::shadow(&ctx.tr, &self.shadow, &mut self.occlusion, &mut self.film, &mut self.stats.shadow, tree);
+        shadow::shadow(
+            &ctx.tr,
+            &self.shadow,
+            &mut self.occlusion,
+            &mut self.film,
+            &mut self.stats.shadow,
+            tree,
+            std::env::var_os("WT_SHD_PACKET").is_none(),
+        );
         self.clock.stop(Stage::Shadow, t);
     }
 }

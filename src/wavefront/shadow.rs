@@ -18,9 +18,19 @@ pub fn shadow(
     film: &mut [PixelSum],
     stats: &mut KernelStats,
     tree: &mut TreeLog,
+    by_ray: bool,
 ) {
     occ.resize(q.len);
-    for b in 0..q.blocks() {
+    if by_ray {
+        let mut stack = tr.wide_stack();
+        for i in 0..q.len {
+            let o = V3::new(q.ox.get(i), q.oy.get(i), q.oz.get(i));
+            let d = V3::new(q.dx.get(i), q.dy.get(i), q.dz.get(i));
+            let blocked = tr.occluded_by_ray(o, d, q.tmax.get(i), &mut stack, &mut stats.work);
+            occ.blocked.set(i, blocked as u32);
+        }
+    }
+    for b in 0..if by_ray { 0 } else { q.blocks() } {
         let o = V3::new(q.ox.load8(b), q.oy.load8(b), q.oz.load8(b));
         let d = V3::new(q.dx.load8(b), q.dy.load8(b), q.dz.load8(b));
         let blocked = tr.occluded8(o, d, q.tmax.load8(b), active(q.len, b), &mut stats.work);

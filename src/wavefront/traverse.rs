@@ -5,10 +5,11 @@
 //! once. The tie rule of WHITTED.md §3 is applied per lane, so each lane's
 //! answer equals the reference's single-ray traversal and brute force.
 
-use crate::accel::bvh::{slab, Bvh, STACK};
+use crate::accel::bvh::{slab, slab_v, Bvh, STACK};
+use crate::accel::wide::{WideNode, SLOT_USED};
 use crate::lanes::{Real, F8, I8};
 use crate::scene::Scene;
-use crate::vec::{Vec3x8, V3};
+use crate::vec::{Vec3, Vec3x8, V3};
 use wide::CmpLt;
 
 /// Closest hits of eight rays: `prim = −1` (as u32: `u32::MAX`) on a miss.
@@ -30,8 +31,11 @@ pub struct TraversalCounters {
     /// Sum over node visits of the lanes that entered the node (lane occupancy
     /// of traversal = `active_lanes / (LANES · nodes)`).
     pub active_lanes: u64,
-    /// Node visits of rays finished one at a time (hybrid traversal).
+    /// Node visits of rays traversed one at a time: binary nodes in hybrid
+    /// packet traversal, wide nodes in [`Traverser8::closest_by_ray`].
     pub single_nodes: u64,
+    /// Primitive tests of rays traversed one at a time (one ray each).
+    pub single_prims: u64,
 }
 
 impl TraversalCounters {
@@ -40,8 +44,22 @@ impl TraversalCounters {
         self.prims += o.prims;
         self.active_lanes += o.active_lanes;
         self.single_nodes += o.single_nodes;
+        self.single_prims += o.single_prims;
     }
 }
+
+/// The closest hit of one ray: `prim = −1` on a miss.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit1 {
+    pub t: f32,
+    pub u: f32,
+    pub v: f32,
+    pub prim: i32,
+}
+
+/// An entry of the wide traversal stack: a child reference (`child`, `meta`
+/// as in [`WideNode`]) and the distance at which the ray enters its box.
+pub type WideEntry = (u32, u32, f32);
 
 /// A packet with this many lanes or fewer entering an interior node finishes
 /// that subtree ray by ray.
@@ -319,6 +337,142 @@ impl<'a> Traverser8<'a> {
             }
         }
         (F8::from(out), visits)
+    }
+
+    /// A traversal stack for [`Self::closest_by_ray`] and
+    /// [`Self::occluded_by_ray`], allocated once per queue.
+    pub fn wide_stack(&self) -> Vec<WideEntry> {
+        Vec::with_capacity(self.bvh.wide.stack_size())
+    }
+
+    /// The slots of a wide node that one ray (splat over the lanes) enters
+    /// no later than `t_best`, as a bit mask, and the entry distance per slot.
+    #[inline(always)]
+    fn enter_children(node: &WideNode, o: Vec3x8, inv: Vec3x8, t_best: f32) -> (u32, [f32; 8]) {
+        let axis = |a: &[[f32; 8]; 3]| V3::new(F8::from(a[0]), F8::from(a[1]), F8::from(a[2]));
+        let (hit, enter) = slab_v::<F8>(axis(&node.min), axis(&node.max), o, inv, F8::splat(t_best));
+        // `meta` has its sign bit set in used slots, so as a float mask it
+        // keeps exactly those lanes (the boxes of unused slots are not trusted).
+        let used: F8 = bytemuck::cast(node.meta);
+        ((hit & used).move_mask() as u32, enter.to_array())
+    }
+
+    /// One ray's closest hit with `0 < t < t_max`, through the 8-wide BVH:
+    /// each visit tests the ray against up to eight child boxes at once and
+    /// pushes the entered ones farthest first, so the nearest is visited
+    /// next; an entry is skipped when the ray enters it strictly beyond the
+    /// best `t` (WHITTED.md §3); ties go to the lower primitive index.
+    #[inline]
+    pub fn closest_by_ray(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+        stack: &mut Vec<WideEntry>,
+        ctr: &mut TraversalCounters,
+    ) -> Hit1 {
+        let mut best = Hit1 { t: t_max, u: 0.0, v: 0.0, prim: -1 };
+        let test = |i: u32, best: &mut Hit1| {
+            let h = self.scene.prims[i as usize].intersect::<f32>(o, d, t_max);
+            if h.mask && (h.t < best.t || (h.t == best.t && (i as i32) < best.prim)) {
+                *best = Hit1 { t: h.t, u: h.u, v: h.v, prim: i as i32 };
+            }
+        };
+        for &i in &self.bvh.unbounded {
+            test(i, &mut best);
+        }
+        ctr.single_prims += self.bvh.unbounded.len() as u64;
+        let wide = &self.bvh.wide.nodes;
+        if wide.is_empty() {
+            return best;
+        }
+        let inv = V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+        let (o8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(inv));
+        stack.clear();
+        stack.push((0, SLOT_USED, f32::NEG_INFINITY));
+        while let Some((child, meta, t_enter)) = stack.pop() {
+            if t_enter > best.t {
+                continue;
+            }
+            let leaf = meta & !SLOT_USED;
+            if leaf > 0 {
+                for &i in &self.bvh.prim_ids[child as usize..(child + leaf) as usize] {
+                    test(i, &mut best);
+                }
+                ctr.single_prims += leaf as u64;
+                continue;
+            }
+            let node = &wide[child as usize];
+            ctr.single_nodes += 1;
+            let (mut bits, enter) = Self::enter_children(node, o8, inv8, best.t);
+            // Collect the entered slots, then insertion-sort them farthest first.
+            let mut k = [(0u32, 0u32, 0.0f32); 8];
+            let mut m = 0;
+            while bits != 0 {
+                let s = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let e = (node.child[s], node.meta[s], enter[s]);
+                let mut j = m;
+                while j > 0 && k[j - 1].2 < e.2 {
+                    k[j] = k[j - 1];
+                    j -= 1;
+                }
+                k[j] = e;
+                m += 1;
+            }
+            stack.extend_from_slice(&k[..m]);
+        }
+        best
+    }
+
+    /// One ray: is anything hit at `0 < t < t_max`? The any-hit form of
+    /// [`Self::closest_by_ray`]: no ordering, the first blocker ends it.
+    #[inline]
+    pub fn occluded_by_ray(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+        stack: &mut Vec<WideEntry>,
+        ctr: &mut TraversalCounters,
+    ) -> bool {
+        let hits = |i: u32| self.scene.prims[i as usize].intersect::<f32>(o, d, t_max).mask;
+        for &i in &self.bvh.unbounded {
+            ctr.single_prims += 1;
+            if hits(i) {
+                return true;
+            }
+        }
+        let wide = &self.bvh.wide.nodes;
+        if wide.is_empty() {
+            return false;
+        }
+        let inv = V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+        let (o8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(inv));
+        // Only interior children go on the stack: an entered leaf is tested at once.
+        stack.clear();
+        stack.push((0, SLOT_USED, 0.0));
+        while let Some((child, _, _)) = stack.pop() {
+            let node = &wide[child as usize];
+            ctr.single_nodes += 1;
+            let (mut bits, _) = Self::enter_children(node, o8, inv8, t_max);
+            while bits != 0 {
+                let s = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let (first, leaf) = (node.child[s], node.leaf_count(s));
+                if leaf == 0 {
+                    stack.push((first, SLOT_USED, 0.0));
+                    continue;
+                }
+                for &i in &self.bvh.prim_ids[first as usize..(first + leaf) as usize] {
+                    ctr.single_prims += 1;
+                    if hits(i) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
     }
 
     /// One ray's closest hit below `t_max` through the 8-wide kernel (lane 0),
