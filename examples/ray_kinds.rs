@@ -4,8 +4,10 @@
 //! then the reference's single-ray traversal and the wavefront's 8-ray
 //! packet traversal each trace exactly those rays — closest hit for primary
 //! and secondary rays, any hit below `t_max` for shadow rays — and are timed
-//! per kind (median of interleaved runs, one thread). Before timing, every
-//! packet lane is checked against the single ray. Coherent primary rays and
+//! per kind (median of interleaved runs, one thread); so is the wavefront
+//! engine's single-ray traversal of the 8-wide BVH (what `--traversal ray`
+//! uses). Before timing, every packet lane and every wide single-ray answer
+//! is checked against the reference's single ray. Coherent primary rays and
 //! incoherent secondary rays are thereby reported apart.
 //!
 //! Run: `cargo run --release --example ray_kinds -- SCENE... [--size N] [--runs R]`
@@ -51,8 +53,10 @@ fn main() {
             _ => scenes.push(PathBuf::from(a)),
         }
     }
-    println!("| scene | kind | rays | reference Mrays/s | wavefront Mrays/s | speed-up | traversal lane occupancy |");
-    println!("|---|---|---:|---:|---:|---:|---:|");
+    println!(
+        "| scene | kind | rays | reference Mrays/s | wavefront packets Mrays/s | speed-up | packet lane occupancy | wavefront single rays (8-wide BVH) Mrays/s | speed-up |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
     for path in scenes {
         let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let mut o = RenderOptions::for_scene(&scene);
@@ -86,8 +90,19 @@ fn main() {
                     }
                 }
             }
+            let mut stack = t8.wide_stack();
+            for r in &rays {
+                if shadow {
+                    let b = t8.occluded_by_ray(r.o, r.d, r.t_max, &mut stack, &mut ctr);
+                    assert_eq!(b, t1.any_hit(r.o, r.d, r.t_max).is_some(), "{name} shadow ray, single");
+                } else {
+                    let h = t8.closest_by_ray(r.o, r.d, r.t_max, &mut stack, &mut ctr);
+                    let s = t1.closest_hit(r.o, r.d, r.t_max).map(|h| (h.prim as i32, h.t.to_bits()));
+                    assert_eq!(s, (h.prim >= 0).then(|| (h.prim, h.t.to_bits())), "{name} {kind:?} ray, single");
+                }
+            }
             let occupancy = ctr.active_lanes as f64 / (ctr.nodes.max(1) as f64 * LANES as f64);
-            let (mut ts, mut tp) = (Vec::new(), Vec::new());
+            let (mut ts, mut tp, mut tw) = (Vec::new(), Vec::new(), Vec::new());
             for _ in 0..runs {
                 let t = Instant::now();
                 let mut n = 0u32;
@@ -112,17 +127,30 @@ fn main() {
                 }
                 std::hint::black_box(n);
                 tp.push(t.elapsed().as_secs_f64());
+                let t = Instant::now();
+                let mut n = 0i32;
+                for r in &rays {
+                    n += if shadow {
+                        t8.occluded_by_ray(r.o, r.d, r.t_max, &mut stack, &mut ctr) as i32
+                    } else {
+                        t8.closest_by_ray(r.o, r.d, r.t_max, &mut stack, &mut ctr).prim
+                    };
+                }
+                std::hint::black_box(n);
+                tw.push(t.elapsed().as_secs_f64());
             }
-            let (s, p) = (median(ts), median(tp));
+            let (s, p, w) = (median(ts), median(tp), median(tw));
             let m = |t: f64| rays.len() as f64 / t / 1e6;
             println!(
-                "| {name} | {} | {} | {:.2} | {:.2} | {:.2}× | {:.0}% |",
+                "| {name} | {} | {} | {:.2} | {:.2} | {:.2}× | {:.0}% | {:.2} | {:.2}× |",
                 kind.name(),
                 rays.len(),
                 m(s),
                 m(p),
                 s / p,
-                occupancy * 100.0
+                occupancy * 100.0,
+                m(w),
+                s / w
             );
         }
     }

@@ -33,6 +33,22 @@ pub enum Accel {
     None,
 }
 
+/// How the wavefront engine traverses the BVH with the rays of a queue.
+/// The image and ray counts are the same whichever is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Traversal {
+    /// Packets for primary rays; for secondary and shadow rays packets in
+    /// small trees and one ray at a time through the 8-wide BVH in large
+    /// ones (from [`crate::wavefront::BY_RAY_MIN_NODES`] binary nodes on).
+    #[default]
+    Auto,
+    /// Every queue in 8-ray packets over the binary BVH (hybrid: sparse
+    /// packets finish ray by ray).
+    Packet,
+    /// Every queue one ray at a time, each visit testing eight child boxes.
+    Ray,
+}
+
 /// A window of the full frame, in pixels, `x1`, `y1` exclusive.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Crop {
@@ -66,6 +82,8 @@ pub struct RenderOptions {
     pub trace: bool,
     /// Sort secondary and shadow queues for coherent packets (wavefront).
     pub reorder: bool,
+    /// Packets or single rays (wavefront).
+    pub traversal: Traversal,
 }
 
 /// Progress counter and cancel flag of a running render.
@@ -91,6 +109,7 @@ impl RenderOptions {
             accel: Accel::Bvh,
             trace: false,
             reorder: true,
+            traversal: Traversal::Auto,
         }
     }
     #[inline]

@@ -4,6 +4,7 @@
 
 use std::path::Path;
 use wavetrace::accel::bvh::{Bvh, MAX_LEAF, STACK};
+use wavetrace::accel::wide::{WideBvh, WIDTH};
 use wavetrace::geometry::{Aabb, Cone, Plane, Polygon, Shape, Sphere, Triangle};
 use wavetrace::lanes::{mask_first, mask_lane, F8, LANES};
 use wavetrace::randscene::{random_scene, Rng};
@@ -213,7 +214,62 @@ fn check_bvh(scene: &Scene, label: &str) -> (usize, usize) {
     assert_eq!(bvh.leaf_count(), leaves);
     // The root box covers the scene bounds (all bounded primitives).
     assert!(bvh.nodes[0].aabb().contains(&scene.bounds), "{label}: root box covers the scene bounds");
+    check_wide(bvh, label, leaves, max_depth);
     (leaves, max_depth)
+}
+
+/// The 8-wide collapse: the binary tree's leaves, each exactly once; every
+/// slot's box one of the binary nodes' boxes and inside its parent slot's;
+/// used slots first; no deeper than the binary tree.
+fn check_wide(bvh: &Bvh, label: &str, leaves: usize, binary_depth: usize) {
+    let w: &WideBvh = &bvh.wide;
+    assert!(!w.nodes.is_empty(), "{label}: wide tree exists with the binary one");
+    let binary: std::collections::HashSet<[u32; 6]> = bvh
+        .nodes
+        .iter()
+        .map(|n| {
+            let b = n.aabb();
+            [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits)
+        })
+        .collect();
+    let mut covered = vec![0u32; bvh.prim_ids.len()];
+    let mut visits = vec![0u32; w.nodes.len()];
+    let (mut wide_leaves, mut depth) = (0, 0);
+    let mut stack = vec![(0usize, None::<Aabb>, 1usize)];
+    while let Some((ni, parent, d)) = stack.pop() {
+        depth = depth.max(d);
+        visits[ni] += 1;
+        let node = &w.nodes[ni];
+        let used = (0..WIDTH).take_while(|&k| node.used(k)).count();
+        assert!(used >= 1, "{label}: wide node {ni} is empty");
+        assert!((used..WIDTH).all(|k| !node.used(k)), "{label}: wide node {ni}: used slots not packed first");
+        assert!(used >= 2 || ni == 0, "{label}: wide node {ni} has a single child");
+        for k in 0..used {
+            let b = Aabb {
+                min: V3::new(node.min[0][k], node.min[1][k], node.min[2][k]),
+                max: V3::new(node.max[0][k], node.max[1][k], node.max[2][k]),
+            };
+            let bits = [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits);
+            assert!(binary.contains(&bits), "{label}: wide node {ni} slot {k}: box {b:?} is no binary node's");
+            if let Some(p) = parent {
+                assert!(p.contains(&b), "{label}: wide node {ni} slot {k} box not inside its parent slot");
+            }
+            let (first, n) = (node.child[k] as usize, node.leaf_count(k) as usize);
+            if n > 0 {
+                wide_leaves += 1;
+                assert!(n <= MAX_LEAF && first + n <= covered.len(), "{label}: wide leaf {first}+{n}");
+                covered[first..first + n].iter_mut().for_each(|c| *c += 1);
+            } else {
+                assert!(first > ni && first < w.nodes.len(), "{label}: wide node {ni} child {first}");
+                stack.push((first, Some(b), d + 1));
+            }
+        }
+    }
+    assert!(visits.iter().all(|&v| v == 1), "{label}: every wide node reachable exactly once");
+    assert!(covered.iter().all(|&c| c == 1), "{label}: every prim_ids slot in exactly one wide leaf");
+    assert_eq!(wide_leaves, leaves, "{label}: the wide tree keeps the binary tree's leaves");
+    assert_eq!(w.depth, depth, "{label}: WideBvh::depth");
+    assert!(depth <= binary_depth.max(1), "{label}: wide depth {depth} > binary depth {binary_depth}");
 }
 
 #[test]
@@ -409,6 +465,27 @@ fn check_traversal(scene: &Scene, label: &str, n: usize, seed: u64) -> (usize, u
                 F8::from(bits)
             }
         };
+        // The wavefront's single-ray traversal of the 8-wide tree, every lane.
+        let mut stack = t8.wide_stack();
+        for i in 0..LANES {
+            let what = format!("{label} ray {}: o={:?} d={:?} t_max={}", bi * LANES + i, os[i], ds[i], ts[i]);
+            let h = t8.closest_by_ray(os[i], ds[i], ts[i], &mut stack, &mut ctr);
+            match brute[i] {
+                None => {
+                    assert_eq!(h.prim, -1, "{what}: closest_by_ray hit {} at {} where brute force misses", h.prim, h.t)
+                }
+                Some(b) => {
+                    assert_eq!(
+                        (h.prim as u32, h.t.to_bits()),
+                        (b.prim, b.t.to_bits()),
+                        "{what}: closest_by_ray {h:?} vs {b:?}"
+                    );
+                    assert_eq!((h.u.to_bits(), h.v.to_bits()), (b.u.to_bits(), b.v.to_bits()), "{what}: u, v");
+                }
+            }
+            let blocked = t8.occluded_by_ray(os[i], ds[i], ts[i], &mut stack, &mut ctr);
+            assert_eq!(blocked, brute[i].is_some(), "{what}: occluded_by_ray vs brute force {:?}", brute[i]);
+        }
         let h8 = t8.closest8(pack(&os), pack(&ds), F8::from(ts), active, &mut ctr);
         let occ = t8.occluded8(pack(&os), pack(&ds), F8::from(ts), active, &mut ctr);
         let (prim, t, u, v) = (h8.prim.to_array(), h8.t.to_array(), h8.u.to_array(), h8.v.to_array());

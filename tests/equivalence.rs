@@ -4,6 +4,7 @@
 use std::collections::BTreeSet;
 use wavetrace::geometry::Kind;
 use wavetrace::randscene::random_scene;
+use wavetrace::render::Traversal;
 use wavetrace::stats::RayKind;
 use wavetrace::{render, Engine, RenderOptions, Scene};
 
@@ -109,7 +110,11 @@ fn random_scenes_wavefront_equals_reference_at_every_thread_count_and_spp() {
             for threads in [1, 2, 3] {
                 opts.threads = threads;
                 opts.tile = [32, 8, 5][threads - 1];
-                assert_identical(&scene, &opts, &format!("random seed {seed} spp {spp} threads {threads}"));
+                // Packets, single rays through the 8-wide BVH, packets in unsorted queues.
+                opts.traversal = [Traversal::Packet, Traversal::Ray, Traversal::Packet][threads - 1];
+                opts.reorder = threads != 3;
+                let label = format!("random seed {seed} spp {spp} threads {threads} {:?}", opts.traversal);
+                assert_identical(&scene, &opts, &label);
             }
         }
     }
@@ -137,7 +142,8 @@ fn random_scenes_long_sweep_wavefront_equals_reference() {
         for spp in [1, 2] {
             opts.spp = spp;
             opts.seed = seed;
-            assert_identical(&scene, &opts, &format!("long sweep seed {seed} spp {spp}"));
+            opts.traversal = if spp == 1 { Traversal::Packet } else { Traversal::Ray };
+            assert_identical(&scene, &opts, &format!("long sweep seed {seed} spp {spp} {:?}", opts.traversal));
         }
     }
 }

@@ -3,6 +3,7 @@
 //! engines, at 1, 2 and 3 threads; the same render twice gives the same bits.
 
 use std::path::{Path, PathBuf};
+use wavetrace::render::Traversal;
 use wavetrace::{render, Engine, RenderOptions, Scene};
 
 fn shared() -> PathBuf {
@@ -23,9 +24,12 @@ fn check(scene: &Scene, w: u32, h: u32, label: &str) {
     // A bit-identical pair of black images would prove nothing.
     let lit = reference.image.pixels.iter().filter(|p| p.iter().any(|&c| c > 0.0)).count();
     assert!(lit > 0, "{label}: the reference image is entirely black");
+    // Thread counts, tile sizes and traversal modes (packets, single rays
+    // through the 8-wide BVH, and the automatic choice) all give the same bits.
     for threads in [1, 2, 3] {
         o.threads = threads;
         o.tile = if threads == 3 { 17 } else { 32 };
+        o.traversal = [Traversal::Packet, Traversal::Ray, Traversal::Auto][threads - 1];
         let wf = render(scene, &o, Engine::Wavefront);
         let diffs = reference.image.diff_pixels(&wf.image);
         if let Some(&(x, y)) = diffs.first() {
@@ -36,7 +40,8 @@ fn check(scene: &Scene, w: u32, h: u32, label: &str) {
             }
             let _ = wavetrace::output::write_image(&img, &path, &Default::default());
             panic!(
-                "{label} at {threads} threads: {} pixels differ, first ({x}, {y}): reference {:x?}, wavefront {:x?}; diff image {}",
+                "{label} at {threads} threads ({:?} traversal): {} pixels differ, first ({x}, {y}): reference {:x?}, wavefront {:x?}; diff image {}",
+                o.traversal,
                 diffs.len(),
                 reference.image.get(x, y).map(f32::to_bits),
                 wf.image.get(x, y).map(f32::to_bits),

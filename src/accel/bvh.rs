@@ -68,37 +68,37 @@ pub struct Bvh {
 }
 
 /// The conservative slab test of a box against a ray with reciprocal
-/// direction `inv = 1/D` (per component, exact division): per axis
-/// `t0 = (min − O)·inv`, `t1 = (max − O)·inv`; the entry is the largest
-/// `min(t0, t1)`, the exit the smallest `max(t0, t1)`, each widened by a
-/// relative 2⁻²⁰; an axis whose slab is NaN does not limit. Returns
-/// `(hit, t_enter)` with `hit` when `t_enter ≤ t_exit`, `t_exit > 0` and
-/// `t_enter ≤ t_best`.
+/// direction `inv = 1/D` (per component, exact division). Per axis the ray
+/// meets the near plane first (`min` when `inv ≥ 0`, else `max`) at
+/// `t_near = (near − O)·inv` and leaves through the far one at `t_far`; the
+/// entry is the largest `t_near`, the exit the smallest `t_far`, each widened
+/// by a relative 2⁻²⁰; a NaN plane distance (a zero direction component with
+/// the origin on that plane) does not limit. Returns `(hit, t_enter)` with
+/// `hit` when `t_enter ≤ t_exit`, `t_exit > 0` and `t_enter ≤ t_best`.
 #[inline(always)]
 pub fn slab<T: Real>(min: [f32; 3], max: [f32; 3], o: V3<T>, inv: V3<T>, t_best: T) -> (T::Mask, T) {
-    let splat = |p: [f32; 3]| V3::new(T::splat(p[0]), T::splat(p[1]), T::splat(p[2]));
-    slab_v(splat(min), splat(max), o, inv, t_best)
+    let pick = |i: T, lo: f32, hi: f32| {
+        let neg = i.lt(T::zero());
+        (T::select(neg, T::splat(hi), T::splat(lo)), T::select(neg, T::splat(lo), T::splat(hi)))
+    };
+    let (nx, fx) = pick(inv.x, min[0], max[0]);
+    let (ny, fy) = pick(inv.y, min[1], max[1]);
+    let (nz, fz) = pick(inv.z, min[2], max[2]);
+    slab_planes(V3::new(nx, ny, nz), V3::new(fx, fy, fz), o, inv, t_best)
 }
 
-/// [`slab`] with a box per lane: one ray (splat across the lanes) against
-/// the eight child boxes of a [`WideNode`](super::wide::WideNode), or eight
-/// rays against one box. The same operations in the same order.
+/// [`slab`] with the near and far planes already chosen by the sign of
+/// `inv`, and a box per lane: one ray (splat across the lanes) against the
+/// eight child boxes of a [`WideNode`](super::wide::WideNode), whose planes
+/// it picks once per ray, or eight rays against one box.
 #[inline(always)]
-pub fn slab_v<T: Real>(min: V3<T>, max: V3<T>, o: V3<T>, inv: V3<T>, t_best: T) -> (T::Mask, T) {
-    let mut enter = T::splat(f32::NEG_INFINITY);
-    let mut exit = T::splat(f32::INFINITY);
-    let axes = [(min.x, max.x, o.x, inv.x), (min.y, max.y, o.y, inv.y), (min.z, max.z, o.z, inv.z)];
-    for (bmin, bmax, oc, ic) in axes {
-        let t0 = (bmin - oc) * ic;
-        let t1 = (bmax - oc) * ic;
-        // Compare-and-select: `lo = t0 < t1 ? t0 : t1`, `hi = t1 > t0 ? t1 : t0`.
-        let lo = t0.min_cs(t1);
-        let hi = t1.max_cs(t0);
-        // `lo > enter ? lo : enter`: a NaN bound compares false and leaves
-        // enter (and likewise exit) as it is.
-        enter = lo.max_cs(enter);
-        exit = hi.min_cs(exit);
-    }
+pub fn slab_planes<T: Real>(near: V3<T>, far: V3<T>, o: V3<T>, inv: V3<T>, t_best: T) -> (T::Mask, T) {
+    let t_near = [(near.x - o.x) * inv.x, (near.y - o.y) * inv.y, (near.z - o.z) * inv.z];
+    let t_far = [(far.x - o.x) * inv.x, (far.y - o.y) * inv.y, (far.z - o.z) * inv.z];
+    // `t > enter ? t : enter`: a NaN distance compares false and leaves enter
+    // (and likewise exit) as it is.
+    let enter = t_near[2].max_cs(t_near[1].max_cs(t_near[0].max_cs(T::splat(f32::NEG_INFINITY))));
+    let exit = t_far[2].min_cs(t_far[1].min_cs(t_far[0].min_cs(T::splat(f32::INFINITY))));
     let widen = T::splat(1.0 / (1u32 << 20) as f32);
     let enter = enter - enter.abs() * widen;
     let exit = exit + exit.abs() * widen;

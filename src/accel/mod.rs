@@ -6,5 +6,5 @@
 pub mod bvh;
 pub mod wide;
 
-pub use bvh::{slab, slab_v, Bvh, Node};
+pub use bvh::{slab, slab_planes, Bvh, Node};
 pub use wide::{WideBvh, WideNode};

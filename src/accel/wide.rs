@@ -1,6 +1,6 @@
 //! An 8-wide BVH, collapsed from the binary [`Bvh`]: each node holds the
 //! boxes of up to eight children side by side (structure of arrays), so one
-//! ray tests all eight with a single 8-wide [`slab_v`]. Incoherent rays, which
+//! ray tests all eight with a single 8-wide [`slab_planes`](super::bvh::slab_planes). Incoherent rays, which
 //! keep only a lane or two of a packet busy, traverse this tree one at a time
 //! with full vectors instead (the layout Embree uses for single rays).
 //!
@@ -79,7 +79,8 @@ impl WideBvh {
 fn collapse_node(bvh: &Bvh, n: usize, out: &mut Vec<WideNode>) -> usize {
     let node = &bvh.nodes[n];
     // Binary nodes that become this node's children, in tree order.
-    let mut slots: Vec<usize> = if node.is_leaf() { vec![n] } else { vec![node.first as usize, node.first as usize + 1] };
+    let mut slots: Vec<usize> =
+        if node.is_leaf() { vec![n] } else { vec![node.first as usize, node.first as usize + 1] };
     while slots.len() < WIDTH {
         // Open the interior child with the largest surface area (the first on a tie).
         let mut pick: Option<(usize, f32)> = None;

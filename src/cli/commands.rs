@@ -108,6 +108,11 @@ fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
     o.tile = a.tile;
     o.trace = a.trace.is_some();
     o.reorder = !a.no_reorder;
+    o.traversal = match a.traversal {
+        super::TraversalArg::Auto => wavetrace::render::Traversal::Auto,
+        super::TraversalArg::Packet => wavetrace::render::Traversal::Packet,
+        super::TraversalArg::Ray => wavetrace::render::Traversal::Ray,
+    };
     o.accel = match a.accel {
         super::AccelArg::Bvh => wavetrace::render::Accel::Bvh,
         super::AccelArg::None => wavetrace::render::Accel::None,
@@ -234,6 +239,10 @@ fn wave_json(w: &wavetrace::wavefront::WaveStats) -> serde_json::Value {
         "primary": k(&w.primary), "reflection": k(&w.reflection),
         "refraction": k(&w.refraction), "shadow": k(&w.shadow),
         "waves": w.waves, "tiles": w.tiles, "queue_bytes_per_worker": w.queue_bytes,
+        "traversal": {
+            "primary": if w.primary_by_ray { "ray" } else { "packet" },
+            "secondary": if w.secondary_by_ray { "ray" } else { "packet" },
+        },
         "stage_seconds": st,
         "stage_seconds_total": st.total(),
         "kernel_mrays_per_second": {
@@ -472,15 +481,20 @@ pub fn bench(a: &BenchArgs) -> Result<i32, String> {
         if let Some(w) = &warm[k].wave {
             let st = &w.stages;
             let per = |rays: u64, secs: f64| if secs > 0.0 { rays as f64 / secs / 1e6 } else { 0.0 };
+            let mode = |by_ray: bool| if by_ray { "single rays" } else { "packets" };
+            // Lane occupancy is a property of packets; single rays fill every lane of a box test.
+            let occ = |by_ray: bool, o: f64| if by_ray { "-".to_string() } else { format!("{:.0}%", o * 100.0) };
             println!(
-                "          traversal kernels (warm-up run, stage timers): primary {:.2}, reflection {:.2}, refraction {:.2}, shadow {:.2} Mrays/s; lane occupancy primary {:.0}%, secondary {:.0}%, shadow {:.0}%",
+                "          traversal kernels (warm-up run, stage timers): primary {:.2}, reflection {:.2}, refraction {:.2}, shadow {:.2} Mrays/s; primary in {}, secondary and shadow in {}; packet lane occupancy primary {}, secondary {}, shadow {}",
                 per(w.primary.rays, st.intersect_primary),
                 per(w.reflection.rays, st.intersect_reflection),
                 per(w.refraction.rays, st.intersect_refraction),
                 per(w.shadow.rays, st.shadow),
-                occupancy(&w.primary) * 100.0,
-                occupancy2(&w.reflection, &w.refraction) * 100.0,
-                occupancy(&w.shadow) * 100.0,
+                mode(w.primary_by_ray),
+                mode(w.secondary_by_ray),
+                occ(w.primary_by_ray, occupancy(&w.primary)),
+                occ(w.secondary_by_ray, occupancy2(&w.reflection, &w.refraction)),
+                occ(w.secondary_by_ray, occupancy(&w.shadow)),
             );
         }
         let mut timed = warm[k].clone();

@@ -68,6 +68,17 @@ pub enum AccelArg {
     None,
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TraversalArg {
+    /// Packets for primary rays; secondary and shadow rays one at a time
+    /// through the 8-wide BVH in large trees, in packets in small ones.
+    Auto,
+    /// Every queue in 8-ray packets (hybrid: sparse packets finish ray by ray).
+    Packet,
+    /// Every queue one ray at a time through the 8-wide BVH.
+    Ray,
+}
+
 /// The options that fix which rays a frame traces, shared by every command
 /// that renders (render, compare, bench, raytree).
 #[derive(Args, Debug, Clone)]
@@ -138,6 +149,9 @@ pub struct RenderArgs {
     /// Do not sort the wavefront queues before traversal (for profiling studies).
     #[arg(long = "no-reorder")]
     pub no_reorder: bool,
+    /// How the wavefront engine traverses: packets, single rays, or auto.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub traversal: TraversalArg,
     /// Write the wavefront engine's stage timeline as a Chrome trace (JSON).
     #[arg(long)]
     pub trace: Option<PathBuf>,

@@ -28,14 +28,6 @@ pub struct Hit<T: Real> {
     pub v: T,
 }
 
-impl<T: Real> Hit<T> {
-    /// No lane hits (`t`, `u`, `v` are only read where `mask` is set).
-    #[inline(always)]
-    pub fn miss() -> Self {
-        Hit { mask: T::mask_splat(false), t: T::splat(f32::INFINITY), u: T::zero(), v: T::zero() }
-    }
-}
-
 /// An axis-aligned bounding box.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {

@@ -32,12 +32,6 @@ impl Sphere {
         let c = dot(f, f) - r2;
         let p = f - d.scale(b / a);
         let disc = a * (r2 - dot(p, p));
-        let meets = disc.ge(T::zero());
-        // No lane's line meets the sphere: the mask below would be all false,
-        // so stop before the square root and the two divisions.
-        if !T::mask_any(meets) {
-            return Hit::miss();
-        }
         let s = disc.sqrt();
         let q = T::select(b.lt(T::zero()), s - b, (b + s).neg());
         let ta = c / q;
@@ -46,7 +40,7 @@ impl Sphere {
         let t0 = ta.min_cs(tb);
         let t1 = tb.max_cs(ta);
         let t = T::select(t0.gt(T::zero()), t0, t1);
-        Hit { mask: meets & in_range(t, t_max), t, u: T::zero(), v: T::zero() }
+        Hit { mask: disc.ge(T::zero()) & in_range(t, t_max), t, u: T::zero(), v: T::zero() }
     }
 
     /// Outward unit normal `(P − C)/r`.

@@ -3,11 +3,11 @@
 //! an exact tie). With the conservative shared box test this finds exactly
 //! the brute-force answer ([`Traverser::closest_hit_brute`], kept for reference).
 
-use crate::accel::bvh::{slab, Bvh};
+use crate::accel::bvh::{slab_planes, Bvh};
 use crate::accel::wide::{WideNode, SLOT_USED, WIDTH};
-use std::cell::RefCell;
 use crate::scene::Scene;
 use crate::vec::{Vec3, V3};
+use std::cell::RefCell;
 
 /// The closest hit of a ray: primitive, distance and surface parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,12 +36,12 @@ thread_local! {
     static STACK: RefCell<Vec<Entry>> = const { RefCell::new(Vec::new()) };
 }
 
-fn slot_min(n: &WideNode, k: usize) -> [f32; 3] {
-    [n.min[0][k], n.min[1][k], n.min[2][k]]
-}
-
-fn slot_max(n: &WideNode, k: usize) -> [f32; 3] {
-    [n.max[0][k], n.max[1][k], n.max[2][k]]
+/// Slot `k`'s near and far planes for a ray whose direction signs are `neg`.
+#[inline(always)]
+fn slot_planes(n: &WideNode, k: usize, neg: [bool; 3]) -> (Vec3, Vec3) {
+    let pick = |a: usize| if neg[a] { (n.max[a][k], n.min[a][k]) } else { (n.min[a][k], n.max[a][k]) };
+    let ((nx, fx), (ny, fy), (nz, fz)) = (pick(0), pick(1), pick(2));
+    (V3::new(nx, ny, nz), V3::new(fx, fy, fz))
 }
 
 #[inline(always)]
@@ -84,6 +84,7 @@ impl<'a> Traverser<'a> {
             return best;
         }
         let inv = recip(d);
+        let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
         STACK.with_borrow_mut(|stack| {
             stack.clear();
             stack.push(Entry { child: 0, meta: SLOT_USED, t: f32::NEG_INFINITY });
@@ -101,15 +102,21 @@ impl<'a> Traverser<'a> {
                     continue;
                 }
                 let node = &nodes[e.child as usize];
-                // Push the children the ray enters, farthest first, so the nearest is visited next.
+                // Push the children the ray enters, farthest first (an
+                // insertion sort), so the nearest is visited next.
                 let first = stack.len();
                 for k in (0..WIDTH).take_while(|&k| node.used(k)) {
-                    let (hit, t) = slab::<f32>(slot_min(node, k), slot_max(node, k), o, inv, t_best);
+                    let (near, far) = slot_planes(node, k, neg);
+                    let (hit, t) = slab_planes::<f32>(near, far, o, inv, t_best);
                     if hit {
+                        let mut j = stack.len();
                         stack.push(Entry { child: node.child[k], meta: node.meta[k], t });
+                        while j > first && stack[j - 1].t < t {
+                            stack.swap(j - 1, j);
+                            j -= 1;
+                        }
                     }
                 }
-                stack[first..].sort_unstable_by(|a, b| b.t.total_cmp(&a.t));
             }
         });
         best
@@ -130,22 +137,25 @@ impl<'a> Traverser<'a> {
             return None;
         }
         let inv = recip(d);
+        let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
         STACK.with_borrow_mut(|stack| {
             stack.clear();
             stack.push(Entry { child: 0, meta: SLOT_USED, t: 0.0 });
+            // Only interior children go on the stack; an entered leaf is tested at once.
             while let Some(e) = stack.pop() {
-                let leaf = e.meta & !SLOT_USED;
-                if leaf > 0 {
-                    let ids = &self.bvh.prim_ids[e.child as usize..(e.child + leaf) as usize];
-                    if let Some(h) = ids.iter().find_map(|&i| hit(i)) {
-                        return Some(h);
-                    }
-                    continue;
-                }
                 let node = &nodes[e.child as usize];
                 for k in (0..WIDTH).take_while(|&k| node.used(k)) {
-                    if slab::<f32>(slot_min(node, k), slot_max(node, k), o, inv, t_max).0 {
-                        stack.push(Entry { child: node.child[k], meta: node.meta[k], t: 0.0 });
+                    let (near, far) = slot_planes(node, k, neg);
+                    if !slab_planes::<f32>(near, far, o, inv, t_max).0 {
+                        continue;
+                    }
+                    let (first, leaf) = (node.child[k], node.leaf_count(k));
+                    if leaf == 0 {
+                        stack.push(Entry { child: first, meta: SLOT_USED, t: 0.0 });
+                    } else if let Some(h) =
+                        self.bvh.prim_ids[first as usize..(first + leaf) as usize].iter().find_map(|&i| hit(i))
+                    {
+                        return Some(h);
                     }
                 }
             }

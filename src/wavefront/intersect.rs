@@ -3,9 +3,9 @@
 
 use super::queues::{active, HitQueue, RayQueue};
 use super::traverse::{Hit1, Traverser8};
-use crate::lanes::LANES;
 use super::KernelStats;
 use crate::lanes::F8;
+use crate::lanes::LANES;
 use crate::vec::V3;
 
 /// Closest hit of each ray in `rays`, written to `hits` by index.

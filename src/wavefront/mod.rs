@@ -30,7 +30,7 @@ pub mod traverse;
 use crate::camera::PrimaryRays;
 use crate::film::{Image, PixelSum};
 use crate::raytree::{RayTree, TreeNode};
-use crate::render::{Crop, RenderOptions};
+use crate::render::{Crop, RenderOptions, Traversal};
 use crate::scene::Scene;
 use crate::stats::{RayCounts, RayKind};
 use crate::vec::Vec3;
@@ -89,6 +89,10 @@ pub struct WaveStats {
     pub stages: profile::StageSeconds,
     /// Rays traced per ray-tree depth (index 0 = depth 1), shadow rays at their hit's depth.
     pub rays_per_depth: Vec<u64>,
+    /// Primary rays were traced one at a time (else in packets).
+    pub primary_by_ray: bool,
+    /// Secondary and shadow rays were traced one at a time (else in packets).
+    pub secondary_by_ray: bool,
 }
 
 impl WaveStats {
@@ -220,7 +224,7 @@ impl Workspace {
             counts.refraction += self.refraction.len as u64;
             /* reorder */
             let t = Instant::now();
-            if ctx.reorder {
+            if ctx.reorder && !ctx.secondary_by_ray {
                 self.reorder.rays(&mut self.reflection, &mut self.scratch_rays, &ctx.scene.bounds);
                 self.reorder.rays(&mut self.refraction, &mut self.scratch_rays, &ctx.scene.bounds);
             }
@@ -260,7 +264,7 @@ impl Workspace {
             }
         }
         let t = Instant::now();
-        let by_ray = if kind == RayKind::Primary { std::env::var_os("WT_PRI").is_some() } else { std::env::var_os("WT_SEC_PACKET").is_none() };
+        let by_ray = if kind == RayKind::Primary { ctx.primary_by_ray } else { ctx.secondary_by_ray };
         intersect::intersect(&ctx.tr, rays, &mut self.hits, kstats, by_ray);
         self.clock.stop(stage, t);
 
@@ -281,7 +285,7 @@ impl Workspace {
         let ns = self.shadow.len;
         count_depth(&mut self.stats, depth, ns);
         let t = Instant::now();
-        if ctx.reorder {
+        if ctx.reorder && !ctx.secondary_by_ray {
             self.reorder.shadows(&mut self.shadow, &mut self.scratch_shadow, ctx.scene.lights.len());
         }
         self.clock.stop(Stage::Reorder, t);
@@ -301,7 +305,7 @@ impl Workspace {
             &mut self.film,
             &mut self.stats.shadow,
             tree,
-            std::env::var_os("WT_SHD_PACKET").is_none(),
+            ctx.secondary_by_ray,
         );
         self.clock.stop(Stage::Shadow, t);
     }
@@ -319,6 +323,12 @@ fn count_depth(stats: &mut WaveStats, depth: u32, n: usize) {
 /// more than the coherence it buys).
 const REORDER_MIN_NODES: usize = 64;
 
+/// From this many binary BVH nodes on, [`Traversal::Auto`] traces secondary
+/// and shadow rays one at a time through the 8-wide BVH: their packets keep
+/// fewer lanes busy the deeper the tree, while a single ray's cost per level
+/// stays one 8-wide box test (PERF.md, "Packets or single rays").
+pub const BY_RAY_MIN_NODES: usize = 16384;
+
 /// What every tile of one render shares.
 struct Ctx<'a> {
     scene: &'a Scene,
@@ -326,11 +336,16 @@ struct Ctx<'a> {
     cam: PrimaryRays,
     spp: u32,
     max_depth: u32,
+    /// Sort the queues traversed in packets (single rays need no coherence).
     reorder: bool,
+    primary_by_ray: bool,
+    /// Secondary and shadow queues one ray at a time.
+    secondary_by_ray: bool,
 }
 
 impl<'a> Ctx<'a> {
     fn new(scene: &'a Scene, opts: &RenderOptions) -> Self {
+        let nodes = scene.accel(opts.accel).nodes.len();
         Ctx {
             scene,
             tr: Traverser8::with_accel(scene, opts.accel),
@@ -338,7 +353,13 @@ impl<'a> Ctx<'a> {
             spp: opts.spp.max(1),
             max_depth: opts.max_depth.max(1),
             // Sorting pays only where there is a hierarchy to be coherent in.
-            reorder: opts.reorder && scene.accel(opts.accel).nodes.len() >= REORDER_MIN_NODES,
+            reorder: opts.reorder && nodes >= REORDER_MIN_NODES,
+            primary_by_ray: opts.traversal == Traversal::Ray,
+            secondary_by_ray: match opts.traversal {
+                Traversal::Auto => nodes >= BY_RAY_MIN_NODES,
+                Traversal::Packet => false,
+                Traversal::Ray => true,
+            },
         }
     }
 }
@@ -411,6 +432,7 @@ pub fn render_with_stats(
                 (c, s, e)
             },
         );
+    let stats = WaveStats { primary_by_ray: ctx.primary_by_ray, secondary_by_ray: ctx.secondary_by_ray, ..stats };
     (image, counts, stats, events)
 }
 

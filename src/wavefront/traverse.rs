@@ -5,7 +5,7 @@
 //! once. The tie rule of WHITTED.md §3 is applied per lane, so each lane's
 //! answer equals the reference's single-ray traversal and brute force.
 
-use crate::accel::bvh::{slab, slab_v, Bvh, STACK};
+use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
 use crate::accel::wide::{WideNode, SLOT_USED};
 use crate::lanes::{Real, F8, I8};
 use crate::scene::Scene;
@@ -347,10 +347,13 @@ impl<'a> Traverser8<'a> {
 
     /// The slots of a wide node that one ray (splat over the lanes) enters
     /// no later than `t_best`, as a bit mask, and the entry distance per slot.
+    /// `neg[a]`: the ray runs towards −a, so the `max` planes are its near ones.
     #[inline(always)]
-    fn enter_children(node: &WideNode, o: Vec3x8, inv: Vec3x8, t_best: f32) -> (u32, [f32; 8]) {
-        let axis = |a: &[[f32; 8]; 3]| V3::new(F8::from(a[0]), F8::from(a[1]), F8::from(a[2]));
-        let (hit, enter) = slab_v::<F8>(axis(&node.min), axis(&node.max), o, inv, F8::splat(t_best));
+    fn enter_children(node: &WideNode, neg: [bool; 3], o: Vec3x8, inv: Vec3x8, t_best: f32) -> (u32, [f32; 8]) {
+        let plane = |a: usize, near: bool| F8::from(if neg[a] == near { node.max[a] } else { node.min[a] });
+        let near = V3::new(plane(0, true), plane(1, true), plane(2, true));
+        let far = V3::new(plane(0, false), plane(1, false), plane(2, false));
+        let (hit, enter) = slab_planes::<F8>(near, far, o, inv, F8::splat(t_best));
         // `meta` has its sign bit set in used slots, so as a float mask it
         // keeps exactly those lanes (the boxes of unused slots are not trusted).
         let used: F8 = bytemuck::cast(node.meta);
@@ -387,6 +390,7 @@ impl<'a> Traverser8<'a> {
             return best;
         }
         let inv = V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+        let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
         let (o8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(inv));
         stack.clear();
         stack.push((0, SLOT_USED, f32::NEG_INFINITY));
@@ -404,7 +408,7 @@ impl<'a> Traverser8<'a> {
             }
             let node = &wide[child as usize];
             ctr.single_nodes += 1;
-            let (mut bits, enter) = Self::enter_children(node, o8, inv8, best.t);
+            let (mut bits, enter) = Self::enter_children(node, neg, o8, inv8, best.t);
             // Collect the entered slots, then insertion-sort them farthest first.
             let mut k = [(0u32, 0u32, 0.0f32); 8];
             let mut m = 0;
@@ -448,6 +452,7 @@ impl<'a> Traverser8<'a> {
             return false;
         }
         let inv = V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+        let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
         let (o8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(inv));
         // Only interior children go on the stack: an entered leaf is tested at once.
         stack.clear();
@@ -455,7 +460,7 @@ impl<'a> Traverser8<'a> {
         while let Some((child, _, _)) = stack.pop() {
             let node = &wide[child as usize];
             ctr.single_nodes += 1;
-            let (mut bits, _) = Self::enter_children(node, o8, inv8, t_max);
+            let (mut bits, _) = Self::enter_children(node, neg, o8, inv8, t_max);
             while bits != 0 {
                 let s = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
