@@ -214,14 +214,15 @@ fn check_bvh(scene: &Scene, label: &str) -> (usize, usize) {
     assert_eq!(bvh.leaf_count(), leaves);
     // The root box covers the scene bounds (all bounded primitives).
     assert!(bvh.nodes[0].aabb().contains(&scene.bounds), "{label}: root box covers the scene bounds");
-    check_wide(bvh, label, leaves, max_depth);
+    check_wide(scene, bvh, label, leaves, max_depth);
     (leaves, max_depth)
 }
 
-/// The 8-wide collapse: the binary tree's leaves, each exactly once; every
-/// slot's box one of the binary nodes' boxes and inside its parent slot's;
-/// used slots first; no deeper than the binary tree.
-fn check_wide(bvh: &Bvh, label: &str, leaves: usize, binary_depth: usize) {
+/// The 8-wide collapse: every primitive slot in exactly one wide leaf (a
+/// binary leaf, or a binary subtree of at most eight spheres); every slot's
+/// box one of the binary nodes' boxes and inside its parent slot's; used
+/// slots first; no deeper than the binary tree.
+fn check_wide(scene: &Scene, bvh: &Bvh, label: &str, leaves: usize, binary_depth: usize) {
     let w: &WideBvh = &bvh.wide;
     assert!(!w.nodes.is_empty(), "{label}: wide tree exists with the binary one");
     let binary: std::collections::HashSet<[u32; 6]> = bvh
@@ -257,7 +258,12 @@ fn check_wide(bvh: &Bvh, label: &str, leaves: usize, binary_depth: usize) {
             let (first, n) = (node.child[k] as usize, node.leaf_count(k) as usize);
             if n > 0 {
                 wide_leaves += 1;
-                assert!(n <= MAX_LEAF && first + n <= covered.len(), "{label}: wide leaf {first}+{n}");
+                // A binary leaf, or a whole subtree of at most LANES spheres.
+                let spheres =
+                    bvh.prim_ids[first..first + n].iter().all(|&i| matches!(scene.prims[i as usize], Shape::Sphere(_)));
+                assert_eq!(node.sphere_leaf(k), spheres, "{label}: wide leaf {first}+{n}: sphere flag");
+                assert!(n <= MAX_LEAF || (spheres && n <= LANES), "{label}: wide leaf {first}+{n} too big");
+                assert!(first + n <= covered.len(), "{label}: wide leaf {first}+{n} out of range");
                 covered[first..first + n].iter_mut().for_each(|c| *c += 1);
             } else {
                 assert!(first > ni && first < w.nodes.len(), "{label}: wide node {ni} child {first}");
@@ -267,7 +273,7 @@ fn check_wide(bvh: &Bvh, label: &str, leaves: usize, binary_depth: usize) {
     }
     assert!(visits.iter().all(|&v| v == 1), "{label}: every wide node reachable exactly once");
     assert!(covered.iter().all(|&c| c == 1), "{label}: every prim_ids slot in exactly one wide leaf");
-    assert_eq!(wide_leaves, leaves, "{label}: the wide tree keeps the binary tree's leaves");
+    assert!(wide_leaves <= leaves, "{label}: {wide_leaves} wide leaves, more than the binary tree's {leaves}");
     assert_eq!(w.depth, depth, "{label}: WideBvh::depth");
     assert!(depth <= binary_depth.max(1), "{label}: wide depth {depth} > binary depth {binary_depth}");
 }
@@ -591,6 +597,9 @@ fn traversal_exact_ties_lowest_index_wins() {
     assert_eq!(h.prim, 50, "the first duplicate sphere wins");
     let h8 = t8.closest8(Vec3x8::splat(o), Vec3x8::splat(d), F8::splat(f32::INFINITY), mask_first(LANES), &mut ctr);
     assert!(h8.prim.to_array().iter().all(|&p| p == 50));
+    // Nine identical spheres fit one 8-wide sphere leaf or two: the lowest index still wins.
+    let mut stack = t8.wide_stack();
+    assert_eq!(t8.closest_by_ray(o, d, f32::INFINITY, &mut stack, &mut ctr).prim, 50);
     // From inside the duplicate spheres, beyond them: the triangle pair.
     let o2 = V3::new(0.1, 0.1, 2.0);
     let h = tr.closest_hit(o2, d, f32::INFINITY).unwrap();

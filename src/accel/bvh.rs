@@ -154,7 +154,7 @@ impl Bvh {
             let (nodes, ids) = build_subtree(&mut items, 0);
             bvh.nodes = nodes;
             bvh.prim_ids = ids;
-            bvh.wide = WideBvh::collapse(&bvh);
+            bvh.wide = WideBvh::collapse(&bvh, scene);
         }
         bvh.build_seconds = t0.elapsed().as_secs_f64();
         bvh

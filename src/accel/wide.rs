@@ -13,14 +13,28 @@
 //! find the brute-force answer.
 
 use super::bvh::{Bvh, Node};
+use crate::geometry::Shape;
+use crate::lanes::{F8, LANES};
+use crate::scene::Scene;
+use crate::vec::V3;
 use bytemuck::{Pod, Zeroable};
 
 /// Children per node: one ray against [`crate::lanes::LANES`] boxes.
 pub const WIDTH: usize = 8;
 
-/// `meta` of a used slot has this bit; the low bits are the leaf's primitive
-/// count (0: an interior child).
+/// `meta` of a used slot has this bit; the low 16 bits are the leaf's
+/// primitive count (0: an interior child).
 pub const SLOT_USED: u32 = 1 << 31;
+/// `meta` bit of a leaf whose primitives are all spheres: its copies in
+/// [`LeafSpheres`] let one ray test them all with one 8-wide kernel call.
+pub const SLOT_SPHERES: u32 = 1 << 30;
+const COUNT: u32 = 0xFFFF;
+
+/// The leaf primitive count held in a slot's `meta` (0: an interior child).
+#[inline(always)]
+pub fn meta_count(meta: u32) -> u32 {
+    meta & COUNT
+}
 
 /// One wide node, 256 bytes: the children's boxes by axis, then per slot the
 /// child (a wide node index, or the first index into `prim_ids` for a leaf)
@@ -45,7 +59,44 @@ impl WideNode {
     /// Primitive count of slot `k` when it is a leaf, 0 for an interior child.
     #[inline(always)]
     pub fn leaf_count(&self, k: usize) -> u32 {
-        self.meta[k] & !SLOT_USED
+        self.meta[k] & COUNT
+    }
+    /// Slot `k` is a leaf of spheres only.
+    #[inline(always)]
+    pub fn sphere_leaf(&self, k: usize) -> bool {
+        self.meta[k] & SLOT_SPHERES != 0
+    }
+}
+
+/// The spheres of the leaves, by position in `prim_ids` (structure of
+/// arrays, padded by `LANES − 1` so eight lanes can be loaded from any
+/// leaf start): centre and `r²` exactly as in [`crate::geometry::Sphere`].
+/// Positions holding other primitives are zero and never read.
+#[derive(Clone, Debug, Default)]
+pub struct LeafSpheres {
+    pub cx: Vec<f32>,
+    pub cy: Vec<f32>,
+    pub cz: Vec<f32>,
+    pub r2: Vec<f32>,
+}
+
+impl LeafSpheres {
+    fn new(scene: &Scene, prim_ids: &[u32]) -> Self {
+        let n = prim_ids.len() + LANES - 1;
+        let mut s = LeafSpheres { cx: vec![0.0; n], cy: vec![0.0; n], cz: vec![0.0; n], r2: vec![0.0; n] };
+        for (k, &i) in prim_ids.iter().enumerate() {
+            if let Shape::Sphere(sp) = &scene.prims[i as usize] {
+                (s.cx[k], s.cy[k], s.cz[k], s.r2[k]) = (sp.center.x, sp.center.y, sp.center.z, sp.radius2);
+            }
+        }
+        s
+    }
+
+    /// Lanes `k .. k + 8`: centres and `r²`.
+    #[inline(always)]
+    pub fn load8(&self, k: usize) -> (V3<F8>, F8) {
+        let l = |v: &[f32]| F8::from(<[f32; LANES]>::try_from(&v[k..k + LANES]).expect("padded"));
+        (V3::new(l(&self.cx), l(&self.cy), l(&self.cz)), l(&self.r2))
     }
 }
 
@@ -55,14 +106,18 @@ pub struct WideBvh {
     pub nodes: Vec<WideNode>,
     /// Longest root-to-leaf path in wide nodes.
     pub depth: usize,
+    pub spheres: LeafSpheres,
 }
 
 impl WideBvh {
-    /// Collapse `bvh` into 8-wide nodes.
-    pub fn collapse(bvh: &Bvh) -> WideBvh {
+    /// Collapse `bvh`, built over `scene`, into 8-wide nodes.
+    pub fn collapse(bvh: &Bvh, scene: &Scene) -> WideBvh {
         let mut w = WideBvh::default();
         if !bvh.nodes.is_empty() {
-            w.depth = collapse_node(bvh, 0, &mut w.nodes);
+            let is_sphere: Vec<bool> =
+                bvh.prim_ids.iter().map(|&i| matches!(scene.prims[i as usize], Shape::Sphere(_))).collect();
+            w.depth = collapse_node(bvh, &Leaves::new(bvh, &is_sphere), 0, &mut w.nodes);
+            w.spheres = LeafSpheres::new(scene, &bvh.prim_ids);
         }
         w
     }
@@ -74,20 +129,54 @@ impl WideBvh {
     }
 }
 
+/// Which binary nodes become leaves of the wide tree, and their primitives:
+/// every binary leaf, and every subtree of at most [`LANES`] primitives that
+/// are all spheres (a subtree's primitives are contiguous in `prim_ids`, and
+/// one 8-wide test covers them all, so its interior boxes would only cost).
+struct Leaves {
+    /// Per binary node: `(first, count)` of its subtree's primitives.
+    range: Vec<(u32, u32)>,
+    /// Per binary node: its subtree is one wide leaf, and all spheres.
+    leaf: Vec<bool>,
+    spheres: Vec<bool>,
+}
+
+impl Leaves {
+    fn new(bvh: &Bvh, is_sphere: &[bool]) -> Leaves {
+        let n = bvh.nodes.len();
+        let mut l = Leaves { range: vec![(0, 0); n], leaf: vec![false; n], spheres: vec![false; n] };
+        // Children come after their parent, so a reverse sweep sees them first.
+        for i in (0..n).rev() {
+            let node = &bvh.nodes[i];
+            if node.is_leaf() {
+                let r = node.first as usize..(node.first + node.count()) as usize;
+                l.range[i] = (node.first, node.count());
+                l.spheres[i] = is_sphere[r].iter().all(|&b| b);
+                l.leaf[i] = true;
+            } else {
+                let (a, b) = (node.first as usize, node.first as usize + 1);
+                l.range[i] = (l.range[a].0, l.range[a].1 + l.range[b].1);
+                l.spheres[i] = l.spheres[a] && l.spheres[b];
+                l.leaf[i] = l.spheres[i] && l.range[i].1 as usize <= LANES;
+            }
+        }
+        l
+    }
+}
+
 /// Emit the wide node for binary node `n` (and, depth first, its subtrees);
 /// returns the depth of the emitted subtree in wide nodes.
-fn collapse_node(bvh: &Bvh, n: usize, out: &mut Vec<WideNode>) -> usize {
+fn collapse_node(bvh: &Bvh, leaves: &Leaves, n: usize, out: &mut Vec<WideNode>) -> usize {
     let node = &bvh.nodes[n];
     // Binary nodes that become this node's children, in tree order.
     let mut slots: Vec<usize> =
-        if node.is_leaf() { vec![n] } else { vec![node.first as usize, node.first as usize + 1] };
+        if leaves.leaf[n] { vec![n] } else { vec![node.first as usize, node.first as usize + 1] };
     while slots.len() < WIDTH {
         // Open the interior child with the largest surface area (the first on a tie).
         let mut pick: Option<(usize, f32)> = None;
         for (k, &s) in slots.iter().enumerate() {
-            let c = &bvh.nodes[s];
-            let area = c.aabb().surface_area();
-            if !c.is_leaf() && pick.is_none_or(|(_, a)| area > a) {
+            let area = bvh.nodes[s].aabb().surface_area();
+            if !leaves.leaf[s] && pick.is_none_or(|(_, a)| area > a) {
                 pick = Some((k, area));
             }
         }
@@ -105,13 +194,14 @@ fn collapse_node(bvh: &Bvh, n: usize, out: &mut Vec<WideNode>) -> usize {
             w.min[a][k] = c.min[a];
             w.max[a][k] = c.max[a];
         }
-        if c.is_leaf() {
-            w.child[k] = c.first;
-            w.meta[k] = SLOT_USED | c.count();
+        if leaves.leaf[s] {
+            let (first, count) = leaves.range[s];
+            w.child[k] = first;
+            w.meta[k] = SLOT_USED | if leaves.spheres[s] { SLOT_SPHERES } else { 0 } | count;
         } else {
             w.child[k] = out.len() as u32;
             w.meta[k] = SLOT_USED;
-            depth = depth.max(1 + collapse_node(bvh, s, out));
+            depth = depth.max(1 + collapse_node(bvh, leaves, s, out));
         }
     }
     out[at] = w;

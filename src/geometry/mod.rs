@@ -13,7 +13,7 @@ mod triangle;
 pub use cone::Cone;
 pub use plane::Plane;
 pub use polygon::Polygon;
-pub use sphere::Sphere;
+pub use sphere::{intersect_sphere_lanes, Sphere};
 pub use triangle::Triangle;
 
 use crate::lanes::Real;

@@ -24,23 +24,7 @@ impl Sphere {
     /// Gems, ch. 7); the nearer positive one is the hit.
     #[inline(always)]
     pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
-        /* quadratic */
-        let f = o - V3::splat(self.center);
-        let a = dot(d, d);
-        let b = dot(f, d);
-        let r2 = T::splat(self.radius2);
-        let c = dot(f, f) - r2;
-        let p = f - d.scale(b / a);
-        let disc = a * (r2 - dot(p, p));
-        let s = disc.sqrt();
-        let q = T::select(b.lt(T::zero()), s - b, (b + s).neg());
-        let ta = c / q;
-        let tb = q / a;
-        /* nearer positive root */
-        let t0 = ta.min_cs(tb);
-        let t1 = tb.max_cs(ta);
-        let t = T::select(t0.gt(T::zero()), t0, t1);
-        Hit { mask: disc.ge(T::zero()) & in_range(t, t_max), t, u: T::zero(), v: T::zero() }
+        intersect_sphere_lanes(V3::splat(self.center), T::splat(self.radius2), o, d, t_max)
     }
 
     /// Outward unit normal `(P − C)/r`.
@@ -52,4 +36,28 @@ impl Sphere {
         let r = V3::new(self.radius, self.radius, self.radius);
         Aabb { min: self.center - r, max: self.center + r }
     }
+}
+
+/// [`Sphere::intersect`] with a sphere per lane: the same operations in the
+/// same order, so lane `i` of one ray against eight spheres has exactly the
+/// bits of the scalar test of that ray and sphere `i`.
+#[inline(always)]
+pub fn intersect_sphere_lanes<T: Real>(center: V3<T>, radius2: T, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
+    /* quadratic */
+    let f = o - center;
+    let a = dot(d, d);
+    let b = dot(f, d);
+    let r2 = radius2;
+    let c = dot(f, f) - r2;
+    let p = f - d.scale(b / a);
+    let disc = a * (r2 - dot(p, p));
+    let s = disc.sqrt();
+    let q = T::select(b.lt(T::zero()), s - b, (b + s).neg());
+    let ta = c / q;
+    let tb = q / a;
+    /* nearer positive root */
+    let t0 = ta.min_cs(tb);
+    let t1 = tb.max_cs(ta);
+    let t = T::select(t0.gt(T::zero()), t0, t1);
+    Hit { mask: disc.ge(T::zero()) & in_range(t, t_max), t, u: T::zero(), v: T::zero() }
 }

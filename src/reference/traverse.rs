@@ -4,7 +4,7 @@
 //! the brute-force answer ([`Traverser::closest_hit_brute`], kept for reference).
 
 use crate::accel::bvh::{slab_planes, Bvh};
-use crate::accel::wide::{WideNode, SLOT_USED, WIDTH};
+use crate::accel::wide::{meta_count, WideNode, SLOT_USED, WIDTH};
 use crate::scene::Scene;
 use crate::vec::{Vec3, V3};
 use std::cell::RefCell;
@@ -94,7 +94,7 @@ impl<'a> Traverser<'a> {
                 if e.t > t_best {
                     continue;
                 }
-                let leaf = e.meta & !SLOT_USED;
+                let leaf = meta_count(e.meta);
                 if leaf > 0 {
                     for &i in &self.bvh.prim_ids[e.child as usize..(e.child + leaf) as usize] {
                         self.test(i, o, d, t_max, &mut best);

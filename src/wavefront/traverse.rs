@@ -6,7 +6,8 @@
 //! answer equals the reference's single-ray traversal and brute force.
 
 use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
-use crate::accel::wide::{WideNode, SLOT_USED};
+use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_USED};
+use crate::geometry::intersect_sphere_lanes;
 use crate::lanes::{Real, F8, I8};
 use crate::scene::Scene;
 use crate::vec::{Vec3, Vec3x8, V3};
@@ -391,19 +392,36 @@ impl<'a> Traverser8<'a> {
         }
         let inv = V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
         let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
-        let (o8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(inv));
+        let (o8, d8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(d), Vec3x8::splat(inv));
+        let t_max8 = F8::splat(t_max);
         stack.clear();
         stack.push((0, SLOT_USED, f32::NEG_INFINITY));
         while let Some((child, meta, t_enter)) = stack.pop() {
             if t_enter > best.t {
                 continue;
             }
-            let leaf = meta & !SLOT_USED;
+            let leaf = meta_count(meta);
             if leaf > 0 {
-                for &i in &self.bvh.prim_ids[child as usize..(child + leaf) as usize] {
-                    test(i, &mut best);
-                }
                 ctr.single_prims += leaf as u64;
+                let ids = &self.bvh.prim_ids[child as usize..(child + leaf) as usize];
+                if meta & SLOT_SPHERES == 0 {
+                    ids.iter().for_each(|&i| test(i, &mut best));
+                    continue;
+                }
+                // One ray against the leaf's spheres in one 8-wide test; each
+                // hit lane then goes through the scalar tie rule in leaf order.
+                let (c, r2) = self.bvh.wide.spheres.load8(child as usize);
+                let h = intersect_sphere_lanes::<F8>(c, r2, o8, d8, t_max8);
+                let mut bits = h.mask.move_mask() as u32 & ((1 << leaf) - 1);
+                let t = h.t.to_array();
+                while bits != 0 {
+                    let l = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let i = ids[l];
+                    if t[l] < best.t || (t[l] == best.t && (i as i32) < best.prim) {
+                        best = Hit1 { t: t[l], u: 0.0, v: 0.0, prim: i as i32 };
+                    }
+                }
                 continue;
             }
             let node = &wide[child as usize];
@@ -453,7 +471,8 @@ impl<'a> Traverser8<'a> {
         }
         let inv = V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
         let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
-        let (o8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(inv));
+        let (o8, d8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(d), Vec3x8::splat(inv));
+        let t_max8 = F8::splat(t_max);
         // Only interior children go on the stack: an entered leaf is tested at once.
         stack.clear();
         stack.push((0, SLOT_USED, 0.0));
@@ -469,11 +488,16 @@ impl<'a> Traverser8<'a> {
                     stack.push((first, SLOT_USED, 0.0));
                     continue;
                 }
-                for &i in &self.bvh.prim_ids[first as usize..(first + leaf) as usize] {
-                    ctr.single_prims += 1;
-                    if hits(i) {
+                ctr.single_prims += leaf as u64;
+                if node.sphere_leaf(s) {
+                    // All the leaf's spheres in one 8-wide test.
+                    let (c, r2) = self.bvh.wide.spheres.load8(first as usize);
+                    let h = intersect_sphere_lanes::<F8>(c, r2, o8, d8, t_max8);
+                    if h.mask.move_mask() as u32 & ((1 << leaf) - 1) != 0 {
                         return true;
                     }
+                } else if self.bvh.prim_ids[first as usize..(first + leaf) as usize].iter().any(|&i| hits(i)) {
+                    return true;
                 }
             }
         }
