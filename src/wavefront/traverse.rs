@@ -395,8 +395,9 @@ impl<'a> Traverser8<'a> {
         let (o8, d8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(d), Vec3x8::splat(inv));
         let t_max8 = F8::splat(t_max);
         stack.clear();
-        stack.push((0, SLOT_USED, f32::NEG_INFINITY));
-        while let Some((child, meta, t_enter)) = stack.pop() {
+        let mut next = Some((0, SLOT_USED, f32::NEG_INFINITY));
+        // `next`: the nearest child just entered, visited without a round trip through the stack.
+        while let Some((child, meta, t_enter)) = next.take().or_else(|| stack.pop()) {
             if t_enter > best.t {
                 continue;
             }
@@ -442,7 +443,12 @@ impl<'a> Traverser8<'a> {
                 k[j] = e;
                 m += 1;
             }
-            stack.extend_from_slice(&k[..m]);
+            if m > 0 {
+                for &e in &k[..m - 1] {
+                    stack.push(e);
+                }
+                next = Some(k[m - 1]);
+            }
         }
         best
     }
@@ -473,10 +479,11 @@ impl<'a> Traverser8<'a> {
         let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
         let (o8, d8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(d), Vec3x8::splat(inv));
         let t_max8 = F8::splat(t_max);
-        // Only interior children go on the stack: an entered leaf is tested at once.
+        // Only interior children go on the stack: an entered leaf is tested at
+        // once, and the last interior child entered is visited next directly.
         stack.clear();
-        stack.push((0, SLOT_USED, 0.0));
-        while let Some((child, _, _)) = stack.pop() {
+        let mut next = Some(0u32);
+        while let Some(child) = next.take().or_else(|| stack.pop().map(|e| e.0)) {
             let node = &wide[child as usize];
             ctr.single_nodes += 1;
             let (mut bits, _) = Self::enter_children(node, neg, o8, inv8, t_max);
@@ -485,7 +492,9 @@ impl<'a> Traverser8<'a> {
                 bits &= bits - 1;
                 let (first, leaf) = (node.child[s], node.leaf_count(s));
                 if leaf == 0 {
-                    stack.push((first, SLOT_USED, 0.0));
+                    if let Some(n) = next.replace(first) {
+                        stack.push((n, SLOT_USED, 0.0));
+                    }
                     continue;
                 }
                 ctr.single_prims += leaf as u64;
