@@ -219,7 +219,7 @@ fn check_bvh(scene: &Scene, label: &str) -> (usize, usize) {
 }
 
 /// The 8-wide collapse: every primitive slot in exactly one wide leaf (a
-/// binary leaf, or a binary subtree of at most eight spheres); every slot's
+/// binary leaf, or a binary subtree of at most eight spheres or triangles); every slot's
 /// box one of the binary nodes' boxes and inside its parent slot's; used
 /// slots first; no deeper than the binary tree.
 fn check_wide(scene: &Scene, bvh: &Bvh, label: &str, leaves: usize, binary_depth: usize) {
@@ -258,11 +258,17 @@ fn check_wide(scene: &Scene, bvh: &Bvh, label: &str, leaves: usize, binary_depth
             let (first, n) = (node.child[k] as usize, node.leaf_count(k) as usize);
             if n > 0 {
                 wide_leaves += 1;
-                // A binary leaf, or a whole subtree of at most LANES spheres.
-                let spheres =
-                    bvh.prim_ids[first..first + n].iter().all(|&i| matches!(scene.prims[i as usize], Shape::Sphere(_)));
+                // A binary leaf, or a whole subtree of at most LANES spheres or triangles.
+                let all =
+                    |f: fn(&Shape) -> bool| bvh.prim_ids[first..first + n].iter().all(|&i| f(&scene.prims[i as usize]));
+                let spheres = all(|s| matches!(s, Shape::Sphere(_)));
+                let triangles = all(|s| matches!(s, Shape::Triangle(_)));
                 assert_eq!(node.sphere_leaf(k), spheres, "{label}: wide leaf {first}+{n}: sphere flag");
-                assert!(n <= MAX_LEAF || (spheres && n <= LANES), "{label}: wide leaf {first}+{n} too big");
+                assert_eq!(node.triangle_leaf(k), triangles, "{label}: wide leaf {first}+{n}: triangle flag");
+                assert!(
+                    n <= MAX_LEAF || ((spheres || triangles) && n <= LANES),
+                    "{label}: wide leaf {first}+{n} too big"
+                );
                 assert!(first + n <= covered.len(), "{label}: wide leaf {first}+{n} out of range");
                 covered[first..first + n].iter_mut().for_each(|c| *c += 1);
             } else {

@@ -25,9 +25,11 @@ pub const WIDTH: usize = 8;
 /// `meta` of a used slot has this bit; the low 16 bits are the leaf's
 /// primitive count (0: an interior child).
 pub const SLOT_USED: u32 = 1 << 31;
-/// `meta` bit of a leaf whose primitives are all spheres: its copies in
-/// [`LeafSpheres`] let one ray test them all with one 8-wide kernel call.
+/// `meta` bit of a leaf whose primitives are all spheres: their copies in
+/// [`LeafLanes`] let one ray test them all with one 8-wide kernel call.
 pub const SLOT_SPHERES: u32 = 1 << 30;
+/// `meta` bit of a leaf whose primitives are all triangles (likewise).
+pub const SLOT_TRIANGLES: u32 = 1 << 29;
 const COUNT: u32 = 0xFFFF;
 
 /// The leaf primitive count held in a slot's `meta` (0: an interior child).
@@ -66,37 +68,74 @@ impl WideNode {
     pub fn sphere_leaf(&self, k: usize) -> bool {
         self.meta[k] & SLOT_SPHERES != 0
     }
+    /// Slot `k` is a leaf of triangles only.
+    #[inline(always)]
+    pub fn triangle_leaf(&self, k: usize) -> bool {
+        self.meta[k] & SLOT_TRIANGLES != 0
+    }
 }
 
-/// The spheres of the leaves, by position in `prim_ids` (structure of
-/// arrays, padded by `LANES − 1` so eight lanes can be loaded from any
-/// leaf start): centre and `r²` exactly as in [`crate::geometry::Sphere`].
-/// Positions holding other primitives are zero and never read.
+/// Which 8-wide kernel a primitive's leaf can use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum LaneKind {
+    Sphere,
+    Triangle,
+    Other,
+}
+
+fn lane_kind(s: &Shape) -> LaneKind {
+    match s {
+        Shape::Sphere(_) => LaneKind::Sphere,
+        Shape::Triangle(_) => LaneKind::Triangle,
+        _ => LaneKind::Other,
+    }
+}
+
+/// The spheres and triangles of the leaves, by position in `prim_ids`
+/// (structure of arrays, padded by `LANES − 1` so eight lanes can be loaded
+/// from any leaf start), exactly as their [`Shape`]s hold them: a sphere's
+/// centre and `r²` in columns 0–3, a triangle's `v0, e1, e2` in columns 0–8.
+/// Positions of other primitives are zero and never read.
 #[derive(Clone, Debug, Default)]
-pub struct LeafSpheres {
-    pub cx: Vec<f32>,
-    pub cy: Vec<f32>,
-    pub cz: Vec<f32>,
-    pub r2: Vec<f32>,
+pub struct LeafLanes {
+    pub cols: [Vec<f32>; 9],
 }
 
-impl LeafSpheres {
+impl LeafLanes {
     fn new(scene: &Scene, prim_ids: &[u32]) -> Self {
         let n = prim_ids.len() + LANES - 1;
-        let mut s = LeafSpheres { cx: vec![0.0; n], cy: vec![0.0; n], cz: vec![0.0; n], r2: vec![0.0; n] };
+        let mut s = LeafLanes { cols: std::array::from_fn(|_| vec![0.0; n]) };
         for (k, &i) in prim_ids.iter().enumerate() {
-            if let Shape::Sphere(sp) = &scene.prims[i as usize] {
-                (s.cx[k], s.cy[k], s.cz[k], s.r2[k]) = (sp.center.x, sp.center.y, sp.center.z, sp.radius2);
+            let v: Vec<f32> = match &scene.prims[i as usize] {
+                Shape::Sphere(sp) => vec![sp.center.x, sp.center.y, sp.center.z, sp.radius2],
+                Shape::Triangle(t) => {
+                    vec![t.v0.x, t.v0.y, t.v0.z, t.e1.x, t.e1.y, t.e1.z, t.e2.x, t.e2.y, t.e2.z]
+                }
+                _ => continue,
+            };
+            for (c, x) in v.into_iter().enumerate() {
+                s.cols[c][k] = x;
             }
         }
         s
     }
 
-    /// Lanes `k .. k + 8`: centres and `r²`.
     #[inline(always)]
-    pub fn load8(&self, k: usize) -> (V3<F8>, F8) {
-        let l = |v: &[f32]| F8::from(<[f32; LANES]>::try_from(&v[k..k + LANES]).expect("padded"));
-        (V3::new(l(&self.cx), l(&self.cy), l(&self.cz)), l(&self.r2))
+    fn col8(&self, c: usize, k: usize) -> F8 {
+        F8::from(<[f32; LANES]>::try_from(&self.cols[c][k..k + LANES]).expect("padded"))
+    }
+
+    /// Spheres at positions `k .. k + 8`: centres and `r²`.
+    #[inline(always)]
+    pub fn spheres8(&self, k: usize) -> (V3<F8>, F8) {
+        (V3::new(self.col8(0, k), self.col8(1, k), self.col8(2, k)), self.col8(3, k))
+    }
+
+    /// Triangles at positions `k .. k + 8`: `v0, e1, e2`.
+    #[inline(always)]
+    pub fn triangles8(&self, k: usize) -> (V3<F8>, V3<F8>, V3<F8>) {
+        let v = |c: usize| V3::new(self.col8(c, k), self.col8(c + 1, k), self.col8(c + 2, k));
+        (v(0), v(3), v(6))
     }
 }
 
@@ -106,7 +145,7 @@ pub struct WideBvh {
     pub nodes: Vec<WideNode>,
     /// Longest root-to-leaf path in wide nodes.
     pub depth: usize,
-    pub spheres: LeafSpheres,
+    pub lanes: LeafLanes,
 }
 
 impl WideBvh {
@@ -114,10 +153,9 @@ impl WideBvh {
     pub fn collapse(bvh: &Bvh, scene: &Scene) -> WideBvh {
         let mut w = WideBvh::default();
         if !bvh.nodes.is_empty() {
-            let is_sphere: Vec<bool> =
-                bvh.prim_ids.iter().map(|&i| matches!(scene.prims[i as usize], Shape::Sphere(_))).collect();
-            w.depth = collapse_node(bvh, &Leaves::new(bvh, &is_sphere), 0, &mut w.nodes);
-            w.spheres = LeafSpheres::new(scene, &bvh.prim_ids);
+            let kinds: Vec<LaneKind> = bvh.prim_ids.iter().map(|&i| lane_kind(&scene.prims[i as usize])).collect();
+            w.depth = collapse_node(bvh, &Leaves::new(bvh, &kinds), 0, &mut w.nodes);
+            w.lanes = LeafLanes::new(scene, &bvh.prim_ids);
         }
         w
     }
@@ -131,33 +169,36 @@ impl WideBvh {
 
 /// Which binary nodes become leaves of the wide tree, and their primitives:
 /// every binary leaf, and every subtree of at most [`LANES`] primitives that
-/// are all spheres (a subtree's primitives are contiguous in `prim_ids`, and
-/// one 8-wide test covers them all, so its interior boxes would only cost).
+/// are all spheres or all triangles (a subtree's primitives are contiguous
+/// in `prim_ids`, and one 8-wide test covers them all, so its interior boxes
+/// would only cost).
 struct Leaves {
     /// Per binary node: `(first, count)` of its subtree's primitives.
     range: Vec<(u32, u32)>,
-    /// Per binary node: its subtree is one wide leaf, and all spheres.
+    /// Per binary node: its subtree is one wide leaf.
     leaf: Vec<bool>,
-    spheres: Vec<bool>,
+    /// Per binary node: the kind all its subtree's primitives share, if any.
+    kind: Vec<LaneKind>,
 }
 
 impl Leaves {
-    fn new(bvh: &Bvh, is_sphere: &[bool]) -> Leaves {
+    fn new(bvh: &Bvh, kinds: &[LaneKind]) -> Leaves {
         let n = bvh.nodes.len();
-        let mut l = Leaves { range: vec![(0, 0); n], leaf: vec![false; n], spheres: vec![false; n] };
+        let mut l = Leaves { range: vec![(0, 0); n], leaf: vec![false; n], kind: vec![LaneKind::Other; n] };
+        let common = |a: LaneKind, b: LaneKind| if a == b { a } else { LaneKind::Other };
         // Children come after their parent, so a reverse sweep sees them first.
         for i in (0..n).rev() {
             let node = &bvh.nodes[i];
             if node.is_leaf() {
                 let r = node.first as usize..(node.first + node.count()) as usize;
                 l.range[i] = (node.first, node.count());
-                l.spheres[i] = is_sphere[r].iter().all(|&b| b);
+                l.kind[i] = kinds[r].iter().copied().reduce(common).unwrap_or(LaneKind::Other);
                 l.leaf[i] = true;
             } else {
                 let (a, b) = (node.first as usize, node.first as usize + 1);
                 l.range[i] = (l.range[a].0, l.range[a].1 + l.range[b].1);
-                l.spheres[i] = l.spheres[a] && l.spheres[b];
-                l.leaf[i] = l.spheres[i] && l.range[i].1 as usize <= LANES;
+                l.kind[i] = common(l.kind[a], l.kind[b]);
+                l.leaf[i] = l.kind[i] != LaneKind::Other && l.range[i].1 as usize <= LANES;
             }
         }
         l
@@ -197,7 +238,12 @@ fn collapse_node(bvh: &Bvh, leaves: &Leaves, n: usize, out: &mut Vec<WideNode>) 
         if leaves.leaf[s] {
             let (first, count) = leaves.range[s];
             w.child[k] = first;
-            w.meta[k] = SLOT_USED | if leaves.spheres[s] { SLOT_SPHERES } else { 0 } | count;
+            let kind = match leaves.kind[s] {
+                LaneKind::Sphere => SLOT_SPHERES,
+                LaneKind::Triangle => SLOT_TRIANGLES,
+                LaneKind::Other => 0,
+            };
+            w.meta[k] = SLOT_USED | kind | count;
         } else {
             w.child[k] = out.len() as u32;
             w.meta[k] = SLOT_USED;

@@ -14,6 +14,7 @@ pub use cone::Cone;
 pub use plane::Plane;
 pub use polygon::Polygon;
 pub use sphere::{intersect_sphere_lanes, Sphere};
+pub use triangle::intersect_triangle_lanes;
 pub use triangle::Triangle;
 
 use crate::lanes::Real;

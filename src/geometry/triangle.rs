@@ -29,21 +29,7 @@ impl Triangle {
     /// has `det = 0`; the resulting ∞/NaN fail the tests.
     #[inline(always)]
     pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
-        let e1 = V3::splat(self.e1);
-        let e2 = V3::splat(self.e2);
-        /* determinant */
-        let p = cross(d, e2);
-        let det = dot(e1, p);
-        let inv = T::one() / det;
-        /* barycentric tests */
-        let s = o - V3::splat(self.v0);
-        let u = dot(s, p) * inv;
-        let q = cross(s, e1);
-        let v = dot(d, q) * inv;
-        /* depth test */
-        let t = dot(e2, q) * inv;
-        let inside = u.ge(T::zero()) & v.ge(T::zero()) & (u + v).le(T::one());
-        Hit { mask: inside & in_range(t, t_max), t, u, v }
+        intersect_triangle_lanes(V3::splat(self.v0), V3::splat(self.e1), V3::splat(self.e2), o, d, t_max)
     }
 
     /// `normalize((1 − u − v)·n0 + u·n1 + v·n2)`, or `Ng` without vertex normals.
@@ -74,4 +60,24 @@ impl Triangle {
         }
         b
     }
+}
+
+/// [`Triangle::intersect`] with a triangle per lane: the same operations in
+/// the same order, so lane `i` of one ray against eight triangles has exactly
+/// the bits of the scalar test of that ray and triangle `i`.
+#[inline(always)]
+pub fn intersect_triangle_lanes<T: Real>(v0: V3<T>, e1: V3<T>, e2: V3<T>, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
+    /* determinant */
+    let p = cross(d, e2);
+    let det = dot(e1, p);
+    let inv = T::one() / det;
+    /* barycentric tests */
+    let s = o - v0;
+    let u = dot(s, p) * inv;
+    let q = cross(s, e1);
+    let v = dot(d, q) * inv;
+    /* depth test */
+    let t = dot(e2, q) * inv;
+    let inside = u.ge(T::zero()) & v.ge(T::zero()) & (u + v).le(T::one());
+    Hit { mask: inside & in_range(t, t_max), t, u, v }
 }

@@ -6,8 +6,8 @@
 //! answer equals the reference's single-ray traversal and brute force.
 
 use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
-use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_USED};
-use crate::geometry::intersect_sphere_lanes;
+use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED};
+use crate::geometry::{intersect_sphere_lanes, intersect_triangle_lanes};
 use crate::lanes::{Real, F8, I8};
 use crate::scene::Scene;
 use crate::vec::{Vec3, Vec3x8, V3};
@@ -405,22 +405,26 @@ impl<'a> Traverser8<'a> {
             if leaf > 0 {
                 ctr.single_prims += leaf as u64;
                 let ids = &self.bvh.prim_ids[child as usize..(child + leaf) as usize];
-                if meta & SLOT_SPHERES == 0 {
+                let h = if meta & SLOT_SPHERES != 0 {
+                    let (c, r2) = self.bvh.wide.lanes.spheres8(child as usize);
+                    intersect_sphere_lanes::<F8>(c, r2, o8, d8, t_max8)
+                } else if meta & SLOT_TRIANGLES != 0 {
+                    let (v0, e1, e2) = self.bvh.wide.lanes.triangles8(child as usize);
+                    intersect_triangle_lanes::<F8>(v0, e1, e2, o8, d8, t_max8)
+                } else {
                     ids.iter().for_each(|&i| test(i, &mut best));
                     continue;
-                }
-                // One ray against the leaf's spheres in one 8-wide test; each
+                };
+                // One ray against the leaf's primitives in one 8-wide test; each
                 // hit lane then goes through the scalar tie rule in leaf order.
-                let (c, r2) = self.bvh.wide.spheres.load8(child as usize);
-                let h = intersect_sphere_lanes::<F8>(c, r2, o8, d8, t_max8);
                 let mut bits = h.mask.move_mask() as u32 & ((1 << leaf) - 1);
-                let t = h.t.to_array();
+                let (t, u, v) = (h.t.to_array(), h.u.to_array(), h.v.to_array());
                 while bits != 0 {
                     let l = bits.trailing_zeros() as usize;
                     bits &= bits - 1;
                     let i = ids[l];
                     if t[l] < best.t || (t[l] == best.t && (i as i32) < best.prim) {
-                        best = Hit1 { t: t[l], u: 0.0, v: 0.0, prim: i as i32 };
+                        best = Hit1 { t: t[l], u: u[l], v: v[l], prim: i as i32 };
                     }
                 }
                 continue;
@@ -498,11 +502,16 @@ impl<'a> Traverser8<'a> {
                     continue;
                 }
                 ctr.single_prims += leaf as u64;
+                // All the leaf's spheres, or triangles, in one 8-wide test.
+                let lanes = (1u32 << leaf) - 1;
                 if node.sphere_leaf(s) {
-                    // All the leaf's spheres in one 8-wide test.
-                    let (c, r2) = self.bvh.wide.spheres.load8(first as usize);
-                    let h = intersect_sphere_lanes::<F8>(c, r2, o8, d8, t_max8);
-                    if h.mask.move_mask() as u32 & ((1 << leaf) - 1) != 0 {
+                    let (c, r2) = self.bvh.wide.lanes.spheres8(first as usize);
+                    if intersect_sphere_lanes::<F8>(c, r2, o8, d8, t_max8).mask.move_mask() as u32 & lanes != 0 {
+                        return true;
+                    }
+                } else if node.triangle_leaf(s) {
+                    let (v0, e1, e2) = self.bvh.wide.lanes.triangles8(first as usize);
+                    if intersect_triangle_lanes::<F8>(v0, e1, e2, o8, d8, t_max8).mask.move_mask() as u32 & lanes != 0 {
                         return true;
                     }
                 } else if self.bvh.prim_ids[first as usize..(first + leaf) as usize].iter().any(|&i| hits(i)) {
