@@ -1,5 +1,7 @@
 //! BVH traversal, rays per second: the reference's single-ray traversal vs
-//! the wavefront engine's 8-ray packets, on coherent primary rays (4 × 2
+//! the wavefront engine's 8-ray packets and its single rays through the
+//! 8-wide BVH (eight child boxes, or eight leaf primitives, per test), on
+//! coherent primary rays (4 × 2
 //! pixel packets) and on incoherent rays (random directions from random
 //! points), closest hit and any hit, on a level-4 sphereflake (820 spheres)
 //! and a terrain of 8192 triangles. Each group checks that both traversals
@@ -74,6 +76,12 @@ fn bench_scene(c: &mut Criterion, name: &str, scene: &Scene) {
                 });
             }
         }
+        let mut stack = t8.wide_stack();
+        for i in 0..n {
+            let w = t8.closest_by_ray(rays.o[i], rays.d[i], f32::INFINITY, &mut stack, &mut ctr);
+            let r = t1.closest_hit(rays.o[i], rays.d[i], f32::INFINITY);
+            assert_eq!(r.map(|h| (h.prim as i32, h.t.to_bits())), (w.prim >= 0).then(|| (w.prim, w.t.to_bits())));
+        }
         let mut g = c.benchmark_group(format!("traversal/{name}/{kind}"));
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function("closest/single-ray", |b| {
@@ -98,11 +106,31 @@ fn bench_scene(c: &mut Criterion, name: &str, scene: &Scene) {
                 black_box(s)
             })
         });
+        g.bench_function("closest/wide-single-ray", |b| {
+            b.iter(|| {
+                let mut ctr = TraversalCounters::default();
+                let mut s = 0i32;
+                for i in 0..n {
+                    s += t8.closest_by_ray(rays.o[i], rays.d[i], f32::INFINITY, &mut stack, &mut ctr).prim;
+                }
+                black_box(s)
+            })
+        });
         g.bench_function("any/single-ray", |b| {
             b.iter(|| {
                 let mut s = 0u32;
                 for i in 0..n {
                     s += t1.any_hit(rays.o[i], rays.d[i], 10.0).is_some() as u32;
+                }
+                black_box(s)
+            })
+        });
+        g.bench_function("any/wide-single-ray", |b| {
+            b.iter(|| {
+                let mut ctr = TraversalCounters::default();
+                let mut s = 0u32;
+                for i in 0..n {
+                    s += t8.occluded_by_ray(rays.o[i], rays.d[i], 10.0, &mut stack, &mut ctr) as u32;
                 }
                 black_box(s)
             })

@@ -19,6 +19,13 @@ for t in 1 2; do
     $W bench "$SPD/$s.nff" --width 513 --height 513 --threads $t --runs 5 --quiet --json "$D/${s}_${t}t.json"
   done
 done
+# Packets or single rays: the wavefront engine alone, each traversal mode.
+for s in balls_s2 balls_s3 balls_s4 balls_s5 gears_s4 mount_s6 rings_s7 teapot_s12 tetra_s6 tree_s11 bunny dragon; do
+  f="$SPD/$s.nff"; [ -f "$f" ] || f="scenes/$s.toml"
+  for m in packet ray auto; do
+    $W bench "$f" --engines wavefront --traversal $m --width 513 --height 513 --threads 1 --runs 5 --quiet --json "$D/mode_${s}_$m.json"
+  done
+done
 target/release/examples/scaling 5 513 > "$D/scaling.md"
 target/release/examples/ray_kinds $(for s in balls_s4 gears_s4 mount_s6 rings_s7 teapot_s12 tetra_s6 tree_s11; do echo "$SPD/$s.nff"; done) --size 513 --runs 5 > "$D/kinds.md"
 for n in 512 4096; do

@@ -26,8 +26,28 @@ def traversal():
             rows.setdefault(f"{m[1]} / {m[2]}", {})[f"{m[3]}/{m[4]}"] = int(m[5])
     out = []
     for k, v in rows.items():
-        c1, c8, a1, a8 = v["closest/single-ray"], v["closest/packet8"], v["any/single-ray"], v["any/packet8"]
-        out.append(f"| {k} | {c1:,} | {c8:,} | {c1 / c8:.2f}× | {a1:,} | {a8:,} | {a1 / a8:.2f}× |")
+        c1, c8, cw = v["closest/single-ray"], v["closest/packet8"], v["closest/wide-single-ray"]
+        a1, a8, aw = v["any/single-ray"], v["any/packet8"], v["any/wide-single-ray"]
+        out.append(f"| {k} | {c1:,} | {c8:,} | {c1 / c8:.2f}× | {cw:,} | {c1 / cw:.2f}× | "
+                   f"{a1:,} | {a8:,} | {a1 / a8:.2f}× | {aw:,} | {a1 / aw:.2f}× |")
+    return "\n".join(out)
+
+MODE_SCENES = ["balls_s2", "balls_s3", "balls_s4", "balls_s5", "gears_s4", "mount_s6", "rings_s7",
+               "teapot_s12", "tetra_s6", "tree_s11", "bunny", "dragon"]
+
+def modes():
+    out = []
+    for s in MODE_SCENES:
+        secs, nodes, auto = {}, 0, ""
+        for m in ["packet", "ray", "auto"]:
+            x = json.load(open(os.path.join(d, f"mode_{s}_{m}.json")))["results"][0]
+            secs[m] = x["seconds"]["render"]
+            nodes = x["bvh"]["nodes"]
+            if m == "auto":
+                auto = x["wavefront"]["traversal"]["secondary"]
+        best = min(("packet", "ray"), key=lambda m: secs[m])
+        out.append(f"| {s} | {nodes:,} | {secs['packet']:.3f} | {secs['ray']:.3f} | {secs['packet'] / secs['ray']:.2f}× | "
+                   f"{secs['auto']:.3f} ({auto}) | {best} |")
     return "\n".join(out)
 
 def bench_pair(path):
@@ -85,3 +105,4 @@ t, m = spd(1)
 print("== SPD_TABLE"); print(t); print("== SPD_MEDIAN"); print(f"{m:.2f}×")
 print("== SPD_KIND_TABLE"); print(spd_kinds())
 print("== THREAD_TABLE"); print(threads())
+print("== MODES_TABLE"); print(modes())

@@ -404,3 +404,42 @@ fn reflectances_above_one_are_refused_with_their_line() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("hot.toml:7:") && stderr(&o).contains("at most 1"), "{}", stderr(&o));
 }
+
+#[test]
+fn traversal_modes_write_identical_images_and_report_the_mode() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut images = Vec::new();
+    for mode in ["packet", "ray", "auto"] {
+        let (out, js) = (dir.path().join(format!("{mode}.pfm")), dir.path().join(format!("{mode}.json")));
+        let o = run(&[
+            "render",
+            s(&scene("half_mirror_and_glass.toml")),
+            "-o",
+            s(&out),
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--traversal",
+            mode,
+            "--stats",
+            s(&js),
+            "--quiet",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{mode}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
+        let t = &v["wavefront"]["traversal"];
+        // A handful of spheres: auto keeps packets everywhere.
+        let want = if mode == "ray" { ("ray", "ray") } else { ("packet", "packet") };
+        assert_eq!((t["primary"].as_str().unwrap(), t["secondary"].as_str().unwrap()), want, "{mode}: {t}");
+        if mode == "ray" {
+            let w = &v["wavefront"];
+            assert_eq!(w["shadow"]["packet_nodes_per_ray"].as_f64(), Some(0.0), "ray mode uses no packets");
+            assert!(w["shadow"]["single_ray_nodes_per_ray"].as_f64().unwrap() > 0.0);
+        }
+        images.push(std::fs::read(&out).unwrap());
+    }
+    assert!(images.windows(2).all(|w| w[0] == w[1]), "traversal modes gave different images");
+    let o = run(&["render", s(&scene("cornell.toml")), "--traversal", "sideways", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

@@ -195,7 +195,8 @@ pub fn stats_json(
         },
         "mrays_per_second": c.total() as f64 / render_s.max(1e-12) / 1e6,
         "bvh": { "nodes": bvh.nodes.len(), "leaves": bvh.leaf_count(), "depth": bvh.depth(),
-                 "unbounded": bvh.unbounded.len(), "build_seconds": bvh.build_seconds },
+                 "unbounded": bvh.unbounded.len(), "build_seconds": bvh.build_seconds,
+                 "wide_nodes": bvh.wide.nodes.len(), "wide_depth": bvh.wide.depth },
     });
     if let Some(w) = &r.wave {
         v["wavefront"] = wave_json(w);
@@ -584,6 +585,7 @@ pub fn info(a: &InfoArgs) -> Result<i32, String> {
         bvh.unbounded.len(),
         bvh.build_seconds
     );
+    println!("            collapsed to {} 8-wide nodes, depth {}", bvh.wide.nodes.len(), bvh.wide.depth);
     Ok(EXIT_OK)
 }
 

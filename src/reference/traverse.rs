@@ -1,7 +1,10 @@
-//! The reference's own single-ray traversal of the scene's BVH: a stack,
-//! near child first, and the tie rule of WHITTED.md §3 (a lower index wins
-//! an exact tie). With the conservative shared box test this finds exactly
-//! the brute-force answer ([`Traverser::closest_hit_brute`], kept for reference).
+//! The reference's own single-ray traversal of the scene's BVH, in its
+//! 8-wide form ([`crate::accel::wide`]; the same leaves and boxes as the
+//! binary tree, fewer levels): plain scalar code, one child box at a time,
+//! a stack, nearest child first, and the tie rule of WHITTED.md §3 (a lower
+//! index wins an exact tie). With the conservative shared box test this finds
+//! exactly the brute-force answer ([`Traverser::closest_hit_brute`], kept for
+//! reference).
 
 use crate::accel::bvh::{slab_planes, Bvh};
 use crate::accel::wide::{meta_count, WideNode, SLOT_USED, WIDTH};

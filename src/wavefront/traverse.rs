@@ -1,9 +1,18 @@
-//! The wavefront engine's 8-wide traversal of the scene's BVH: Wald-style
-//! packet traversal with an active mask. Eight rays descend together; a node
-//! is visited when any active lane enters its box no later than that lane's
-//! best `t`; at a leaf each primitive is tested against all eight rays at
-//! once. The tie rule of WHITTED.md §3 is applied per lane, so each lane's
-//! answer equals the reference's single-ray traversal and brute force.
+//! The wavefront engine's traversal of the scene's BVH, in two forms.
+//!
+//! - Packets (the binary tree): Wald-style 8-ray packet traversal with an
+//!   active mask. Eight rays descend together; a node is visited when any
+//!   active lane enters its box no later than that lane's best `t`; at a leaf
+//!   each primitive is tested against all eight rays at once; a subtree that
+//!   at most [`HYBRID_LANES`] lanes enter is finished ray by ray.
+//! - Single rays (the 8-wide tree, [`crate::accel::wide`]): one ray is
+//!   tested against a node's eight child boxes, and against a leaf's spheres
+//!   or triangles, eight at a time. This suits incoherent rays in large
+//!   trees, where packets keep few lanes busy (see [`crate::render::Traversal`]).
+//!
+//! The tie rule of WHITTED.md §3 is applied per ray, and the box test only
+//! ever skips boxes entered strictly beyond the best `t`, so each form's
+//! answer equals the reference's traversal and brute force, bit for bit.
 
 use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
 use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED};
