@@ -349,6 +349,19 @@ fn run_wavetrace1(tr: &Traverser, packets: &[Packet], out: &mut [H]) {
     }
 }
 
+/// The wavefront engine's single-ray traversal of its 8-wide BVH (the
+/// counterpart of `rtcIntersect1` on Embree's BVH8).
+fn run_wavetrace_wide1(tr: &Traverser8, packets: &[Packet], out: &mut [H], ctr: &mut TraversalCounters) {
+    let mut stack = tr.wide_stack();
+    for (pi, p) in packets.iter().enumerate() {
+        for l in 0..p.n {
+            let (o, d) = p.ray(l);
+            let h = tr.closest_by_ray(o, d, f32::INFINITY, &mut stack, ctr);
+            out[pi * LANES + l] = if h.prim < 0 { MISS } else { H { prim: h.prim as u32, t: h.t } };
+        }
+    }
+}
+
 fn run_wavetrace8(tr: &Traverser8, packets: &[Packet], out: &mut [H], ctr: &mut TraversalCounters) {
     let inf = F8::splat(f32::INFINITY);
     for (pi, p) in packets.iter().enumerate() {
@@ -389,8 +402,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 struct KindResult {
     kind: &'static str,
     rays: usize,
-    /// Mrays/s: embree1, embree8, wavetrace1, wavetrace8.
-    mrays: [f64; 4],
+    /// Mrays/s: embree1, embree8, wavetrace1, wavetrace8, wavetrace wide1.
+    mrays: [f64; 5],
     /// Embree 1-ray vs wavetrace single-ray, % of rays.
     agreement: f64,
     disagree: usize,
@@ -398,7 +411,8 @@ struct KindResult {
     hit_miss: usize,
     /// Embree 8-wide answers that differ from Embree 1-ray (not `agree`).
     embree8_vs_1: usize,
-    /// wavetrace 8-wide answers not bit-identical to its single-ray ones.
+    /// wavetrace 8-wide (packets, or single rays over the wide BVH) answers
+    /// not bit-identical to its reference single-ray ones.
     wavetrace8_vs_1: usize,
     hit_fraction: f64,
 }
@@ -416,29 +430,30 @@ fn measure(
 ) -> (KindResult, Vec<H>) {
     let rays: usize = packets.iter().map(|p| p.n).sum();
     let len = packets.len() * LANES;
-    let mut res: [Vec<H>; 4] = std::array::from_fn(|_| vec![MISS; len]);
+    let mut res: [Vec<H>; 5] = std::array::from_fn(|_| vec![MISS; len]);
     let mut ctr = TraversalCounters::default();
-    let mut go = |e: usize, res: &mut [Vec<H>; 4]| {
+    let mut go = |e: usize, res: &mut [Vec<H>; 5]| {
         let t0 = Instant::now();
         match e {
             0 => run_embree1(es, packets, coherent, &mut res[0]),
             1 => run_embree8(es, packets, coherent, &mut res[1]),
             2 => run_wavetrace1(w1, packets, &mut res[2]),
-            _ => run_wavetrace8(w8, packets, &mut res[3], &mut ctr),
+            3 => run_wavetrace8(w8, packets, &mut res[3], &mut ctr),
+            _ => run_wavetrace_wide1(w8, packets, &mut res[4], &mut ctr),
         }
         t0.elapsed().as_secs_f64()
     };
     /* a warm-up pass of each, whose answers are compared; it also sets how
     many passes make one timed run */
-    let mut reps = [1usize; 4];
+    let mut reps = [1usize; 5];
     for (e, r) in reps.iter_mut().enumerate() {
         let t = go(e, &mut res);
         *r = ((min_run_s / t.max(1e-9)).ceil() as usize).clamp(1, 10_000);
     }
-    let mut times: [Vec<f64>; 4] = Default::default();
+    let mut times: [Vec<f64>; 5] = Default::default();
     for _ in 0..runs {
-        // interleaved, so drift on a shared machine touches all four alike
-        for e in 0..4 {
+        // interleaved, so drift on a shared machine touches all five alike
+        for e in 0..5 {
             let t: f64 = (0..reps[e]).map(|_| go(e, &mut res)).sum();
             times[e].push(t / reps[e] as f64);
         }
@@ -459,8 +474,10 @@ fn measure(
             if !agree(res[1][i], a) {
                 e8 += 1;
             }
-            if res[3][i].prim != b.prim || res[3][i].t.to_bits() != b.t.to_bits() {
-                w8d += 1;
+            for w in [res[3][i], res[4][i]] {
+                if w.prim != b.prim || w.t.to_bits() != b.t.to_bits() {
+                    w8d += 1;
+                }
             }
             if b.prim != u32::MAX {
                 hits += 1;
@@ -479,7 +496,7 @@ fn measure(
         wavetrace8_vs_1: w8d,
         hit_fraction: if rays == 0 { 0.0 } else { hits as f64 / rays as f64 },
     };
-    let [_, _, w1hits, _] = res;
+    let [_, _, w1hits, _, _] = res;
     (r, w1hits)
 }
 
@@ -535,7 +552,7 @@ pub fn main() -> i32 {
     );
 
     let mut rows: Vec<Value> = Vec::new();
-    let mut table: Vec<[String; 12]> = Vec::new();
+    let mut table: Vec<[String; 14]> = Vec::new();
     let mut failed = false;
     for path in &args.scenes {
         let ex = match load(path) {
@@ -603,6 +620,7 @@ pub fn main() -> i32 {
             }
             let ratio8 = r.mrays[3] / r.mrays[1];
             let ratio1 = r.mrays[2] / r.mrays[0];
+            let ratio_w1 = r.mrays[4] / r.mrays[0];
             table.push([
                 ex.name.clone(),
                 ex.tris.len().to_string(),
@@ -612,8 +630,10 @@ pub fn main() -> i32 {
                 format!("{:.2}", r.mrays[1]),
                 format!("{:.2}", r.mrays[2]),
                 format!("{:.2}", r.mrays[3]),
+                format!("{:.2}", r.mrays[4]),
                 format!("{ratio8:.2}"),
                 format!("{ratio1:.2}"),
+                format!("{ratio_w1:.2}"),
                 format!("{:.3}", r.agreement),
                 format!("{}/{}", r.embree8_vs_1, r.wavetrace8_vs_1),
             ]);
@@ -634,9 +654,11 @@ pub fn main() -> i32 {
                     "embree8": r.mrays[1],
                     "wavetrace1": r.mrays[2],
                     "wavetrace8": r.mrays[3],
+                    "wavetrace_wide1": r.mrays[4],
                 },
                 "ratio_wavetrace8_over_embree8": ratio8,
                 "ratio_wavetrace1_over_embree1": ratio1,
+                "ratio_wavetrace_wide1_over_embree1": ratio_w1,
                 "agreement_pct": r.agreement,
                 "disagreeing_rays": r.disagree,
                 "hit_vs_miss_rays": r.hit_miss,
@@ -677,7 +699,7 @@ pub fn main() -> i32 {
     }
 }
 
-fn print_table(rows: &[[String; 12]]) {
+fn print_table(rows: &[[String; 14]]) {
     let head = [
         "scene",
         "triangles",
@@ -687,12 +709,14 @@ fn print_table(rows: &[[String; 12]]) {
         "embree8",
         "wavetrace1",
         "wavetrace8",
+        "wt wide1",
         "wt8/em8",
         "wt1/em1",
+        "wide1/em1",
         "agree%",
         "diff8 e/w",
     ];
-    let mut w: [usize; 12] = std::array::from_fn(|i| head[i].len());
+    let mut w: [usize; 14] = std::array::from_fn(|i| head[i].len());
     for r in rows {
         for (i, c) in r.iter().enumerate() {
             w[i] = w[i].max(c.len());
@@ -717,5 +741,6 @@ fn print_table(rows: &[[String; 12]]) {
         let cells: Vec<&str> = r.iter().map(|s| s.as_str()).collect();
         line(&cells);
     }
-    println!("diff8 e/w: rays where Embree rtcIntersect8 differs from rtcIntersect1 / wavetrace closest8 from closest_hit (bits)");
+    println!("wt wide1: the wavefront engine's single rays over its 8-wide BVH (closest_by_ray)");
+    println!("diff8 e/w: rays where Embree rtcIntersect8 differs from rtcIntersect1 / wavetrace closest8 or closest_by_ray from closest_hit (bits)");
 }
