@@ -16,6 +16,7 @@
 //! up into `tests/fuzz_inputs/<target>/`.
 
 use std::path::{Path, PathBuf};
+use wavetrace::render::Traversal;
 use wavetrace::scene::{format, nff};
 use wavetrace::{render, Engine, RenderOptions};
 
@@ -103,10 +104,18 @@ fn render_case(path: &Path) {
     opts.threads = 1;
     opts.max_depth = 1 + (last % 6) as u32;
     let r = render(&scene, &opts, Engine::Recursive);
-    let w = render(&scene, &opts, Engine::Wavefront);
     let name = path.display();
-    assert_eq!(r.counts, w.counts, "{name}: ray counts differ");
-    assert!(r.image.bits_equal(&w.image), "{name}: images differ at {:?}", r.image.diff_pixels(&w.image));
+    // Packets, and single rays through the 8-wide BVH.
+    for traversal in [Traversal::Packet, Traversal::Ray] {
+        opts.traversal = traversal;
+        let w = render(&scene, &opts, Engine::Wavefront);
+        assert_eq!(r.counts, w.counts, "{name} ({traversal:?}): ray counts differ");
+        assert!(
+            r.image.bits_equal(&w.image),
+            "{name} ({traversal:?}): images differ at {:?}",
+            r.image.diff_pixels(&w.image)
+        );
+    }
     assert_eq!(r.image.first_non_finite(), None, "{name}: non-finite pixel");
 }
 

@@ -66,8 +66,9 @@ pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u
     let tile_rays = (opts.tile as u64).pow(2) * opts.spp as u64;
     // Six ray-sized queues of ~64 bytes a ray, shadows per light, and the tile film.
     let per_worker = tile_rays * 64 * (6 + scene.lights.len() as u64) + (opts.tile as u64).pow(2) * 48;
-    // Primitives (~160 B each) and their BVH (at most 2 nodes of 32 B per primitive, plus the index).
-    let prims = scene.prims.len() as u64 * (160 + 2 * 32 + 4);
+    // Primitives (~160 B each) and their BVH (at most 2 nodes of 32 B per primitive, plus the index),
+    // and its 8-wide form: the leaves' lane copies (36 B) and wide nodes (256 B per 8 or so primitives).
+    let prims = scene.prims.len() as u64 * (160 + 2 * 32 + 4 + 36 + 32);
     frame + per_worker * threads as u64 + prims
 }
 
