@@ -146,10 +146,13 @@ pub struct RenderArgs {
     /// Written next to the output as OUTPUT-stem.aov-KIND.png.
     #[arg(long, value_name = "KIND")]
     pub aov: Vec<String>,
-    /// Do not sort the wavefront queues before traversal (for profiling studies).
+    /// Do not sort the wavefront queues traversed in packets (for profiling
+    /// studies; queues traced one ray at a time are never sorted).
     #[arg(long = "no-reorder")]
     pub no_reorder: bool,
-    /// How the wavefront engine traverses: packets, single rays, or auto.
+    /// How the wavefront engine traverses the BVH: 8-ray packets, single rays
+    /// through the 8-wide BVH, or auto (packets for primary rays; single rays
+    /// for secondary and shadow rays from 16384 BVH nodes on). Same image.
     #[arg(long, value_enum, default_value = "auto")]
     pub traversal: TraversalArg,
     /// Write the wavefront engine's stage timeline as a Chrome trace (JSON).
