@@ -106,15 +106,13 @@ impl LeafLanes {
         let n = prim_ids.len() + LANES - 1;
         let mut s = LeafLanes { cols: std::array::from_fn(|_| vec![0.0; n]) };
         for (k, &i) in prim_ids.iter().enumerate() {
-            let v: Vec<f32> = match &scene.prims[i as usize] {
-                Shape::Sphere(sp) => vec![sp.center.x, sp.center.y, sp.center.z, sp.radius2],
-                Shape::Triangle(t) => {
-                    vec![t.v0.x, t.v0.y, t.v0.z, t.e1.x, t.e1.y, t.e1.z, t.e2.x, t.e2.y, t.e2.z]
-                }
+            let (v, n) = match &scene.prims[i as usize] {
+                Shape::Sphere(sp) => ([sp.center.x, sp.center.y, sp.center.z, sp.radius2, 0.0, 0.0, 0.0, 0.0, 0.0], 4),
+                Shape::Triangle(t) => ([t.v0.x, t.v0.y, t.v0.z, t.e1.x, t.e1.y, t.e1.z, t.e2.x, t.e2.y, t.e2.z], 9),
                 _ => continue,
             };
-            for (c, x) in v.into_iter().enumerate() {
-                s.cols[c][k] = x;
+            for c in 0..n {
+                s.cols[c][k] = v[c];
             }
         }
         s

@@ -16,7 +16,7 @@
 
 use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
 use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED};
-use crate::geometry::{intersect_sphere_lanes, intersect_triangle_lanes};
+use crate::geometry::{intersect_sphere_lanes, intersect_triangle_lanes, Hit};
 use crate::lanes::{Real, F8, I8};
 use crate::scene::Scene;
 use crate::vec::{Vec3, Vec3x8, V3};
@@ -370,6 +370,23 @@ impl<'a> Traverser8<'a> {
         ((hit & used).move_mask() as u32, enter.to_array())
     }
 
+    /// One ray against all the spheres, or all the triangles, of the leaf at
+    /// `first` in one 8-wide kernel call (lanes past the leaf's count are
+    /// padding); `None` for a leaf of other primitives.
+    #[inline(always)]
+    fn leaf8(&self, meta: u32, first: u32, o: Vec3x8, d: Vec3x8, t_max: F8) -> Option<Hit<F8>> {
+        let lanes = &self.bvh.wide.lanes;
+        if meta & SLOT_SPHERES != 0 {
+            let (c, r2) = lanes.spheres8(first as usize);
+            Some(intersect_sphere_lanes::<F8>(c, r2, o, d, t_max))
+        } else if meta & SLOT_TRIANGLES != 0 {
+            let (v0, e1, e2) = lanes.triangles8(first as usize);
+            Some(intersect_triangle_lanes::<F8>(v0, e1, e2, o, d, t_max))
+        } else {
+            None
+        }
+    }
+
     /// One ray's closest hit with `0 < t < t_max`, through the 8-wide BVH:
     /// each visit tests the ray against up to eight child boxes at once and
     /// pushes the entered ones farthest first, so the nearest is visited
@@ -414,13 +431,7 @@ impl<'a> Traverser8<'a> {
             if leaf > 0 {
                 ctr.single_prims += leaf as u64;
                 let ids = &self.bvh.prim_ids[child as usize..(child + leaf) as usize];
-                let h = if meta & SLOT_SPHERES != 0 {
-                    let (c, r2) = self.bvh.wide.lanes.spheres8(child as usize);
-                    intersect_sphere_lanes::<F8>(c, r2, o8, d8, t_max8)
-                } else if meta & SLOT_TRIANGLES != 0 {
-                    let (v0, e1, e2) = self.bvh.wide.lanes.triangles8(child as usize);
-                    intersect_triangle_lanes::<F8>(v0, e1, e2, o8, d8, t_max8)
-                } else {
+                let Some(h) = self.leaf8(meta, child, o8, d8, t_max8) else {
                     ids.iter().for_each(|&i| test(i, &mut best));
                     continue;
                 };
@@ -511,16 +522,8 @@ impl<'a> Traverser8<'a> {
                     continue;
                 }
                 ctr.single_prims += leaf as u64;
-                // All the leaf's spheres, or triangles, in one 8-wide test.
-                let lanes = (1u32 << leaf) - 1;
-                if node.sphere_leaf(s) {
-                    let (c, r2) = self.bvh.wide.lanes.spheres8(first as usize);
-                    if intersect_sphere_lanes::<F8>(c, r2, o8, d8, t_max8).mask.move_mask() as u32 & lanes != 0 {
-                        return true;
-                    }
-                } else if node.triangle_leaf(s) {
-                    let (v0, e1, e2) = self.bvh.wide.lanes.triangles8(first as usize);
-                    if intersect_triangle_lanes::<F8>(v0, e1, e2, o8, d8, t_max8).mask.move_mask() as u32 & lanes != 0 {
+                if let Some(h) = self.leaf8(node.meta[s], first, o8, d8, t_max8) {
+                    if h.mask.move_mask() as u32 & ((1u32 << leaf) - 1) != 0 {
                         return true;
                     }
                 } else if self.bvh.prim_ids[first as usize..(first + leaf) as usize].iter().any(|&i| hits(i)) {
