@@ -224,7 +224,7 @@ impl Workspace {
             counts.refraction += self.refraction.len as u64;
             /* reorder */
             let t = Instant::now();
-            if ctx.reorder && !ctx.secondary_by_ray {
+            if ctx.reorder {
                 self.reorder.rays(&mut self.reflection, &mut self.scratch_rays, &ctx.scene.bounds);
                 self.reorder.rays(&mut self.refraction, &mut self.scratch_rays, &ctx.scene.bounds);
             }
@@ -285,7 +285,7 @@ impl Workspace {
         let ns = self.shadow.len;
         count_depth(&mut self.stats, depth, ns);
         let t = Instant::now();
-        if ctx.reorder && !ctx.secondary_by_ray {
+        if ctx.reorder {
             self.reorder.shadows(&mut self.shadow, &mut self.scratch_shadow, ctx.scene.lights.len());
         }
         self.clock.stop(Stage::Reorder, t);
@@ -346,20 +346,22 @@ struct Ctx<'a> {
 impl<'a> Ctx<'a> {
     fn new(scene: &'a Scene, opts: &RenderOptions) -> Self {
         let nodes = scene.accel(opts.accel).nodes.len();
+        let secondary_by_ray = match opts.traversal {
+            Traversal::Auto => nodes >= BY_RAY_MIN_NODES,
+            Traversal::Packet => false,
+            Traversal::Ray => true,
+        };
         Ctx {
             scene,
             tr: Traverser8::with_accel(scene, opts.accel),
             cam: PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed),
             spp: opts.spp.max(1),
             max_depth: opts.max_depth.max(1),
-            // Sorting pays only where there is a hierarchy to be coherent in.
-            reorder: opts.reorder && nodes >= REORDER_MIN_NODES,
+            // Sorting pays only for packets, and only where there is a
+            // hierarchy to be coherent in (only secondary and shadow queues are sorted).
+            reorder: opts.reorder && nodes >= REORDER_MIN_NODES && !secondary_by_ray,
             primary_by_ray: opts.traversal == Traversal::Ray,
-            secondary_by_ray: match opts.traversal {
-                Traversal::Auto => nodes >= BY_RAY_MIN_NODES,
-                Traversal::Packet => false,
-                Traversal::Ray => true,
-            },
+            secondary_by_ray,
         }
     }
 }

@@ -22,6 +22,7 @@ pub fn shadow(
 ) {
     occ.resize(q.len);
     if by_ray {
+        // One ray at a time through the 8-wide BVH.
         let mut stack = tr.wide_stack();
         for i in 0..q.len {
             let o = V3::new(q.ox.get(i), q.oy.get(i), q.oz.get(i));
@@ -29,15 +30,17 @@ pub fn shadow(
             let blocked = tr.occluded_by_ray(o, d, q.tmax.get(i), &mut stack, &mut stats.work);
             occ.blocked.set(i, blocked as u32);
         }
-    }
-    for b in 0..if by_ray { 0 } else { q.blocks() } {
-        let o = V3::new(q.ox.load8(b), q.oy.load8(b), q.oz.load8(b));
-        let d = V3::new(q.dx.load8(b), q.dy.load8(b), q.dz.load8(b));
-        let blocked = tr.occluded8(o, d, q.tmax.load8(b), active(q.len, b), &mut stats.work);
-        for lane in 0..LANES {
-            let i = b * LANES + lane;
-            if i < q.len {
-                occ.blocked.set(i, mask_lane(blocked, lane) as u32);
+    } else {
+        // Eight rays per packet.
+        for b in 0..q.blocks() {
+            let o = V3::new(q.ox.load8(b), q.oy.load8(b), q.oz.load8(b));
+            let d = V3::new(q.dx.load8(b), q.dy.load8(b), q.dz.load8(b));
+            let blocked = tr.occluded8(o, d, q.tmax.load8(b), active(q.len, b), &mut stats.work);
+            for lane in 0..LANES {
+                let i = b * LANES + lane;
+                if i < q.len {
+                    occ.blocked.set(i, mask_lane(blocked, lane) as u32);
+                }
             }
         }
     }
