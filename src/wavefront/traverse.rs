@@ -71,6 +71,27 @@ pub struct Hit1 {
 /// as in [`WideNode`]) and the distance at which the ray enters its box.
 pub type WideEntry = (u32, u32, f32);
 
+/// One ray splat over the lanes, as the wide traversal tests it against
+/// eight boxes or eight leaf primitives at a time.
+struct WideRay {
+    o: Vec3x8,
+    d: Vec3x8,
+    /// `1/D`, per component (exact division).
+    inv: Vec3x8,
+    /// The ray runs towards −axis, so the boxes' `max` planes are its near ones.
+    neg: [bool; 3],
+    t_max: F8,
+}
+
+impl WideRay {
+    #[inline(always)]
+    fn new(o: Vec3, d: Vec3, t_max: f32) -> Self {
+        let inv = V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+        let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
+        WideRay { o: Vec3x8::splat(o), d: Vec3x8::splat(d), inv: Vec3x8::splat(inv), neg, t_max: F8::splat(t_max) }
+    }
+}
+
 /// A packet with this many lanes or fewer entering an interior node finishes
 /// that subtree ray by ray.
 pub const HYBRID_LANES: u32 = 2;
@@ -355,15 +376,14 @@ impl<'a> Traverser8<'a> {
         Vec::with_capacity(self.bvh.wide.stack_size())
     }
 
-    /// The slots of a wide node that one ray (splat over the lanes) enters
-    /// no later than `t_best`, as a bit mask, and the entry distance per slot.
-    /// `neg[a]`: the ray runs towards −a, so the `max` planes are its near ones.
+    /// The slots of a wide node that one ray enters no later than `t_best`,
+    /// as a bit mask, and the entry distance per slot.
     #[inline(always)]
-    fn enter_children(node: &WideNode, neg: [bool; 3], o: Vec3x8, inv: Vec3x8, t_best: f32) -> (u32, [f32; 8]) {
-        let plane = |a: usize, near: bool| F8::from(if neg[a] == near { node.max[a] } else { node.min[a] });
+    fn enter_children(node: &WideNode, ray: &WideRay, t_best: f32) -> (u32, [f32; 8]) {
+        let plane = |a: usize, near: bool| F8::from(if ray.neg[a] == near { node.max[a] } else { node.min[a] });
         let near = V3::new(plane(0, true), plane(1, true), plane(2, true));
         let far = V3::new(plane(0, false), plane(1, false), plane(2, false));
-        let (hit, enter) = slab_planes::<F8>(near, far, o, inv, F8::splat(t_best));
+        let (hit, enter) = slab_planes::<F8>(near, far, ray.o, ray.inv, F8::splat(t_best));
         // `meta` has its sign bit set in used slots, so as a float mask it
         // keeps exactly those lanes (the boxes of unused slots are not trusted).
         let used: F8 = bytemuck::cast(node.meta);
@@ -374,14 +394,14 @@ impl<'a> Traverser8<'a> {
     /// `first` in one 8-wide kernel call (lanes past the leaf's count are
     /// padding); `None` for a leaf of other primitives.
     #[inline(always)]
-    fn leaf8(&self, meta: u32, first: u32, o: Vec3x8, d: Vec3x8, t_max: F8) -> Option<Hit<F8>> {
+    fn leaf8(&self, meta: u32, first: u32, ray: &WideRay) -> Option<Hit<F8>> {
         let lanes = &self.bvh.wide.lanes;
         if meta & SLOT_SPHERES != 0 {
             let (c, r2) = lanes.spheres8(first as usize);
-            Some(intersect_sphere_lanes::<F8>(c, r2, o, d, t_max))
+            Some(intersect_sphere_lanes::<F8>(c, r2, ray.o, ray.d, ray.t_max))
         } else if meta & SLOT_TRIANGLES != 0 {
             let (v0, e1, e2) = lanes.triangles8(first as usize);
-            Some(intersect_triangle_lanes::<F8>(v0, e1, e2, o, d, t_max))
+            Some(intersect_triangle_lanes::<F8>(v0, e1, e2, ray.o, ray.d, ray.t_max))
         } else {
             None
         }
@@ -416,10 +436,7 @@ impl<'a> Traverser8<'a> {
         if wide.is_empty() {
             return best;
         }
-        let inv = V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
-        let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
-        let (o8, d8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(d), Vec3x8::splat(inv));
-        let t_max8 = F8::splat(t_max);
+        let ray = WideRay::new(o, d, t_max);
         stack.clear();
         let mut next = Some((0, SLOT_USED, f32::NEG_INFINITY));
         // `next`: the nearest child just entered, visited without a round trip through the stack.
@@ -431,7 +448,7 @@ impl<'a> Traverser8<'a> {
             if leaf > 0 {
                 ctr.single_prims += leaf as u64;
                 let ids = &self.bvh.prim_ids[child as usize..(child + leaf) as usize];
-                let Some(h) = self.leaf8(meta, child, o8, d8, t_max8) else {
+                let Some(h) = self.leaf8(meta, child, &ray) else {
                     ids.iter().for_each(|&i| test(i, &mut best));
                     continue;
                 };
@@ -451,7 +468,7 @@ impl<'a> Traverser8<'a> {
             }
             let node = &wide[child as usize];
             ctr.single_nodes += 1;
-            let (mut bits, enter) = Self::enter_children(node, neg, o8, inv8, best.t);
+            let (mut bits, enter) = Self::enter_children(node, &ray, best.t);
             // Collect the entered slots, then insertion-sort them farthest first.
             let mut k = [(0u32, 0u32, 0.0f32); 8];
             let mut m = 0;
@@ -499,10 +516,7 @@ impl<'a> Traverser8<'a> {
         if wide.is_empty() {
             return false;
         }
-        let inv = V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
-        let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
-        let (o8, d8, inv8) = (Vec3x8::splat(o), Vec3x8::splat(d), Vec3x8::splat(inv));
-        let t_max8 = F8::splat(t_max);
+        let ray = WideRay::new(o, d, t_max);
         // Only interior children go on the stack: an entered leaf is tested at
         // once, and the last interior child entered is visited next directly.
         stack.clear();
@@ -510,7 +524,7 @@ impl<'a> Traverser8<'a> {
         while let Some(child) = next.take().or_else(|| stack.pop().map(|e| e.0)) {
             let node = &wide[child as usize];
             ctr.single_nodes += 1;
-            let (mut bits, _) = Self::enter_children(node, neg, o8, inv8, t_max);
+            let (mut bits, _) = Self::enter_children(node, &ray, t_max);
             while bits != 0 {
                 let s = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
@@ -522,7 +536,7 @@ impl<'a> Traverser8<'a> {
                     continue;
                 }
                 ctr.single_prims += leaf as u64;
-                if let Some(h) = self.leaf8(node.meta[s], first, o8, d8, t_max8) {
+                if let Some(h) = self.leaf8(node.meta[s], first, &ray) {
                     if h.mask.move_mask() as u32 & ((1u32 << leaf) - 1) != 0 {
                         return true;
                     }
