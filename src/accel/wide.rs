@@ -111,8 +111,8 @@ impl LeafLanes {
                 Shape::Triangle(t) => ([t.v0.x, t.v0.y, t.v0.z, t.e1.x, t.e1.y, t.e1.z, t.e2.x, t.e2.y, t.e2.z], 9),
                 _ => continue,
             };
-            for c in 0..n {
-                s.cols[c][k] = v[c];
+            for (col, &x) in s.cols.iter_mut().zip(&v[..n]) {
+                col[k] = x;
             }
         }
         s
