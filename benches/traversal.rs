@@ -3,7 +3,7 @@
 //! 8-wide BVH (eight child boxes, or eight leaf primitives, per test), on
 //! coherent primary rays (4 × 2
 //! pixel packets) and on incoherent rays (random directions from random
-//! points), closest hit and any hit, on a level-4 sphereflake (820 spheres)
+//! points), closest hit and any hit, on a level-4 sphereflake (7,381 spheres)
 //! and a terrain of 8192 triangles. Each group checks that both traversals
 //! give the same hits before it is timed.
 
