@@ -4,6 +4,7 @@
 //! for bit, then times them.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use wavetrace::geometry::Ray;
 use wavetrace::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
 use wavetrace::lanes::{F8, LANES};
 use wavetrace::randscene::Rng;
@@ -66,10 +67,10 @@ fn shapes() -> Vec<(&'static str, Shape)> {
 
 fn check(shape: &Shape, r: &Rays) {
     for (b, (o8, d8)) in r.o8.iter().zip(&r.d8).enumerate() {
-        let h8 = shape.intersect::<F8>(*o8, *d8, F8::splat(f32::INFINITY));
+        let h8 = shape.intersect(&Ray::<F8>::new(*o8, *d8), F8::splat(f32::INFINITY));
         for l in 0..LANES {
             let i = b * LANES + l;
-            let h = shape.intersect::<f32>(r.o[i], r.d[i], f32::INFINITY);
+            let h = shape.intersect(&Ray::<f32>::new(r.o[i], r.d[i]), f32::INFINITY);
             let m8 = h8.mask.to_array()[l].to_bits() != 0;
             assert_eq!(h.mask, m8, "mask of ray {i}");
             if h.mask {
@@ -89,7 +90,7 @@ fn kernels(c: &mut Criterion) {
             b.iter(|| {
                 let mut hits = 0u32;
                 for i in 0..N {
-                    let h = black_box(&shape).intersect::<f32>(r.o[i], r.d[i], f32::INFINITY);
+                    let h = black_box(&shape).intersect(&Ray::<f32>::new(r.o[i], r.d[i]), f32::INFINITY);
                     hits += h.mask as u32;
                 }
                 black_box(hits)
@@ -99,7 +100,7 @@ fn kernels(c: &mut Criterion) {
             b.iter(|| {
                 let mut hits = 0i32;
                 for (o8, d8) in r.o8.iter().zip(&r.d8) {
-                    let h = black_box(&shape).intersect::<F8>(*o8, *d8, F8::splat(f32::INFINITY));
+                    let h = black_box(&shape).intersect(&Ray::<F8>::new(*o8, *d8), F8::splat(f32::INFINITY));
                     hits += h.mask.move_mask().count_ones() as i32;
                 }
                 black_box(hits)

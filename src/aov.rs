@@ -17,11 +17,12 @@
 
 use crate::accel::bvh::{slab, Bvh, STACK};
 use crate::camera::PrimaryRays;
+use crate::geometry::Ray;
 use crate::output::{self, OutputError};
 use crate::reference::{self, ClosestHit};
 use crate::render::RenderOptions;
 use crate::scene::Scene;
-use crate::vec::{Vec3, V3};
+use crate::vec::Vec3;
 use rayon::prelude::*;
 use std::fmt;
 use std::path::Path;
@@ -101,13 +102,8 @@ pub struct CountedHit {
 }
 
 #[inline(always)]
-fn recip(d: Vec3) -> Vec3 {
-    V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z)
-}
-
-#[inline(always)]
-fn test(scene: &Scene, i: u32, o: Vec3, d: Vec3, t_max: f32, best: &mut Option<ClosestHit>) {
-    let h = scene.prims[i as usize].intersect::<f32>(o, d, t_max);
+fn test(scene: &Scene, i: u32, ray: &Ray<f32>, t_max: f32, best: &mut Option<ClosestHit>) {
+    let h = scene.prims[i as usize].intersect(ray, t_max);
     if h.mask {
         let better = match best {
             None => true,
@@ -131,14 +127,15 @@ pub fn counted_closest_hit(scene: &Scene, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f3
     let mut best = None;
     let mut nodes = 0u32;
     let mut prim_tests = 0u32;
+    let ray = Ray::new(o, d);
     for &i in &bvh.unbounded {
-        test(scene, i, o, d, t_max, &mut best);
+        test(scene, i, &ray, t_max, &mut best);
         prim_tests += 1;
     }
     if bvh.nodes.is_empty() {
         return CountedHit { hit: best, nodes, prim_tests };
     }
-    let inv = recip(d);
+    let inv = ray.inv;
     let neg = [d.x < 0.0, d.y < 0.0, d.z < 0.0];
     let mut stack = [0u32; STACK];
     let mut sp = 1;
@@ -154,7 +151,7 @@ pub fn counted_closest_hit(scene: &Scene, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f3
         if node.is_leaf() {
             let f = node.first as usize;
             for &i in &bvh.prim_ids[f..f + node.count() as usize] {
-                test(scene, i, o, d, t_max, &mut best);
+                test(scene, i, &ray, t_max, &mut best);
                 prim_tests += 1;
             }
         } else {

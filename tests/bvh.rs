@@ -3,6 +3,7 @@
 //! finds exactly the brute-force answer, ties included.
 
 use std::path::Path;
+use wavetrace::geometry::Ray;
 use wavetrace::accel::bvh::{Bvh, MAX_LEAF, STACK};
 use wavetrace::accel::wide::{WideBvh, WIDTH};
 use wavetrace::geometry::{Aabb, Cone, Plane, Polygon, Shape, Sphere, Triangle};
@@ -458,7 +459,7 @@ fn check_traversal(scene: &Scene, label: &str, n: usize, seed: u64) -> (usize, u
                 bi * LANES + i
             );
             if let Some((p, at)) = any {
-                let h = scene.prims[p as usize].intersect::<f32>(o, d, t);
+                let h = scene.prims[p as usize].intersect(&Ray::<f32>::new(o, d), t);
                 assert!(
                     h.mask && h.t.to_bits() == at.to_bits(),
                     "{label}: any_hit names primitive {p} at {at} but it is not hit there"

@@ -2,6 +2,7 @@
 //! bit for bit (`to_bits` of every channel), with the same ray counts.
 
 use std::collections::BTreeSet;
+use wavetrace::geometry::Ray;
 use wavetrace::geometry::Kind;
 use wavetrace::randscene::random_scene;
 use wavetrace::render::Traversal;
@@ -83,7 +84,7 @@ fn survey(scene: &Scene, opts: &RenderOptions, cov: &mut Coverage) {
                 .prims
                 .iter()
                 .filter_map(|p| {
-                    let h = p.intersect::<f32>(o, d, f32::INFINITY);
+                    let h = p.intersect(&Ray::<f32>::new(o, d), f32::INFINITY);
                     h.mask.then_some(h.t)
                 })
                 .collect();

@@ -16,6 +16,7 @@
 //! up into `tests/fuzz_inputs/<target>/`.
 
 use std::path::{Path, PathBuf};
+use wavetrace::geometry::Ray;
 use wavetrace::render::Traversal;
 use wavetrace::scene::{format, nff};
 use wavetrace::{render, Engine, RenderOptions};
@@ -199,7 +200,7 @@ fn cylinder_rejects_far_misses() {
             let ang = (i / 100) as f32 * 0.314;
             let o = V3::new(mid.x + dist * ang.cos(), mid.y + dist * ang.sin(), off);
             let d = V3::new(-ang.cos(), -ang.sin(), 0.0);
-            let h = c.intersect::<f32>(o, d, f32::INFINITY);
+            let h = c.intersect(&Ray::<f32>::new(o, d), f32::INFINITY);
             if h.mask {
                 accepted.push((dist, off, h.t));
             }
@@ -246,7 +247,7 @@ fn long_cone_hits_stay_in_its_box() {
     for _ in 0..200_000 {
         let o = r.v3(-15.0, 15.0);
         let d = normalize(r.v3(-3.0, 3.0) - o);
-        let h = c.intersect::<f32>(o, d, f32::INFINITY);
+        let h = c.intersect(&Ray::<f32>::new(o, d), f32::INFINITY);
         if h.mask {
             let p = V3::new(o.x + h.t * d.x, o.y + h.t * d.y, o.z + h.t * d.z);
             let inside = p.x >= b.min.x - slack

@@ -4,6 +4,7 @@
 //! parallel, zero direction components, origins on surfaces, edges,
 //! vertices, total internal reflection, NaN).
 
+use wavetrace::geometry::Ray as GRay;
 use wavetrace::accel::slab;
 use wavetrace::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
 use wavetrace::lanes::{mask_lane, F8, LANES};
@@ -115,9 +116,9 @@ fn check_shape(name: &str, shape: &Shape, rays: &[Ray], uv_on_hits_only: bool) -
         let os: [Vec3; LANES] = std::array::from_fn(|i| get(i).0);
         let ds: [Vec3; LANES] = std::array::from_fn(|i| get(i).1);
         let ts: [f32; LANES] = std::array::from_fn(|i| get(i).2);
-        let h8 = shape.intersect::<F8>(pack(&os), pack(&ds), f8(ts));
+        let h8 = shape.intersect(&GRay::<F8>::new(pack(&os), pack(&ds)), f8(ts));
         for i in 0..LANES {
-            let h = shape.intersect::<f32>(os[i], ds[i], ts[i]);
+            let h = shape.intersect(&GRay::<f32>::new(os[i], ds[i]), ts[i]);
             let m8 = mask_lane(h8.mask, i);
             let raw = lane(h8.mask, i).to_bits();
             assert!(raw == 0 || raw == u32::MAX, "{name} block {b} lane {i}: mask bits {raw:#x} not all-or-nothing");
@@ -259,8 +260,8 @@ fn triangle_rays(r: &mut Rng, tri: &Triangle, rays: &mut Vec<Ray>) {
         // Interior, edge and vertex points.
         let (u, v) = (r.f(), r.f());
         let (u, v) = if u + v > 1.0 { (1.0 - u, 1.0 - v) } else { (u, v) };
-        let inner = a + tri.e1.scale(u) + tri.e2.scale(v);
-        rays_at_point(r, inner, normalize(tri.e1), rays);
+        let inner = a + tri.edges().0.scale(u) + tri.edges().1.scale(v);
+        rays_at_point(r, inner, normalize(tri.edges().0), rays);
         let i = r.below(3) as usize;
         let (p, q) = (verts[i], verts[(i + 1) % 3]);
         let s = r.f();
@@ -268,7 +269,7 @@ fn triangle_rays(r: &mut Rng, tri: &Triangle, rays: &mut Vec<Ray>) {
         rays_at_point(r, edge_pt, normalize(q - p), rays);
         rays_at_point(r, verts[i], normalize(q - p), rays);
         // Parallel to the triangle: in-plane directions from off and on the plane.
-        let dir = tri.e1.scale(r.range(-1.0, 1.0)) + tri.e2.scale(r.range(-1.0, 1.0));
+        let dir = tri.edges().0.scale(r.range(-1.0, 1.0)) + tri.edges().1.scale(r.range(-1.0, 1.0));
         rays.push((inner + n.scale(r.range(-1.0, 1.0)), dir, f32::INFINITY));
         rays.push((inner, dir, f32::INFINITY));
         // Along an edge, exactly: from before p through p and q.
@@ -458,8 +459,8 @@ fn lanes_polygon_miss_lanes_uv_documented() {
     ];
     let mut ds = [V3::new(0.0, 0.0, -1.0); LANES];
     ds[1] = V3::new(0.0, 0.0, 1.0);
-    let h8 = s.intersect::<F8>(pack(&os), pack(&ds), F8::splat(f32::INFINITY));
-    let h1 = s.intersect::<f32>(os[1], ds[1], f32::INFINITY);
+    let h8 = s.intersect(&GRay::<F8>::new(pack(&os), pack(&ds)), F8::splat(f32::INFINITY));
+    let h1 = s.intersect(&GRay::<f32>::new(os[1], ds[1]), f32::INFINITY);
     assert!(mask_lane(h8.mask, 0) && !mask_lane(h8.mask, 1) && !h1.mask);
     assert!(same(lane(h8.t, 1), h1.t), "t agrees even on a miss");
     assert_eq!(h1.u, 0.0, "scalar early exit gives u = 0");

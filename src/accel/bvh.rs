@@ -11,9 +11,8 @@
 
 use super::wide::WideBvh;
 use crate::geometry::Aabb;
-use crate::lanes::Real;
 use crate::scene::Scene;
-use crate::vec::{Vec3, V3};
+use crate::vec::Vec3;
 use bytemuck::{Pod, Zeroable};
 
 /// One BVH node, 32 bytes. `count == 0`: interior, children at `first` and
@@ -67,58 +66,7 @@ pub struct Bvh {
     pub build_seconds: f64,
 }
 
-/// The conservative slab test of a box against a ray with reciprocal
-/// direction `inv = 1/D` (per component, exact division). Per axis the ray
-/// meets the near plane first (`min` when `inv ≥ 0`, else `max`) at
-/// `t_near = (near − O)·inv` and leaves through the far one at `t_far`; the
-/// entry is the largest `t_near`, the exit the smallest `t_far`, each widened
-/// by a relative 2⁻²⁰; a NaN plane distance (a zero direction component with
-/// the origin on that plane) does not limit. Returns `(hit, t_enter)` with
-/// `hit` when `t_enter ≤ t_exit`, `t_exit > 0` and `t_enter ≤ t_best`.
-#[inline(always)]
-pub fn slab<T: Real>(min: [f32; 3], max: [f32; 3], o: V3<T>, inv: V3<T>, t_best: T) -> (T::Mask, T) {
-    let pick = |i: T, lo: f32, hi: f32| {
-        let neg = i.lt(T::zero());
-        (T::select(neg, T::splat(hi), T::splat(lo)), T::select(neg, T::splat(lo), T::splat(hi)))
-    };
-    let (nx, fx) = pick(inv.x, min[0], max[0]);
-    let (ny, fy) = pick(inv.y, min[1], max[1]);
-    let (nz, fz) = pick(inv.z, min[2], max[2]);
-    slab_planes(V3::new(nx, ny, nz), V3::new(fx, fy, fz), o, inv, t_best)
-}
-
-/// [`slab`] with the near and far planes already chosen by the sign of
-/// `inv`, and a box per lane: one ray (splat across the lanes) against the
-/// eight child boxes of a [`WideNode`](super::wide::WideNode), whose planes
-/// it picks once per ray, or eight rays against one box.
-#[inline(always)]
-pub fn slab_planes<T: Real>(near: V3<T>, far: V3<T>, o: V3<T>, inv: V3<T>, t_best: T) -> (T::Mask, T) {
-    let t_near = [(near.x - o.x) * inv.x, (near.y - o.y) * inv.y, (near.z - o.z) * inv.z];
-    let t_far = [(far.x - o.x) * inv.x, (far.y - o.y) * inv.y, (far.z - o.z) * inv.z];
-    // `t > enter ? t : enter`: a NaN distance compares false and leaves enter
-    // (and likewise exit) as it is.
-    let enter = t_near[2].max_cs(t_near[1].max_cs(t_near[0].max_cs(T::splat(f32::NEG_INFINITY))));
-    let exit = t_far[2].min_cs(t_far[1].min_cs(t_far[0].min_cs(T::splat(f32::INFINITY))));
-    let widen = T::splat(1.0 / (1u32 << 20) as f32);
-    let enter = enter - enter.abs() * widen;
-    let exit = exit + exit.abs() * widen;
-    let hit = enter.le(exit) & exit.gt(T::zero()) & enter.le(t_best);
-    (hit, enter)
-}
-
-/// Pad a box by a small relative margin so rounding in a primitive test can
-/// never place an accepted hit outside it.
-fn pad(b: Aabb) -> Aabb {
-    let e = b.max - b.min;
-    let m = |lo: f32, hi: f32, ext: f32| {
-        let p = 1e-5 * (ext + lo.abs().max_cs(hi.abs())) + f32::MIN_POSITIVE;
-        (lo - p, hi + p)
-    };
-    let (x0, x1) = m(b.min.x, b.max.x, e.x);
-    let (y0, y1) = m(b.min.y, b.max.y, e.y);
-    let (z0, z1) = m(b.min.z, b.max.z, e.z);
-    Aabb { min: V3::new(x0, y0, z0), max: V3::new(x1, y1, z1) }
-}
+pub use crate::geometry::slab::{slab, slab_planes};
 
 struct Item {
     id: u32,
@@ -143,7 +91,9 @@ impl Bvh {
         for (i, p) in scene.prims.iter().enumerate() {
             match p.bounds() {
                 Some(b) if !b.is_empty() && b.min.is_finite() && b.max.is_finite() => {
-                    let b = pad(b);
+                    // The primitive's own clip box (its padded bounds), so a
+                    // leaf's box holds every box its primitives clip hits to.
+                    let b = p.clip_box().expect("bounded");
                     items.push(Item { id: i as u32, bounds: b, centroid: b.center() })
                 }
                 _ => unbounded.push(i as u32),
@@ -286,8 +236,6 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
         max: bounds.max.to_array(),
         count_axis: (axis as u32) << 16,
     });
-    let left_at = 1u32;
-    let right_at = 2u32;
     let left_sub = 3u32; // left subtree's interior nodes start here
     let right_sub = left_sub + ln.len() as u32 - 1;
     let fix = |n: &Node, base: u32, id_off: u32| -> Node {
@@ -300,7 +248,6 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
         }
         m
     };
-    let _ = (left_at, right_at);
     nodes.push(fix(&ln[0], left_sub, 0));
     nodes.push(fix(&rn[0], right_sub, li.len() as u32));
     for n in &ln[1..] {

@@ -91,14 +91,19 @@ fn lane_kind(s: &Shape) -> LaneKind {
     }
 }
 
+/// Column of the clip boxes in [`LeafLanes`]: `min` in `CLIP..CLIP + 3`,
+/// `max` in `CLIP + 3..CLIP + 6`.
+const CLIP: usize = 9;
+
 /// The spheres and triangles of the leaves, by position in `prim_ids`
 /// (structure of arrays, padded by `LANES − 1` so eight lanes can be loaded
 /// from any leaf start), exactly as their [`Shape`]s hold them: a sphere's
-/// centre and `r²` in columns 0–3, a triangle's `v0, e1, e2` in columns 0–8.
+/// centre and `r²` in columns 0–3, a triangle's vertices `a, b, c` in
+/// columns 0–8, and either's padded clip box (`min`, `max`) in columns 9–14.
 /// Positions of other primitives are zero and never read.
 #[derive(Clone, Debug, Default)]
 pub struct LeafLanes {
-    pub cols: [Vec<f32>; 9],
+    pub cols: [Vec<f32>; 15],
 }
 
 impl LeafLanes {
@@ -106,13 +111,17 @@ impl LeafLanes {
         let n = prim_ids.len() + LANES - 1;
         let mut s = LeafLanes { cols: std::array::from_fn(|_| vec![0.0; n]) };
         for (k, &i) in prim_ids.iter().enumerate() {
-            let (v, n) = match &scene.prims[i as usize] {
-                Shape::Sphere(sp) => ([sp.center.x, sp.center.y, sp.center.z, sp.radius2, 0.0, 0.0, 0.0, 0.0, 0.0], 4),
-                Shape::Triangle(t) => ([t.v0.x, t.v0.y, t.v0.z, t.e1.x, t.e1.y, t.e1.z, t.e2.x, t.e2.y, t.e2.z], 9),
+            let (v, clip): (Vec<f32>, _) = match &scene.prims[i as usize] {
+                Shape::Sphere(sp) => (vec![sp.center.x, sp.center.y, sp.center.z, sp.radius2], sp.clip),
+                Shape::Triangle(t) => (t.v.iter().flat_map(|p| p.to_array()).collect(), t.clip),
                 _ => continue,
             };
-            for (col, &x) in s.cols.iter_mut().zip(&v[..n]) {
+            for (col, &x) in s.cols.iter_mut().zip(&v) {
                 col[k] = x;
+            }
+            for (a, (lo, hi)) in clip.min.to_array().into_iter().zip(clip.max.to_array()).enumerate() {
+                s.cols[CLIP + a][k] = lo;
+                s.cols[CLIP + 3 + a][k] = hi;
             }
         }
         s
@@ -123,17 +132,29 @@ impl LeafLanes {
         F8::from(<[f32; LANES]>::try_from(&self.cols[c][k..k + LANES]).expect("padded"))
     }
 
+    #[inline(always)]
+    fn v8(&self, c: usize, k: usize) -> V3<F8> {
+        V3::new(self.col8(c, k), self.col8(c + 1, k), self.col8(c + 2, k))
+    }
+
     /// Spheres at positions `k .. k + 8`: centres and `r²`.
     #[inline(always)]
     pub fn spheres8(&self, k: usize) -> (V3<F8>, F8) {
-        (V3::new(self.col8(0, k), self.col8(1, k), self.col8(2, k)), self.col8(3, k))
+        (self.v8(0, k), self.col8(3, k))
     }
 
-    /// Triangles at positions `k .. k + 8`: `v0, e1, e2`.
+    /// Triangles at positions `k .. k + 8`: vertices `a, b, c`.
     #[inline(always)]
     pub fn triangles8(&self, k: usize) -> (V3<F8>, V3<F8>, V3<F8>) {
-        let v = |c: usize| V3::new(self.col8(c, k), self.col8(c + 1, k), self.col8(c + 2, k));
-        (v(0), v(3), v(6))
+        (self.v8(0, k), self.v8(3, k), self.v8(6, k))
+    }
+
+    /// The clip boxes at positions `k .. k + 8` as near and far planes for a
+    /// ray whose direction is negative along the axes marked in `neg`.
+    #[inline(always)]
+    pub fn clip8(&self, k: usize, neg: [bool; 3]) -> (V3<F8>, V3<F8>) {
+        let plane = |a: usize, near: bool| self.col8(if neg[a] == near { CLIP + 3 + a } else { CLIP + a }, k);
+        (V3::new(plane(0, true), plane(1, true), plane(2, true)), V3::new(plane(0, false), plane(1, false), plane(2, false)))
     }
 }
 

@@ -1,4 +1,5 @@
-use super::{in_range, safe_normalize, Aabb, Hit};
+use super::slab::{box_planes, pad, within_box};
+use super::{in_range, safe_normalize, Aabb, Hit, Ray};
 use crate::lanes::Real;
 use crate::vec::{dot, length, Vec3, V3};
 
@@ -17,6 +18,8 @@ pub struct Cone {
     pub slope: f32,
     /// The middle of the axis, where rays are re-origined.
     pub mid: Vec3,
+    /// The padded box of [`Cone::bounds`], inside which every hit lies.
+    pub clip: Aabb,
 }
 
 impl Cone {
@@ -25,7 +28,10 @@ impl Cone {
         let a = apex - base;
         let height = length(a);
         let axis = V3::new(a.x / height, a.y / height, a.z / height);
-        Cone { base, apex, axis, height, r0, r1, slope: (r1 - r0) / height, mid: (base + apex).scale(0.5) }
+        let slope = (r1 - r0) / height;
+        let mut c = Cone { base, apex, axis, height, r0, r1, slope, mid: (base + apex).scale(0.5), clip: Aabb::EMPTY };
+        c.clip = pad(c.bounds());
+        c
     }
 
     /// The ray is first moved to its closest approach to the axis line,
@@ -36,10 +42,17 @@ impl Cone {
     /// axial parts `da = D·a`, `wa = W·a`, radial parts `Dr = D − da·a`,
     /// `Wr = W − wa·a`, and radius `ρ(s) = r0 + k·s`:
     /// `A = Dr·Dr − k²da²`, `B = Dr·Wr − k·da·ρ(wa)`, `C = Wr·Wr − ρ(wa)²`,
-    /// `t' = (−B ∓ √(B² − AC))/A`, `t = t_s + t'`; the nearer root whose axial
-    /// coordinate `s = wa + t'·da` lies in `[0, h]`.
+    /// `A·t'² + 2B·t' + C = 0`, solved without cancellation (Ray Tracing
+    /// Gems, ch. 7): `q = −(B + sign(B)·√(B² − AC))`, roots `q/A` and `C/q`.
+    /// So a ray parallel to a generator line (`A = 0`, the equation is linear)
+    /// still finds its root `−C/(2B)`, and a nearly parallel one (tiny `A`)
+    /// keeps the near root exact while the far one goes to ±∞. Then
+    /// `t = t_s + t'`, the nearer root whose axial coordinate `s = wa + t'·da`
+    /// lies in `[0, h]` and whose `t` lies within the ray's interval through
+    /// the cone's padded box.
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
+        let (o, d) = (ray.o, ray.d);
         let a = V3::splat(self.axis);
         let k = T::splat(self.slope);
         let h = T::splat(self.height);
@@ -65,15 +78,19 @@ impl Cone {
         let qc = dot(wr, wr) - rho * rho;
         let disc = qb * qb - qa * qc;
         let sq = disc.sqrt();
-        let u0 = (qb.neg() - sq) / qa;
-        let u1 = (qb.neg() + sq) / qa;
+        let q = T::select(qb.lt(T::zero()), sq - qb, (qb + sq).neg());
+        let u0 = q / qa;
+        let u1 = qc / q;
+        // A NaN root (0/0) fails the range tests below; the other root is still tried.
         let (ulo, uhi) = (u0.min_cs(u1), u1.max_cs(u0));
         let (lo, hi) = (ts + ulo, ts + uhi);
         /* height range, nearer root first */
         let s_lo = wa + ulo * da;
         let s_hi = wa + uhi * da;
-        let ok_lo = in_range(lo, t_max) & s_lo.ge(T::zero()) & s_lo.le(h);
-        let ok_hi = in_range(hi, t_max) & s_hi.ge(T::zero()) & s_hi.le(h);
+        let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
+        let inside = |t: T| within_box(near, far, o, ray.inv, t);
+        let ok_lo = in_range(lo, t_max) & s_lo.ge(T::zero()) & s_lo.le(h) & inside(lo);
+        let ok_hi = in_range(hi, t_max) & s_hi.ge(T::zero()) & s_hi.le(h) & inside(hi);
         let t = T::select(ok_lo, lo, hi);
         let s = T::select(ok_lo, s_lo, s_hi);
         let mask = disc.ge(T::zero()) & (ok_lo | ok_hi);

@@ -7,12 +7,15 @@
 mod cone;
 mod plane;
 mod polygon;
+mod ray;
+pub mod slab;
 mod sphere;
 mod triangle;
 
 pub use cone::Cone;
 pub use plane::Plane;
 pub use polygon::Polygon;
+pub use ray::Ray;
 pub use sphere::{intersect_sphere_lanes, Sphere};
 pub use triangle::intersect_triangle_lanes;
 pub use triangle::Triangle;
@@ -40,6 +43,11 @@ impl Aabb {
     pub const EMPTY: Aabb = Aabb {
         min: V3::new(f32::INFINITY, f32::INFINITY, f32::INFINITY),
         max: V3::new(f32::NEG_INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY),
+    };
+    /// All of space: the clip box of a primitive whose bounds are not finite.
+    pub const EVERYTHING: Aabb = Aabb {
+        min: V3::new(f32::NEG_INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY),
+        max: V3::new(f32::INFINITY, f32::INFINITY, f32::INFINITY),
     };
     pub fn grow(&mut self, p: Vec3) {
         self.min = V3::new(self.min.x.min_cs(p.x), self.min.y.min_cs(p.y), self.min.z.min_cs(p.z));
@@ -144,15 +152,29 @@ impl Shape {
         }
     }
 
-    /// The ray–primitive test, over any lane width.
+    /// The ray–primitive test, over any lane width. A bounded primitive
+    /// accepts a hit only within the ray's interval through its own padded
+    /// box ([`Shape::clip_box`], the rule of [`slab`]).
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
         match self {
-            Shape::Sphere(s) => s.intersect(o, d, t_max),
-            Shape::Plane(s) => s.intersect(o, d, t_max),
-            Shape::Triangle(s) => s.intersect(o, d, t_max),
-            Shape::Polygon(s) => s.intersect(o, d, t_max),
-            Shape::Cone(s) => s.intersect(o, d, t_max),
+            Shape::Sphere(s) => s.intersect(ray, t_max),
+            Shape::Plane(s) => s.intersect(ray, t_max),
+            Shape::Triangle(s) => s.intersect(ray, t_max),
+            Shape::Polygon(s) => s.intersect(ray, t_max),
+            Shape::Cone(s) => s.intersect(ray, t_max),
+        }
+    }
+
+    /// The padded box a bounded primitive's hits lie in (the box the BVH
+    /// builds over); `None` for the unbounded plane.
+    pub fn clip_box(&self) -> Option<Aabb> {
+        match self {
+            Shape::Sphere(s) => Some(s.clip),
+            Shape::Plane(_) => None,
+            Shape::Triangle(s) => Some(s.clip),
+            Shape::Polygon(s) => Some(s.clip),
+            Shape::Cone(s) => Some(s.clip),
         }
     }
 
@@ -185,11 +207,6 @@ impl Shape {
         };
         SurfacePoint { p, ng, ns }
     }
-}
-
-/// The surface point for a hit, shared by both engines.
-pub fn surface_at(shape: &Shape, o: Vec3, d: Vec3, t: f32, u: f32, v: f32) -> SurfacePoint {
-    shape.surface_at(o, d, t, u, v)
 }
 
 /// `0 < t < t_max`, the acceptance test of every kernel.

@@ -1,4 +1,4 @@
-use super::{in_range, Hit};
+use super::{in_range, Hit, Ray};
 use crate::lanes::Real;
 use crate::vec::{dot, Vec3, V3};
 
@@ -13,7 +13,8 @@ impl Plane {
     /// `t = (d − N·O)/(N·D)`; a ray parallel to the plane gives ±∞ or NaN,
     /// which the range test rejects.
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
+        let (o, d) = (ray.o, ray.d);
         let n = V3::splat(self.normal);
         let t = (T::splat(self.d) - dot(n, o)) / dot(n, d);
         Hit { mask: in_range(t, t_max), t, u: T::zero(), v: T::zero() }

@@ -1,4 +1,5 @@
-use super::{in_range, safe_normalize, Aabb, Hit};
+use super::slab::{box_planes, pad, within_box};
+use super::{in_range, safe_normalize, Aabb, Hit, Ray};
 use crate::lanes::Real;
 use crate::vec::{cross, dot, Vec3, V3};
 
@@ -17,6 +18,8 @@ pub struct Polygon {
     /// Edges in the projection: `(a_u, a_v, b_v, slope)` with
     /// `slope = (b_u − a_u)/(b_v − a_v)`, precomputed once.
     pub edges: Vec<[f32; 4]>,
+    /// The padded box of [`Polygon::bounds`], inside which every hit lies.
+    pub clip: Aabb,
 }
 
 #[inline(always)]
@@ -55,19 +58,24 @@ impl Polygon {
                 [au, av, bv, (bu - au) / (bv - av)]
             })
             .collect();
-        Polygon { ng: safe_normalize(n), n, axes, edges, vertices }
+        let mut p = Polygon { ng: safe_normalize(n), n, axes, edges, vertices, clip: Aabb::EMPTY };
+        p.clip = pad(p.bounds());
+        p
     }
 
     /// Plane: `t = n·(v0 − O)/(n·D)`, `P = O + t·D`. Inside: an edge `(a, b)`
     /// is crossed when exactly one of `a_v > P_v`, `b_v > P_v` holds (half-open)
     /// and `P_u < a_u + (P_v − a_v)·slope`; odd crossings mean inside.
-    /// Returns the projected hit point as `(u, v)`.
+    /// Returns the projected hit point as `(u, v)`. A hit counts only within
+    /// the ray's interval through the polygon's padded box.
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
+        let (o, d) = (ray.o, ray.d);
         /* plane */
         let n = V3::splat(self.n);
         let t = dot(n, V3::splat(self.vertices[0]) - o) / dot(n, d);
-        let mut mask = in_range(t, t_max);
+        let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
+        let mut mask = in_range(t, t_max) & within_box(near, far, o, ray.inv, t);
         if !T::mask_any(mask) {
             return Hit { mask, t, u: T::zero(), v: T::zero() };
         }

@@ -1,4 +1,5 @@
-use super::{in_range, safe_normalize, Aabb, Hit};
+use super::slab::{box_planes, pad, within_box};
+use super::{in_range, safe_normalize, Aabb, Hit, Ray};
 use crate::lanes::Real;
 use crate::vec::{dot, Vec3, V3};
 
@@ -8,12 +9,16 @@ pub struct Sphere {
     pub center: Vec3,
     pub radius: f32,
     pub radius2: f32,
+    /// The padded box, inside which every hit lies.
+    pub clip: Aabb,
 }
 
 impl Sphere {
     /// `radius` must be positive and finite (the loaders check).
     pub fn new(center: Vec3, radius: f32) -> Self {
-        Sphere { center, radius, radius2: radius * radius }
+        let mut s = Sphere { center, radius, radius2: radius * radius, clip: Aabb::EMPTY };
+        s.clip = pad(s.bounds());
+        s
     }
 
     /// With `f = O − C`, `a = D·D`, `b = f·D`, `c = f·f − r²`: the
@@ -21,10 +26,12 @@ impl Sphere {
     /// its precision for origins far from the sphere (the textbook `b² − a·c`
     /// cancels catastrophically there and accepts rays that miss), and the
     /// roots as `q = −(b + sign(b)·√Δ)`, `t = c/q` and `t = q/a` (Ray Tracing
-    /// Gems, ch. 7); the nearer positive one is the hit.
+    /// Gems, ch. 7); the nearer positive one is the hit, if it lies within
+    /// the ray's interval through the sphere's padded box.
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
-        intersect_sphere_lanes(V3::splat(self.center), T::splat(self.radius2), o, d, t_max)
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
+        let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
+        intersect_sphere_lanes(V3::splat(self.center), T::splat(self.radius2), near, far, ray, t_max)
     }
 
     /// Outward unit normal `(P − C)/r`.
@@ -42,7 +49,15 @@ impl Sphere {
 /// same order, so lane `i` of one ray against eight spheres has exactly the
 /// bits of the scalar test of that ray and sphere `i`.
 #[inline(always)]
-pub fn intersect_sphere_lanes<T: Real>(center: V3<T>, radius2: T, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
+pub fn intersect_sphere_lanes<T: Real>(
+    center: V3<T>,
+    radius2: T,
+    near: V3<T>,
+    far: V3<T>,
+    ray: &Ray<T>,
+    t_max: T,
+) -> Hit<T> {
+    let (o, d) = (ray.o, ray.d);
     /* quadratic */
     let f = o - center;
     let a = dot(d, d);
@@ -59,5 +74,6 @@ pub fn intersect_sphere_lanes<T: Real>(center: V3<T>, radius2: T, o: V3<T>, d: V
     let t0 = ta.min_cs(tb);
     let t1 = tb.max_cs(ta);
     let t = T::select(t0.gt(T::zero()), t0, t1);
-    Hit { mask: disc.ge(T::zero()) & in_range(t, t_max), t, u: T::zero(), v: T::zero() }
+    let mask = disc.ge(T::zero()) & in_range(t, t_max) & within_box(near, far, o, ray.inv, t);
+    Hit { mask, t, u: T::zero(), v: T::zero() }
 }

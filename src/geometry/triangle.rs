@@ -1,35 +1,37 @@
-use super::{in_range, safe_normalize, Aabb, Hit};
+use super::slab::{box_planes, pad, within_box};
+use super::{in_range, safe_normalize, Aabb, Hit, Ray};
 use crate::lanes::Real;
-use crate::vec::{cross, dot, Vec3, V3};
+use crate::vec::{cross, Vec3, V3};
 
-/// A triangle `v0, v0 + e1, v0 + e2`, optionally with vertex normals
-/// (a smooth triangle).
+/// A triangle `a, b, c`, optionally with vertex normals (a smooth triangle).
 #[derive(Clone, Debug)]
 pub struct Triangle {
-    pub v0: Vec3,
-    pub e1: Vec3,
-    pub e2: Vec3,
-    /// Unit geometric normal `normalize(e1 × e2)`.
+    /// The vertices as given: the watertight test uses them as they are, so
+    /// two triangles that share an edge compute exactly opposite edge functions.
+    pub v: [Vec3; 3],
+    /// Unit geometric normal `normalize((b − a) × (c − a))`.
     pub ng: Vec3,
     /// Unit vertex normals, for smooth shading.
     pub normals: Option<[Vec3; 3]>,
+    /// The padded box of the vertices, inside which every hit lies.
+    pub clip: Aabb,
 }
 
 impl Triangle {
     pub fn new(a: Vec3, b: Vec3, c: Vec3, normals: Option<[Vec3; 3]>) -> Self {
-        let e1 = b - a;
-        let e2 = c - a;
         let normals = normals.map(|n| [safe_normalize(n[0]), safe_normalize(n[1]), safe_normalize(n[2])]);
-        Triangle { v0: a, e1, e2, ng: safe_normalize(cross(e1, e2)), normals }
+        let mut t = Triangle { v: [a, b, c], ng: safe_normalize(cross(b - a, c - a)), normals, clip: Aabb::EMPTY };
+        t.clip = pad(t.bounds());
+        t
     }
 
-    /// Möller–Trumbore: `P = D × e2`, `det = e1·P`, `S = O − v0`,
-    /// `u = (S·P)/det`, `Q = S × e1`, `v = (D·Q)/det`, `t = (e2·Q)/det`;
-    /// a hit when `u ≥ 0, v ≥ 0, u + v ≤ 1`. A ray in the triangle's plane
-    /// has `det = 0`; the resulting ∞/NaN fail the tests.
+    /// The watertight test of [`intersect_triangle_lanes`], clipped to the
+    /// triangle's padded box.
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
-        intersect_triangle_lanes(V3::splat(self.v0), V3::splat(self.e1), V3::splat(self.e2), o, d, t_max)
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
+        let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
+        let [a, b, c] = self.v;
+        intersect_triangle_lanes(V3::splat(a), V3::splat(b), V3::splat(c), near, far, ray, t_max)
     }
 
     /// `normalize((1 − u − v)·n0 + u·n1 + v·n2)`, or `Ng` without vertex normals.
@@ -49,35 +51,79 @@ impl Triangle {
         }
     }
 
+    /// The edges `(b − a, c − a)`.
+    pub fn edges(&self) -> (Vec3, Vec3) {
+        (self.v[1] - self.v[0], self.v[2] - self.v[0])
+    }
+
     pub fn vertices(&self) -> [Vec3; 3] {
-        [self.v0, self.v0 + self.e1, self.v0 + self.e2]
+        self.v
     }
 
     pub fn bounds(&self) -> Aabb {
         let mut b = Aabb::EMPTY;
-        for p in self.vertices() {
+        for p in self.v {
             b.grow(p);
         }
         b
     }
 }
 
-/// [`Triangle::intersect`] with a triangle per lane: the same operations in
-/// the same order, so lane `i` of one ray against eight triangles has exactly
-/// the bits of the scalar test of that ray and triangle `i`.
+/// The watertight ray–triangle test of Woop, Benthin and Wald (2013), with
+/// a triangle or a ray per lane (the same operations in the same order, so
+/// lane `i` is bit for bit the scalar test of its ray and triangle).
+///
+/// With `A = a − O` (likewise `B`, `C`) and the ray's shear ([`Ray`]), each
+/// vertex is projected as `A_x = A_kx − Sx·A_kz`, `A_y = A_ky − Sy·A_kz`;
+/// the edge functions are `U = C_x·B_y − C_y·B_x`, `V = A_x·C_y − A_y·C_x`,
+/// `W = B_x·A_y − B_y·A_x`, and the ray passes inside when they have no two
+/// opposite signs. Then `det = U + V + W`, `T = U·Sz·A_kz + V·Sz·B_kz +
+/// W·Sz·C_kz`, `t = T/det`, and the barycentrics of `b` and `c` are
+/// `u = V/det`, `v = W/det`.
+///
+/// Why it is watertight: an edge function depends only on its two vertices
+/// and the ray, and the edge shared by two triangles gives exactly opposite
+/// values (a product commutes exactly and `fl(p − q) = −fl(q − p)`). Each
+/// rounded 2-D determinant has the exact sign of the determinant of the
+/// projected coordinates or is 0 (rounding is monotonic), and 0 counts as
+/// inside, so a ray through a shared edge or vertex of a closed mesh hits at
+/// least one triangle. A ray in the triangle's plane has `det = 0` (or a
+/// `t` the box clip bounds): `det = 0` is a miss.
+///
+/// Accepted: inside, `det ≠ 0`, `0 < t < t_max`, and `t` within the ray's
+/// interval through the triangle's padded box (planes `near`, `far`).
 #[inline(always)]
-pub fn intersect_triangle_lanes<T: Real>(v0: V3<T>, e1: V3<T>, e2: V3<T>, o: V3<T>, d: V3<T>, t_max: T) -> Hit<T> {
-    /* determinant */
-    let p = cross(d, e2);
-    let det = dot(e1, p);
-    let inv = T::one() / det;
-    /* barycentric tests */
-    let s = o - v0;
-    let u = dot(s, p) * inv;
-    let q = cross(s, e1);
-    let v = dot(d, q) * inv;
-    /* depth test */
-    let t = dot(e2, q) * inv;
-    let inside = u.ge(T::zero()) & v.ge(T::zero()) & (u + v).le(T::one());
-    Hit { mask: inside & in_range(t, t_max), t, u, v }
+pub fn intersect_triangle_lanes<T: Real>(
+    a: V3<T>,
+    b: V3<T>,
+    c: V3<T>,
+    near: V3<T>,
+    far: V3<T>,
+    ray: &Ray<T>,
+    t_max: T,
+) -> Hit<T> {
+    /* vertices relative to the origin, sheared and projected */
+    let (pa, pb, pc) = (a - ray.o, b - ray.o, c - ray.o);
+    let (az, bz, cz) = (ray.kz(pa), ray.kz(pb), ray.kz(pc));
+    let ax = ray.kx(pa) - ray.sx * az;
+    let ay = ray.ky(pa) - ray.sy * az;
+    let bx = ray.kx(pb) - ray.sx * bz;
+    let by = ray.ky(pb) - ray.sy * bz;
+    let cx = ray.kx(pc) - ray.sx * cz;
+    let cy = ray.ky(pc) - ray.sy * cz;
+    /* edge functions */
+    let u = cx * by - cy * bx;
+    let v = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    let zero = T::zero();
+    let neg = u.lt(zero) | v.lt(zero) | w.lt(zero);
+    let pos = u.gt(zero) | v.gt(zero) | w.gt(zero);
+    /* distance and barycentrics */
+    let det = u + v + w;
+    let tn = u * (ray.sz * az) + v * (ray.sz * bz) + w * (ray.sz * cz);
+    let inv_det = T::one() / det;
+    let t = tn * inv_det;
+    let inside = !(neg & pos) & !det.eq(zero);
+    let mask = inside & in_range(t, t_max) & within_box(near, far, ray.o, ray.inv, t);
+    Hit { mask, t, u: v * inv_det, v: w * inv_det }
 }

@@ -8,6 +8,7 @@
 
 use crate::accel::bvh::{slab_planes, Bvh};
 use crate::accel::wide::{meta_count, WideNode, SLOT_USED, WIDTH};
+use crate::geometry::Ray;
 use crate::scene::Scene;
 use crate::vec::{Vec3, V3};
 use std::cell::RefCell;
@@ -47,11 +48,6 @@ fn slot_planes(n: &WideNode, k: usize, neg: [bool; 3]) -> (Vec3, Vec3) {
     (V3::new(nx, ny, nz), V3::new(fx, fy, fz))
 }
 
-#[inline(always)]
-fn recip(d: Vec3) -> Vec3 {
-    V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z)
-}
-
 impl<'a> Traverser<'a> {
     pub fn new(scene: &'a Scene) -> Self {
         Traverser { scene, bvh: scene.bvh() }
@@ -63,8 +59,8 @@ impl<'a> Traverser<'a> {
     }
 
     #[inline(always)]
-    fn test(&self, i: u32, o: Vec3, d: Vec3, t_max: f32, best: &mut Option<ClosestHit>) {
-        let h = self.scene.prims[i as usize].intersect::<f32>(o, d, t_max);
+    fn test(&self, i: u32, ray: &Ray<f32>, t_max: f32, best: &mut Option<ClosestHit>) {
+        let h = self.scene.prims[i as usize].intersect(ray, t_max);
         if h.mask {
             let better = match best {
                 None => true,
@@ -79,14 +75,15 @@ impl<'a> Traverser<'a> {
     /// Closest hit with `0 < t < t_max`; ties go to the lower primitive index.
     pub fn closest_hit(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<ClosestHit> {
         let mut best = None;
+        let ray = Ray::new(o, d);
         for &i in &self.bvh.unbounded {
-            self.test(i, o, d, t_max, &mut best);
+            self.test(i, &ray, t_max, &mut best);
         }
         let nodes = &self.bvh.wide.nodes;
         if nodes.is_empty() {
             return best;
         }
-        let inv = recip(d);
+        let inv = ray.inv;
         let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
         STACK.with_borrow_mut(|stack| {
             stack.clear();
@@ -100,7 +97,7 @@ impl<'a> Traverser<'a> {
                 let leaf = meta_count(e.meta);
                 if leaf > 0 {
                     for &i in &self.bvh.prim_ids[e.child as usize..(e.child + leaf) as usize] {
-                        self.test(i, o, d, t_max, &mut best);
+                        self.test(i, &ray, t_max, &mut best);
                     }
                     continue;
                 }
@@ -128,8 +125,9 @@ impl<'a> Traverser<'a> {
     /// Any hit with `0 < t < t_max`: the first blocker found, and its `t`.
     pub fn any_hit(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, f32)> {
         let scene = self.scene;
+        let ray = Ray::new(o, d);
         let hit = |i: u32| {
-            let h = scene.prims[i as usize].intersect::<f32>(o, d, t_max);
+            let h = scene.prims[i as usize].intersect(&ray, t_max);
             h.mask.then_some((i, h.t))
         };
         if let Some(h) = self.bvh.unbounded.iter().find_map(|&i| hit(i)) {
@@ -139,7 +137,7 @@ impl<'a> Traverser<'a> {
         if nodes.is_empty() {
             return None;
         }
-        let inv = recip(d);
+        let inv = ray.inv;
         let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
         STACK.with_borrow_mut(|stack| {
             stack.clear();
@@ -170,8 +168,9 @@ impl<'a> Traverser<'a> {
     /// (tests require the traversal to equal it).
     pub fn closest_hit_brute(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<ClosestHit> {
         let mut best = None;
+        let ray = Ray::new(o, d);
         for i in 0..self.scene.prims.len() as u32 {
-            self.test(i, o, d, t_max, &mut best);
+            self.test(i, &ray, t_max, &mut best);
         }
         best
     }

@@ -16,7 +16,7 @@
 
 use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
 use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED};
-use crate::geometry::{intersect_sphere_lanes, intersect_triangle_lanes, Hit};
+use crate::geometry::{intersect_sphere_lanes, intersect_triangle_lanes, Hit, Ray};
 use crate::lanes::{Real, F8, I8};
 use crate::scene::Scene;
 use crate::vec::{Vec3, Vec3x8, V3};
@@ -74,10 +74,8 @@ pub type WideEntry = (u32, u32, f32);
 /// One ray splat over the lanes, as the wide traversal tests it against
 /// eight boxes or eight leaf primitives at a time.
 struct WideRay {
-    o: Vec3x8,
-    d: Vec3x8,
-    /// `1/D`, per component (exact division).
-    inv: Vec3x8,
+    /// The ray in every lane.
+    r: Ray<F8>,
     /// The ray runs towards −axis, so the boxes' `max` planes are its near ones.
     neg: [bool; 3],
     t_max: F8,
@@ -85,10 +83,10 @@ struct WideRay {
 
 impl WideRay {
     #[inline(always)]
-    fn new(o: Vec3, d: Vec3, t_max: f32) -> Self {
-        let inv = V3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+    fn new(ray: &Ray<f32>, t_max: f32) -> Self {
+        let inv = ray.inv;
         let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
-        WideRay { o: Vec3x8::splat(o), d: Vec3x8::splat(d), inv: Vec3x8::splat(inv), neg, t_max: F8::splat(t_max) }
+        WideRay { r: ray.splat8(), neg, t_max: F8::splat(t_max) }
     }
 }
 
@@ -106,12 +104,6 @@ fn imask(m: I8) -> F8 {
     bytemuck::cast(m)
 }
 
-#[inline(always)]
-fn recip8(d: Vec3x8) -> Vec3x8 {
-    let one = F8::splat(1.0);
-    V3::new(one / d.x, one / d.y, one / d.z)
-}
-
 impl<'a> Traverser8<'a> {
     pub fn new(scene: &'a Scene) -> Self {
         Traverser8 { scene, bvh: scene.bvh() }
@@ -125,8 +117,8 @@ impl<'a> Traverser8<'a> {
     /// Test primitive `i` against the packet and keep, per active lane, the
     /// closer hit (`t < t_best`, or `t == t_best` with a lower index).
     #[inline(always)]
-    fn test8(&self, i: u32, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, best: &mut Hit8) {
-        let h = self.scene.prims[i as usize].intersect::<F8>(o, d, t_max);
+    fn test8(&self, i: u32, ray: &Ray<F8>, t_max: F8, active: F8, best: &mut Hit8) {
+        let h = self.scene.prims[i as usize].intersect(ray, t_max);
         let id = I8::splat(i as i32);
         let closer = h.t.lt(best.t) | (h.t.eq(best.t) & imask(id.cmp_lt(best.prim)));
         let take = h.mask & active & closer;
@@ -151,14 +143,15 @@ impl<'a> Traverser8<'a> {
     #[inline(always)]
     fn closest8_counted(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, ctr: &mut TraversalCounters) -> Hit8 {
         let mut best = Hit8 { t: t_max, u: F8::ZERO, v: F8::ZERO, prim: I8::splat(-1) };
+        let ray = Ray::new(o, d);
         for &i in &self.bvh.unbounded {
-            self.test8(i, o, d, t_max, active, &mut best);
+            self.test8(i, &ray, t_max, active, &mut best);
         }
         ctr.prims += self.bvh.unbounded.len() as u64;
         if self.bvh.nodes.is_empty() {
             return best;
         }
-        let inv = recip8(d);
+        let inv = ray.inv;
         let mut stack = [0u32; STACK];
         let mut sp = 1;
         while sp > 0 {
@@ -173,14 +166,14 @@ impl<'a> Traverser8<'a> {
                 continue;
             }
             if !node.is_leaf() && bits.count_ones() <= HYBRID_LANES {
-                ctr.single_nodes += self.finish_closest_by_ray(stack[sp], bits, o, d, inv, t_max, &mut best);
+                ctr.single_nodes += self.finish_closest_by_ray(stack[sp], bits, &ray, t_max, &mut best);
                 continue;
             }
             if node.is_leaf() {
                 let f = node.first as usize;
                 let n = node.count() as usize;
                 for &i in &self.bvh.prim_ids[f..f + n] {
-                    self.test8(i, o, d, t_max, hit, &mut best);
+                    self.test8(i, &ray, t_max, hit, &mut best);
                 }
                 ctr.prims += n as u64;
             } else {
@@ -215,8 +208,9 @@ impl<'a> Traverser8<'a> {
     fn occluded8_counted(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, ctr: &mut TraversalCounters) -> F8 {
         let mut blocked = F8::ZERO;
         let mut live = active;
+        let ray = Ray::new(o, d);
         for &i in &self.bvh.unbounded {
-            let h = self.scene.prims[i as usize].intersect::<F8>(o, d, t_max);
+            let h = self.scene.prims[i as usize].intersect(&ray, t_max);
             blocked = blocked | (h.mask & live);
             live = live & !blocked;
             ctr.prims += 1;
@@ -227,7 +221,7 @@ impl<'a> Traverser8<'a> {
         if self.bvh.nodes.is_empty() || live.none() {
             return blocked;
         }
-        let inv = recip8(d);
+        let inv = ray.inv;
         let mut stack = [0u32; STACK];
         let mut sp = 1;
         while sp > 0 {
@@ -241,7 +235,7 @@ impl<'a> Traverser8<'a> {
                 continue;
             }
             if !node.is_leaf() && bits.count_ones() <= HYBRID_LANES {
-                let (b, n) = self.finish_occluded_by_ray(stack[sp], bits, o, d, inv, t_max);
+                let (b, n) = self.finish_occluded_by_ray(stack[sp], bits, &ray, t_max);
                 ctr.single_nodes += n;
                 blocked = blocked | b;
                 live = live & !blocked;
@@ -254,7 +248,7 @@ impl<'a> Traverser8<'a> {
                 let f = node.first as usize;
                 let n = node.count() as usize;
                 for &i in &self.bvh.prim_ids[f..f + n] {
-                    let h = self.scene.prims[i as usize].intersect::<F8>(o, d, t_max);
+                    let h = self.scene.prims[i as usize].intersect(&ray, t_max);
                     blocked = blocked | (h.mask & hit);
                 }
                 ctr.prims += n as u64;
@@ -274,18 +268,8 @@ impl<'a> Traverser8<'a> {
     /// Hybrid traversal: when few lanes of a packet enter a subtree, finish
     /// the subtree one ray at a time (as Embree's hybrid mode does), with the
     /// same box test, primitive tests and tie rule at `f32`.
-    #[allow(clippy::too_many_arguments)]
     #[inline(never)]
-    fn finish_closest_by_ray(
-        &self,
-        root: u32,
-        bits: i32,
-        o: Vec3x8,
-        d: Vec3x8,
-        inv: Vec3x8,
-        t_max: F8,
-        best: &mut Hit8,
-    ) -> u64 {
+    fn finish_closest_by_ray(&self, root: u32, bits: i32, ray: &Ray<F8>, t_max: F8, best: &mut Hit8) -> u64 {
         let mut visits = 0u64;
         let (mut bt, mut bu, mut bv, mut bp) =
             (best.t.to_array(), best.u.to_array(), best.v.to_array(), best.prim.to_array());
@@ -294,7 +278,8 @@ impl<'a> Traverser8<'a> {
         while m != 0 {
             let l = m.trailing_zeros() as usize;
             m &= m - 1;
-            let (ol, dl, il) = (o.lane(l), d.lane(l), inv.lane(l));
+            let rl = ray.lane(l);
+            let (ol, dl, il) = (rl.o, rl.d, rl.inv);
             let mut stack = [0u32; STACK];
             stack[0] = root;
             let mut sp = 1;
@@ -308,7 +293,7 @@ impl<'a> Traverser8<'a> {
                 if node.is_leaf() {
                     let f = node.first as usize;
                     for &i in &self.bvh.prim_ids[f..f + node.count() as usize] {
-                        let h = self.scene.prims[i as usize].intersect::<f32>(ol, dl, tm[l]);
+                        let h = self.scene.prims[i as usize].intersect(&rl, tm[l]);
                         if h.mask && (h.t < bt[l] || (h.t == bt[l] && (i as i32) < bp[l])) {
                             (bt[l], bu[l], bv[l], bp[l]) = (h.t, h.u, h.v, i as i32);
                         }
@@ -331,9 +316,8 @@ impl<'a> Traverser8<'a> {
     }
 
     /// The any-hit form of [`Self::finish_closest_by_ray`]; returns the lanes found blocked.
-    #[allow(clippy::too_many_arguments)]
     #[inline(never)]
-    fn finish_occluded_by_ray(&self, root: u32, bits: i32, o: Vec3x8, d: Vec3x8, inv: Vec3x8, t_max: F8) -> (F8, u64) {
+    fn finish_occluded_by_ray(&self, root: u32, bits: i32, ray: &Ray<F8>, t_max: F8) -> (F8, u64) {
         let mut visits = 0u64;
         let tm = t_max.to_array();
         let mut out = [0.0f32; crate::lanes::LANES];
@@ -341,7 +325,8 @@ impl<'a> Traverser8<'a> {
         while m != 0 {
             let l = m.trailing_zeros() as usize;
             m &= m - 1;
-            let (ol, dl, il) = (o.lane(l), d.lane(l), inv.lane(l));
+            let rl = ray.lane(l);
+            let (ol, il) = (rl.o, rl.inv);
             let mut stack = [0u32; STACK];
             stack[0] = root;
             let mut sp = 1;
@@ -355,7 +340,7 @@ impl<'a> Traverser8<'a> {
                 if node.is_leaf() {
                     let f = node.first as usize;
                     for &i in &self.bvh.prim_ids[f..f + node.count() as usize] {
-                        if self.scene.prims[i as usize].intersect::<f32>(ol, dl, tm[l]).mask {
+                        if self.scene.prims[i as usize].intersect(&rl, tm[l]).mask {
                             out[l] = f32::from_bits(u32::MAX);
                             break 'ray;
                         }
@@ -383,7 +368,7 @@ impl<'a> Traverser8<'a> {
         let plane = |a: usize, near: bool| F8::from(if ray.neg[a] == near { node.max[a] } else { node.min[a] });
         let near = V3::new(plane(0, true), plane(1, true), plane(2, true));
         let far = V3::new(plane(0, false), plane(1, false), plane(2, false));
-        let (hit, enter) = slab_planes::<F8>(near, far, ray.o, ray.inv, F8::splat(t_best));
+        let (hit, enter) = slab_planes::<F8>(near, far, ray.r.o, ray.r.inv, F8::splat(t_best));
         // `meta` has its sign bit set in used slots, so as a float mask it
         // keeps exactly those lanes (the boxes of unused slots are not trusted).
         let used: F8 = bytemuck::cast(node.meta);
@@ -396,12 +381,15 @@ impl<'a> Traverser8<'a> {
     #[inline(always)]
     fn leaf8(&self, meta: u32, first: u32, ray: &WideRay) -> Option<Hit<F8>> {
         let lanes = &self.bvh.wide.lanes;
+        let k = first as usize;
         if meta & SLOT_SPHERES != 0 {
-            let (c, r2) = lanes.spheres8(first as usize);
-            Some(intersect_sphere_lanes::<F8>(c, r2, ray.o, ray.d, ray.t_max))
+            let (c, r2) = lanes.spheres8(k);
+            let (near, far) = lanes.clip8(k, ray.neg);
+            Some(intersect_sphere_lanes::<F8>(c, r2, near, far, &ray.r, ray.t_max))
         } else if meta & SLOT_TRIANGLES != 0 {
-            let (v0, e1, e2) = lanes.triangles8(first as usize);
-            Some(intersect_triangle_lanes::<F8>(v0, e1, e2, ray.o, ray.d, ray.t_max))
+            let (a, b, c) = lanes.triangles8(k);
+            let (near, far) = lanes.clip8(k, ray.neg);
+            Some(intersect_triangle_lanes::<F8>(a, b, c, near, far, &ray.r, ray.t_max))
         } else {
             None
         }
@@ -422,8 +410,9 @@ impl<'a> Traverser8<'a> {
         ctr: &mut TraversalCounters,
     ) -> Hit1 {
         let mut best = Hit1 { t: t_max, u: 0.0, v: 0.0, prim: -1 };
+        let r1 = Ray::new(o, d);
         let test = |i: u32, best: &mut Hit1| {
-            let h = self.scene.prims[i as usize].intersect::<f32>(o, d, t_max);
+            let h = self.scene.prims[i as usize].intersect(&r1, t_max);
             if h.mask && (h.t < best.t || (h.t == best.t && (i as i32) < best.prim)) {
                 *best = Hit1 { t: h.t, u: h.u, v: h.v, prim: i as i32 };
             }
@@ -436,7 +425,7 @@ impl<'a> Traverser8<'a> {
         if wide.is_empty() {
             return best;
         }
-        let ray = WideRay::new(o, d, t_max);
+        let ray = WideRay::new(&r1, t_max);
         stack.clear();
         let mut next = Some((0, SLOT_USED, f32::NEG_INFINITY));
         // `next`: the nearest child just entered, visited without a round trip through the stack.
@@ -505,7 +494,8 @@ impl<'a> Traverser8<'a> {
         stack: &mut Vec<WideEntry>,
         ctr: &mut TraversalCounters,
     ) -> bool {
-        let hits = |i: u32| self.scene.prims[i as usize].intersect::<f32>(o, d, t_max).mask;
+        let r1 = Ray::new(o, d);
+        let hits = |i: u32| self.scene.prims[i as usize].intersect(&r1, t_max).mask;
         for &i in &self.bvh.unbounded {
             ctr.single_prims += 1;
             if hits(i) {
@@ -516,7 +506,7 @@ impl<'a> Traverser8<'a> {
         if wide.is_empty() {
             return false;
         }
-        let ray = WideRay::new(o, d, t_max);
+        let ray = WideRay::new(&r1, t_max);
         // Only interior children go on the stack: an entered leaf is tested at
         // once, and the last interior child entered is visited next directly.
         stack.clear();

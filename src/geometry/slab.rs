@@ -1,0 +1,99 @@
+//! The one conservative box test of the project, used by every traversal
+//! (to decide which nodes a ray enters) and by every bounded primitive (to
+//! accept a hit only inside its own box): docs/MODEL.md §3.
+//!
+//! Per axis a ray `O + t·D` with `inv = 1/D` (exact division per component)
+//! meets a box's near plane at `t_near = (near − O)·inv` and its far plane at
+//! `t_far = (far − O)·inv`, where `near` is `min` when `inv ≥ 0` and `max`
+//! otherwise. The interval is `[enter, exit]` with `enter = max t_near`,
+//! `exit = min t_far`, each widened by a relative 2⁻²⁰, and a NaN plane
+//! distance (a zero direction component with the origin on that plane) does
+//! not limit it.
+//!
+//! Why one function for both uses: every operation here is monotonic in the
+//! plane coordinates, so for a box `P ⊆ N` the interval through `P` lies
+//! inside the interval through `N`. A primitive (box `P`, inside its leaf's
+//! box `N`) that accepts a hit only at `t ∈ [enter_P, exit_P]` therefore
+//! never reports a hit in a node the traversal may skip (entered beyond
+//! `t_best`), whatever the order of visits, and brute force, the binary
+//! tree, packets and the 8-wide tree all return the same hit.
+
+use super::Aabb;
+use crate::lanes::Real;
+use crate::vec::V3;
+
+/// Relative widening of the slab interval, 2⁻²⁰.
+const WIDEN: f32 = 1.0 / (1u32 << 20) as f32;
+
+/// The ray's widened interval `(enter, exit)` through the box whose planes
+/// are already chosen by the sign of `inv` (near, far), a box per lane.
+#[inline(always)]
+pub fn slab_interval<T: Real>(near: V3<T>, far: V3<T>, o: V3<T>, inv: V3<T>) -> (T, T) {
+    let t_near = [(near.x - o.x) * inv.x, (near.y - o.y) * inv.y, (near.z - o.z) * inv.z];
+    let t_far = [(far.x - o.x) * inv.x, (far.y - o.y) * inv.y, (far.z - o.z) * inv.z];
+    // `t > enter ? t : enter`: a NaN distance compares false and leaves enter
+    // (and likewise exit) as it is.
+    let enter = t_near[2].max_cs(t_near[1].max_cs(t_near[0].max_cs(T::splat(f32::NEG_INFINITY))));
+    let exit = t_far[2].min_cs(t_far[1].min_cs(t_far[0].min_cs(T::splat(f32::INFINITY))));
+    let widen = T::splat(WIDEN);
+    (enter - enter.abs() * widen, exit + exit.abs() * widen)
+}
+
+/// The node test of the traversals: `(hit, enter)` with `hit` when
+/// `enter ≤ exit`, `exit > 0` and `enter ≤ t_best` (a node is skipped only
+/// when entered strictly beyond the best hit, WHITTED.md §3).
+#[inline(always)]
+pub fn slab_planes<T: Real>(near: V3<T>, far: V3<T>, o: V3<T>, inv: V3<T>, t_best: T) -> (T::Mask, T) {
+    let (enter, exit) = slab_interval(near, far, o, inv);
+    let hit = enter.le(exit) & exit.gt(T::zero()) & enter.le(t_best);
+    (hit, enter)
+}
+
+/// The near and far planes of the box `[min, max]` for rays with reciprocal
+/// direction `inv`, per lane (picking a plane is exact).
+#[inline(always)]
+pub fn box_planes<T: Real>(min: V3<T>, max: V3<T>, inv: V3<T>) -> (V3<T>, V3<T>) {
+    let pick = |i: T, lo: T, hi: T| {
+        let neg = i.lt(T::zero());
+        (T::select(neg, hi, lo), T::select(neg, lo, hi))
+    };
+    let (nx, fx) = pick(inv.x, min.x, max.x);
+    let (ny, fy) = pick(inv.y, min.y, max.y);
+    let (nz, fz) = pick(inv.z, min.z, max.z);
+    (V3::new(nx, ny, nz), V3::new(fx, fy, fz))
+}
+
+/// [`slab_planes`] for a box given by its corners.
+#[inline(always)]
+pub fn slab<T: Real>(min: [f32; 3], max: [f32; 3], o: V3<T>, inv: V3<T>, t_best: T) -> (T::Mask, T) {
+    let (near, far) = box_planes(V3::splat(V3::from_array(min)), V3::splat(V3::from_array(max)), inv);
+    slab_planes(near, far, o, inv, t_best)
+}
+
+/// The primitive-side rule: `t` lies in the ray's widened interval through
+/// the primitive's own padded box (planes chosen as for [`slab_planes`]).
+#[inline(always)]
+pub fn within_box<T: Real>(near: V3<T>, far: V3<T>, o: V3<T>, inv: V3<T>, t: T) -> T::Mask {
+    let (enter, exit) = slab_interval(near, far, o, inv);
+    t.ge(enter) & t.le(exit)
+}
+
+/// Pad a box by a small relative margin, `1e-5·(extent + max |coordinate|)`
+/// per axis plus the smallest normal float, so that rounding in a primitive
+/// test near the box's faces still lands inside it. A box that is not finite
+/// becomes all of space (the BVH keeps such primitives aside, tested by
+/// every ray, so their clip must not reject anything).
+pub fn pad(b: Aabb) -> Aabb {
+    if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
+        return Aabb::EVERYTHING;
+    }
+    let e = b.max - b.min;
+    let m = |lo: f32, hi: f32, ext: f32| {
+        let p = 1e-5 * (ext + lo.abs().max_cs(hi.abs())) + f32::MIN_POSITIVE;
+        (lo - p, hi + p)
+    };
+    let (x0, x1) = m(b.min.x, b.max.x, e.x);
+    let (y0, y1) = m(b.min.y, b.max.y, e.y);
+    let (z0, z1) = m(b.min.z, b.max.z, e.z);
+    Aabb { min: V3::new(x0, y0, z0), max: V3::new(x1, y1, z1) }
+}
