@@ -148,3 +148,163 @@ fn random_scenes_long_sweep_wavefront_equals_reference() {
         }
     }
 }
+
+// ------------------------------------------------------- targeted scenes
+//
+// A second generator, aimed at what random scenes almost never produce: the
+// camera exactly in (as far as f32 allows) or within 1e-5·S of the plane of
+// a grid of triangles or polygons, and rays along the generator lines of
+// cones. Each scene is rendered by both engines in every traversal mode and
+// by the reference with brute force, and all must agree bit for bit.
+
+use wavetrace::geometry::{Cone, Polygon, Shape, Sphere, Triangle};
+use wavetrace::randscene::{random_material, Rng};
+use wavetrace::render::Accel;
+use wavetrace::scene::{Light, SceneBuilder};
+use wavetrace::vec::{cross, normalize, Vec3, V3};
+
+#[derive(Default, Debug)]
+struct TargetedCoverage {
+    camera_in_plane: u32,
+    camera_near_plane: u32,
+    camera_on_generator: u32,
+    grazing_primary_hits: u32,
+}
+
+fn unit(r: &mut Rng) -> Vec3 {
+    loop {
+        let v = r.v3(-1.0, 1.0);
+        let l = wavetrace::vec::dot(v, v);
+        if l > 1e-4 && l <= 1.0 {
+            return normalize(v);
+        }
+    }
+}
+
+/// Scene `seed` of the targeted generator, and what it aims at.
+fn targeted_scene(seed: u64, cov: &mut TargetedCoverage) -> Scene {
+    let mut r = Rng::new(seed ^ 0x7A46E7);
+    let mut b = SceneBuilder::new(format!("targeted-{seed}"));
+    b.width = 9;
+    b.height = 7;
+    b.ambient = r.v3(0.0, 0.2);
+    for _ in 0..1 + r.below(2) {
+        b.lights.push(Light { position: r.v3(-8.0, 8.0), color: r.color(), falloff: wavetrace::scene::Falloff::None });
+    }
+    let mats: Vec<u32> = (0..4).map(|_| b.material(random_material(&mut r))).collect();
+    let mat = |r: &mut Rng| mats[r.below(mats.len() as u32) as usize];
+    let kind = seed % 3;
+    let (from, at);
+    if kind < 2 {
+        // A grid of quads in a plane: axis-aligned (so the camera can sit in
+        // it exactly) or tilted (within rounding).
+        let axis_aligned = r.below(2) == 0;
+        let (n, t, bt) = if axis_aligned {
+            (V3::new(0.0, 1.0, 0.0), V3::new(1.0, 0.0, 0.0), V3::new(0.0, 0.0, 1.0))
+        } else {
+            let n = unit(&mut r);
+            let t = normalize(cross(n, unit(&mut r)));
+            (n, t, cross(n, t))
+        };
+        let c = if axis_aligned { V3::new(0.0, r.range(-2.0, 2.0).round(), 0.0) } else { r.v3(-2.0, 2.0) };
+        let cells = 3 + r.below(4) as i32;
+        let size = r.range(0.5, 1.5);
+        let at_grid = |i: i32, j: i32| c + t.scale(i as f32 * size) + bt.scale(j as f32 * size);
+        for i in -cells..cells {
+            for j in -cells..cells {
+                let (p00, p10, p01, p11) = (at_grid(i, j), at_grid(i + 1, j), at_grid(i, j + 1), at_grid(i + 1, j + 1));
+                let m = mat(&mut r);
+                if kind == 0 {
+                    b.push(Shape::Triangle(Triangle::new(p00, p10, p11, None)), m);
+                    b.push(Shape::Triangle(Triangle::new(p00, p11, p01, None)), m);
+                } else {
+                    b.push(Shape::Polygon(Polygon::new(vec![p00, p10, p11, p01])), m);
+                }
+            }
+        }
+        let s = 2.0 * cells as f32 * size * std::f32::consts::SQRT_2;
+        let off = match r.below(3) {
+            0 => {
+                cov.camera_in_plane += 1;
+                0.0
+            }
+            _ => {
+                cov.camera_near_plane += 1;
+                (if r.below(2) == 0 { -1.0 } else { 1.0 }) * 1e-5 * s * r.range(0.01, 1.0)
+            }
+        };
+        from = c + t.scale(r.range(-3.0, 3.0) * s) + bt.scale(r.range(-3.0, 3.0) * s) + n.scale(off);
+        at = c + t.scale(r.range(-0.3, 0.3) * s) + bt.scale(r.range(-0.3, 0.3) * s)
+            + n.scale(if r.below(2) == 0 { 0.0 } else { r.range(-0.2, 0.2) });
+    } else {
+        // Cones, the camera on the extension of a generator line of the first.
+        let mut first = None;
+        for _ in 0..1 + r.below(4) {
+            let base = r.v3(-2.0, 2.0);
+            let axis = if r.below(2) == 0 { V3::new(0.0, 1.0, 0.0) } else { unit(&mut r) };
+            let r0 = if r.below(2) == 0 { 0.0 } else { r.range(0.2, 1.0) };
+            let cone = Cone::new(base, r0, base + axis.scale(r.range(0.5, 2.5)), r.range(0.2, 1.0));
+            first.get_or_insert(cone.clone());
+            let m = mat(&mut r);
+            b.push(Shape::Cone(cone), m);
+        }
+        let cone = first.expect("a cone");
+        let u = normalize(cross(cone.axis, unit(&mut r)));
+        let g0 = cone.base + u.scale(cone.r0);
+        let g1 = cone.apex + u.scale(cone.r1);
+        let g = normalize(g1 - g0);
+        from = g0 - g.scale(r.range(3.0, 10.0));
+        at = if r.below(2) == 0 { g1 } else { cone.mid };
+        cov.camera_on_generator += 1;
+    }
+    for _ in 0..2 {
+        let m = mat(&mut r);
+        b.push(Shape::Sphere(Sphere::new(r.v3(-6.0, 6.0), r.range(0.2, 1.5))), m);
+    }
+    b.camera.from = from;
+    b.camera.at = at;
+    b.camera.up = unit(&mut r);
+    b.camera.fov_deg = r.range(10.0, 60.0);
+    b.build()
+}
+
+#[test]
+fn targeted_scenes_camera_in_planes_and_on_cone_generators_every_mode_identical() {
+    let mut cov = TargetedCoverage::default();
+    for seed in 0..540u64 {
+        let scene = targeted_scene(seed, &mut cov);
+        let mut opts = RenderOptions::for_scene(&scene);
+        opts.max_depth = 3;
+        opts.threads = 1 + (seed % 2) as usize;
+        opts.tile = 4;
+        // Grazing primary hits on the grid, found by the reference's rays.
+        let cam = wavetrace::camera::PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, 1, 0);
+        let tr = wavetrace::reference::Traverser::new(&scene);
+        for y in 0..opts.height {
+            for x in 0..opts.width {
+                let (o, d) = cam.ray(x, y, 0);
+                if let Some(h) = tr.closest_hit(o, d, f32::INFINITY) {
+                    let sp = scene.prims[h.prim as usize].surface_at(o, d, h.t, h.u, h.v);
+                    cov.grazing_primary_hits += (wavetrace::vec::dot(sp.ng, d).abs() < 1e-2) as u32;
+                }
+            }
+        }
+        let reference = render(&scene, &opts, Engine::Recursive);
+        for traversal in [Traversal::Auto, Traversal::Packet, Traversal::Ray] {
+            opts.traversal = traversal;
+            assert_identical(&scene, &opts, &format!("targeted seed {seed} {traversal:?}"));
+        }
+        opts.accel = Accel::None;
+        let brute = render(&scene, &opts, Engine::Recursive);
+        assert!(
+            brute.image.diff_pixels(&reference.image).is_empty() && brute.counts == reference.counts,
+            "targeted seed {seed}: the BVH's image differs from brute force's"
+        );
+        assert_identical(&scene, &opts, &format!("targeted seed {seed} brute force"));
+    }
+    eprintln!("targeted coverage: {cov:?}");
+    assert!(cov.camera_in_plane >= 100, "{cov:?}");
+    assert!(cov.camera_near_plane >= 100, "{cov:?}");
+    assert!(cov.camera_on_generator >= 100, "{cov:?}");
+    assert!(cov.grazing_primary_hits >= 100, "{cov:?}");
+}

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Deliberately broken builds for tests/exactness.rs: each edit below breaks
+# one invariant of docs/MODEL.md §3, and the assertion that guards it must
+# fail. The script restores src/ after each (it refuses to run on a dirty src/).
+# Usage: scripts/broken_builds.sh   (about 4 minutes: four rebuilds)
+set -u
+cd "$(dirname "$0")/.."
+git diff --quiet -- src || { echo "error: src/ has uncommitted changes; commit or stash them first" >&2; exit 2; }
+run() { name=$1; filt=$2; cargo test --release --test exactness $filt 2>&1 | grep -E "^\((a|b|c|d)\)|panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== $name done"; }
+# (a) triangle without its box clip
+python3 - <<'EOF'
+p='src/geometry/triangle.rs'; s=open(p).read()
+s=s.replace("let mask = inside & in_range(t, t_max) & within_box(near, far, ray.o, ray.inv, t);","let mask = inside & in_range(t, t_max); let _ = (near, far, within_box::<T>);")
+open(p,'w').write(s)
+EOF
+run "(a) no clip in triangles" triangle_hits
+# (b) cone: the old cancelling roots
+python3 - <<'EOF'
+p='src/geometry/cone.rs'; s=open(p).read()
+s=s.replace("let u0 = q / qa;\n        let u1 = qc / q;","let _ = q; let u0 = (qb.neg() - sq) / qa;\n        let u1 = (qb.neg() + sq) / qa;")
+open(p,'w').write(s)
+EOF
+run "(b) cone roots with cancellation" cone_hits
+# (c) Moller-Trumbore instead of the watertight test (clip kept)
+python3 - <<'EOF'
+p='src/geometry/triangle.rs'; s=open(p).read()
+a=s.index("    /* vertices relative to the origin, sheared and projected */")
+b=s.index("    Hit { mask, t, u: v * inv_det, v: w * inv_det }")
+s=s[:a]+"""    let (e1, e2) = (b - a, c - a);
+    let p = crate::vec::cross(ray.d, e2);
+    let det = crate::vec::dot(e1, p);
+    let inv_det = T::one() / det;
+    let s = ray.o - a;
+    let v = crate::vec::dot(s, p);
+    let q = crate::vec::cross(s, e1);
+    let w = crate::vec::dot(ray.d, q);
+    let t = crate::vec::dot(e2, q) * inv_det;
+    let (uu, vv) = (v * inv_det, w * inv_det);
+    let inside = uu.ge(T::zero()) & vv.ge(T::zero()) & (uu + vv).le(T::one());
+    let mask = inside & in_range(t, t_max) & within_box(near, far, ray.o, ray.inv, t);
+"""+s[b:]
+open(p,'w').write(s)
+EOF
+run "(c) Moller-Trumbore" closed_meshes
+# (d) the wavefront's 8-wide leaves without the clip
+python3 - <<'EOF'
+p='src/wavefront/traverse.rs'; s=open(p).read()
+s=s.replace("""            let (a, b, c) = lanes.triangles8(k);
+            let (near, far) = lanes.clip8(k, ray.neg);""","""            let (a, b, c) = lanes.triangles8(k);
+            let (near, far) = wavetrace_everything(&ray.r);""")
+s+="""
+fn wavetrace_everything(r: &Ray<F8>) -> (V3<F8>, V3<F8>) {
+    crate::geometry::slab::box_planes(V3::splat(V3::new(-1e30, -1e30, -1e30)), V3::splat(V3::new(1e30, 1e30, 1e30)), r.inv)
+}
+"""
+open(p,'w').write(s)
+EOF
+run "(d) wide leaves without clip" triangle_grids
