@@ -2,12 +2,12 @@
 //! (infinite planes are kept aside and tested by every ray), in a flat array
 //! of 32-byte [`Node`]s.
 //!
-//! The pruning rule of WHITTED.md §3: a node is skipped only when the ray
+//! The pruning rule of docs/MODEL.md §3: a node is skipped only when the ray
 //! enters its box strictly beyond the best `t` found so far, and the box test
-//! is conservative (boxes are padded, the slab interval widened, and a NaN
-//! slab — a zero direction component with the origin on the slab plane — is
-//! ignored rather than trusted). So every traversal order, scalar or 8-wide,
-//! finds the brute-force answer, ties included.
+//! ([`crate::geometry::slab`]) is conservative. The tree is built over the
+//! primitives' own padded boxes, the boxes their hits are clipped to, so a
+//! leaf's box holds every hit its primitives can report, and every traversal
+//! order, scalar or 8-wide, finds the brute-force answer, ties included.
 
 use super::wide::WideBvh;
 use crate::geometry::Aabb;
