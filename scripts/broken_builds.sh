@@ -56,3 +56,11 @@ fn wavetrace_everything(r: &Ray<F8>) -> (V3<F8>, V3<F8>) {
 open(p,'w').write(s)
 EOF
 run "(d) wide leaves without clip" triangle_grids
+# In-plane rays: a "fallback" that turns det = 0 into a hit at vertex a's depth
+python3 - <<'EOF'
+p='src/geometry/triangle.rs'; s=open(p).read()
+s=s.replace("let t = tn * inv_det;","let t = T::select(det.eq(zero), ray.sz * az, tn * inv_det);")
+s=s.replace("let inside = !(neg & pos) & !det.eq(zero);","let inside = !(neg & pos);")
+open(p,'w').write(s)
+EOF
+run "in-plane rays hit" in_the_plane

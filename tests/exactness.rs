@@ -876,3 +876,40 @@ fn issue_10_minimal_cases_compare_identical_in_every_mode() {
     assert_eq!(h.prim, 1);
     assert!((h.t - 50.47).abs() < 0.01, "t = {}", h.t);
 }
+
+/// A ray lying exactly in a triangle's (or polygon's) plane is a miss, even
+/// where it passes through the primitive's interior, its edges or vertices.
+#[test]
+fn rays_exactly_in_the_plane_miss() {
+    let mut r = Rng::new(21);
+    let mut tested = 0;
+    for _ in 0..2000 {
+        // An axis-aligned plane z = k, where "exactly in the plane" is representable.
+        let k = [0.0, 1.0, -3.5, 1e3][r.below(4) as usize];
+        let p = |r: &mut Rng| V3::new(r.range(-2.0, 2.0), r.range(-2.0, 2.0), k);
+        let (a, b, c) = (p(&mut r), p(&mut r), p(&mut r));
+        let shapes = [
+            Shape::Triangle(Triangle::new(a, b, c, None)),
+            Shape::Polygon(Polygon::new(vec![a, b, c, p(&mut r)])),
+        ];
+        for shape in &shapes {
+            for _ in 0..50 {
+                let o = V3::new(r.range(-5.0, 5.0), r.range(-5.0, 5.0), k);
+                let target = match r.below(3) {
+                    0 => a,
+                    1 => a + (b - a).scale(r.f()),
+                    _ => a + (b - a).scale(0.3) + (c - a).scale(0.3),
+                };
+                let mut d = normalize(target - o);
+                d.z = 0.0;
+                if d.x == 0.0 && d.y == 0.0 {
+                    continue;
+                }
+                tested += 1;
+                let h = shape.intersect(&Ray::new(o, d), f32::INFINITY);
+                assert!(!h.mask, "{shape:?}: the in-plane ray o={o:?} d={d:?} hits at t = {}", h.t);
+            }
+        }
+    }
+    assert!(tested > 150_000, "{tested}");
+}
