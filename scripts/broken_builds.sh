@@ -10,7 +10,7 @@ run() { name=$1; filt=$2; cargo test --release --test exactness $filt 2>&1 | gre
 # (a) triangle without its box clip
 python3 - <<'EOF'
 p='src/geometry/triangle.rs'; s=open(p).read()
-s=s.replace("let mask = inside & in_range(t, t_max) & within_box(near, far, ray.o, ray.inv, t);","let mask = inside & in_range(t, t_max); let _ = (near, far, within_box::<T>);")
+s=s.replace("let mask = clip(inside & in_range(t, t_max), near, far, ray.o, ray.inv, t);","let mask = inside & in_range(t, t_max); let _ = (near, far, clip::<T>);")
 open(p,'w').write(s)
 EOF
 run "(a) no clip in triangles" triangle_hits
@@ -37,7 +37,7 @@ s=s[:a]+"""    let (e1, e2) = (b - a, c - a);
     let t = crate::vec::dot(e2, q) * inv_det;
     let (uu, vv) = (v * inv_det, w * inv_det);
     let inside = uu.ge(T::zero()) & vv.ge(T::zero()) & (uu + vv).le(T::one());
-    let mask = inside & in_range(t, t_max) & within_box(near, far, ray.o, ray.inv, t);
+    let mask = clip(inside & in_range(t, t_max), near, far, ray.o, ray.inv, t);
 """+s[b:]
 open(p,'w').write(s)
 EOF

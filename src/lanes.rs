@@ -196,22 +196,18 @@ impl Real for F8 {
     #[inline(always)]
     fn min_cs(self, o: Self) -> Self {
         use core::arch::x86_64::{__m256, _mm256_min_ps};
-        // SAFETY: f32x8 is a 32-byte, 32-aligned wrapper of one __m256 under AVX.
-        unsafe {
-            let (a, b): (__m256, __m256) = (core::mem::transmute(self), core::mem::transmute(o));
-            core::mem::transmute(_mm256_min_ps(a, b))
-        }
+        let (a, b): (__m256, __m256) = (bytemuck::cast(self), bytemuck::cast(o));
+        // SAFETY: the crate is built with AVX (this is behind `target_feature = "avx"`).
+        bytemuck::cast(unsafe { _mm256_min_ps(a, b) })
     }
     /// `vmaxps(a, b)` is `a > b ? a : b`, exactly the scalar `max_cs`.
     #[cfg(target_feature = "avx")]
     #[inline(always)]
     fn max_cs(self, o: Self) -> Self {
         use core::arch::x86_64::{__m256, _mm256_max_ps};
+        let (a, b): (__m256, __m256) = (bytemuck::cast(self), bytemuck::cast(o));
         // SAFETY: as in `min_cs`.
-        unsafe {
-            let (a, b): (__m256, __m256) = (core::mem::transmute(self), core::mem::transmute(o));
-            core::mem::transmute(_mm256_max_ps(a, b))
-        }
+        bytemuck::cast(unsafe { _mm256_max_ps(a, b) })
     }
 }
 

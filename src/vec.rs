@@ -39,6 +39,8 @@ impl<T: Real> V3<T> {
     pub fn hadamard(self, o: Self) -> Self {
         V3::new(self.x * o.x, self.y * o.y, self.z * o.z)
     }
+    /// Sign flip of every component (named like [`Real::neg`], which it calls).
+    #[allow(clippy::should_implement_trait)]
     #[inline(always)]
     pub fn neg(self) -> Self {
         V3::new(self.x.neg(), self.y.neg(), self.z.neg())

@@ -1,4 +1,4 @@
-use super::slab::{box_planes, pad, within_box};
+use super::slab::{box_planes, clip, pad};
 use super::{in_range, safe_normalize, Aabb, Hit, Ray};
 use crate::lanes::Real;
 use crate::vec::{dot, length, Vec3, V3};
@@ -88,9 +88,8 @@ impl Cone {
         let s_lo = wa + ulo * da;
         let s_hi = wa + uhi * da;
         let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
-        let inside = |t: T| within_box(near, far, o, ray.inv, t);
-        let ok_lo = in_range(lo, t_max) & s_lo.ge(T::zero()) & s_lo.le(h) & inside(lo);
-        let ok_hi = in_range(hi, t_max) & s_hi.ge(T::zero()) & s_hi.le(h) & inside(hi);
+        let ok_lo = clip(in_range(lo, t_max) & s_lo.ge(T::zero()) & s_lo.le(h), near, far, o, ray.inv, lo);
+        let ok_hi = clip(in_range(hi, t_max) & s_hi.ge(T::zero()) & s_hi.le(h), near, far, o, ray.inv, hi);
         let t = T::select(ok_lo, lo, hi);
         let s = T::select(ok_lo, s_lo, s_hi);
         let mask = disc.ge(T::zero()) & (ok_lo | ok_hi);

@@ -1,4 +1,4 @@
-use super::slab::{box_planes, pad, within_box};
+use super::slab::{box_planes, clip, pad};
 use super::{in_range, safe_normalize, Aabb, Hit, Ray};
 use crate::lanes::Real;
 use crate::vec::{cross, dot, Vec3, V3};
@@ -75,7 +75,7 @@ impl Polygon {
         let n = V3::splat(self.n);
         let t = dot(n, V3::splat(self.vertices[0]) - o) / dot(n, d);
         let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
-        let mut mask = in_range(t, t_max) & within_box(near, far, o, ray.inv, t);
+        let mut mask = clip(in_range(t, t_max), near, far, o, ray.inv, t);
         if !T::mask_any(mask) {
             return Hit { mask, t, u: T::zero(), v: T::zero() };
         }

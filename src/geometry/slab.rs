@@ -78,6 +78,18 @@ pub fn within_box<T: Real>(near: V3<T>, far: V3<T>, o: V3<T>, inv: V3<T>, t: T) 
     t.ge(enter) & t.le(exit)
 }
 
+/// `mask & within_box(..)`, the rule every bounded primitive applies to its
+/// candidate hit; the interval is only computed when some lane is still a
+/// hit (most tests miss, and the answer is the same either way).
+#[inline(always)]
+pub fn clip<T: Real>(mask: T::Mask, near: V3<T>, far: V3<T>, o: V3<T>, inv: V3<T>, t: T) -> T::Mask {
+    if T::mask_any(mask) {
+        mask & within_box(near, far, o, inv, t)
+    } else {
+        mask
+    }
+}
+
 /// Pad a box by a small relative margin, `1e-5·(extent + max |coordinate|)`
 /// per axis plus the smallest normal float, so that rounding in a primitive
 /// test near the box's faces still lands inside it. A box that is not finite

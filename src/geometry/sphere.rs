@@ -1,4 +1,4 @@
-use super::slab::{box_planes, pad, within_box};
+use super::slab::{box_planes, clip, pad};
 use super::{in_range, safe_normalize, Aabb, Hit, Ray};
 use crate::lanes::Real;
 use crate::vec::{dot, Vec3, V3};
@@ -74,6 +74,6 @@ pub fn intersect_sphere_lanes<T: Real>(
     let t0 = ta.min_cs(tb);
     let t1 = tb.max_cs(ta);
     let t = T::select(t0.gt(T::zero()), t0, t1);
-    let mask = disc.ge(T::zero()) & in_range(t, t_max) & within_box(near, far, o, ray.inv, t);
+    let mask = clip(disc.ge(T::zero()) & in_range(t, t_max), near, far, o, ray.inv, t);
     Hit { mask, t, u: T::zero(), v: T::zero() }
 }

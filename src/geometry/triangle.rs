@@ -1,4 +1,4 @@
-use super::slab::{box_planes, pad, within_box};
+use super::slab::{box_planes, clip, pad};
 use super::{in_range, safe_normalize, Aabb, Hit, Ray};
 use crate::lanes::Real;
 use crate::vec::{cross, Vec3, V3};
@@ -124,6 +124,6 @@ pub fn intersect_triangle_lanes<T: Real>(
     let inv_det = T::one() / det;
     let t = tn * inv_det;
     let inside = !(neg & pos) & !det.eq(zero);
-    let mask = inside & in_range(t, t_max) & within_box(near, far, ray.o, ray.inv, t);
+    let mask = clip(inside & in_range(t, t_max), near, far, ray.o, ray.inv, t);
     Hit { mask, t, u: v * inv_det, v: w * inv_det }
 }

@@ -211,8 +211,8 @@ impl<'a> Traverser8<'a> {
         let ray = Ray::new(o, d);
         for &i in &self.bvh.unbounded {
             let h = self.scene.prims[i as usize].intersect(&ray, t_max);
-            blocked = blocked | (h.mask & live);
-            live = live & !blocked;
+            blocked |= h.mask & live;
+            live &= !blocked;
             ctr.prims += 1;
             if live.none() {
                 return blocked;
@@ -237,8 +237,8 @@ impl<'a> Traverser8<'a> {
             if !node.is_leaf() && bits.count_ones() <= HYBRID_LANES {
                 let (b, n) = self.finish_occluded_by_ray(stack[sp], bits, &ray, t_max);
                 ctr.single_nodes += n;
-                blocked = blocked | b;
-                live = live & !blocked;
+                blocked |= b;
+                live &= !blocked;
                 if live.none() {
                     break;
                 }
@@ -249,10 +249,10 @@ impl<'a> Traverser8<'a> {
                 let n = node.count() as usize;
                 for &i in &self.bvh.prim_ids[f..f + n] {
                     let h = self.scene.prims[i as usize].intersect(&ray, t_max);
-                    blocked = blocked | (h.mask & hit);
+                    blocked |= h.mask & hit;
                 }
                 ctr.prims += n as u64;
-                live = live & !blocked;
+                live &= !blocked;
                 if live.none() {
                     break;
                 }
