@@ -18,6 +18,9 @@ pub struct Ray<T: Real> {
     /// `kz` is x (`kz_x`), y (`kz_y`), or z (neither).
     pub kz_x: T::Mask,
     pub kz_y: T::Mask,
+    /// `kz` when every lane has the same one (0, 1, 2 for x, y, z; 3 when
+    /// the lanes differ): then picking a component needs no per-lane select.
+    pub k: u8,
     pub sx: T,
     pub sy: T,
     pub sz: T,
@@ -31,7 +34,16 @@ impl<T: Real> Ray<T> {
         let (ax, ay, az) = (d.x.abs(), d.y.abs(), d.z.abs());
         let kz_x = ax.ge(ay) & ax.ge(az);
         let kz_y = !kz_x & ay.ge(az);
-        let mut r = Ray { o, d, inv, kz_x, kz_y, sx: one, sy: one, sz: one };
+        let k = if T::mask_all(kz_x) {
+            0
+        } else if T::mask_all(kz_y) {
+            1
+        } else if !T::mask_any(kz_x | kz_y) {
+            2
+        } else {
+            3
+        };
+        let mut r = Ray { o, d, inv, kz_x, kz_y, k, sx: one, sy: one, sz: one };
         let inv_kz = r.kz(inv);
         r.sx = r.kx(d) * inv_kz;
         r.sy = r.ky(d) * inv_kz;
@@ -39,20 +51,35 @@ impl<T: Real> Ray<T> {
         r
     }
 
-    /// Component `kz` of `v` (picking a component is exact).
+    /// Component `kz` of `v` (picking a component is exact, however it is done).
     #[inline(always)]
     pub fn kz(&self, v: V3<T>) -> T {
-        T::select(self.kz_x, v.x, T::select(self.kz_y, v.y, v.z))
+        match self.k {
+            0 => v.x,
+            1 => v.y,
+            2 => v.z,
+            _ => T::select(self.kz_x, v.x, T::select(self.kz_y, v.y, v.z)),
+        }
     }
     /// Component `kx = (kz + 1) mod 3` of `v`.
     #[inline(always)]
     pub fn kx(&self, v: V3<T>) -> T {
-        T::select(self.kz_x, v.y, T::select(self.kz_y, v.z, v.x))
+        match self.k {
+            0 => v.y,
+            1 => v.z,
+            2 => v.x,
+            _ => T::select(self.kz_x, v.y, T::select(self.kz_y, v.z, v.x)),
+        }
     }
     /// Component `ky = (kz + 2) mod 3` of `v`.
     #[inline(always)]
     pub fn ky(&self, v: V3<T>) -> T {
-        T::select(self.kz_x, v.z, T::select(self.kz_y, v.x, v.y))
+        match self.k {
+            0 => v.z,
+            1 => v.x,
+            2 => v.y,
+            _ => T::select(self.kz_x, v.z, T::select(self.kz_y, v.x, v.y)),
+        }
     }
 }
 
@@ -67,6 +94,7 @@ impl Ray<f32> {
             inv: V3::splat(self.inv),
             kz_x: m(self.kz_x),
             kz_y: m(self.kz_y),
+            k: self.k,
             sx: F8::splat(self.sx),
             sy: F8::splat(self.sy),
             sz: F8::splat(self.sz),
@@ -86,6 +114,13 @@ impl Ray<F8> {
             inv: v(self.inv),
             kz_x: crate::lanes::mask_lane(self.kz_x, i),
             kz_y: crate::lanes::mask_lane(self.kz_y, i),
+            k: if crate::lanes::mask_lane(self.kz_x, i) {
+                0
+            } else if crate::lanes::mask_lane(self.kz_y, i) {
+                1
+            } else {
+                2
+            },
             sx: f(self.sx),
             sy: f(self.sy),
             sz: f(self.sz),
