@@ -6,14 +6,16 @@
 //! - `.png`: `round(255 · srgb(clamp(tonemap(exposure · L), 0, 1)))`
 //!   ([`to_srgb8`]).
 //!
-//! Every writer encodes the whole file in memory first and then hands the
-//! bytes to [`write_bytes_atomic`]: temporary file in the target's directory,
-//! `fsync`, `rename` over the target. A reader of the target sees the old
-//! file or the new one, never a part of one.
+//! Every writer goes through [`write_atomic_with`]: the encoder streams into
+//! a temporary file in the target's directory (no second copy of the image
+//! in memory), then `fsync`, `rename` over the target. A reader of the
+//! target sees the old file or the new one, never a part of one. The
+//! temporary files in flight and the outputs written are recorded, so an
+//! interrupted command can remove them all ([`abandon_outputs`]).
 
 use crate::film::Image;
 use std::fs::{self, File, OpenOptions};
-use std::io::{self, Cursor, Write};
+use std::io::{self, BufWriter, Cursor, Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -34,6 +36,10 @@ pub enum OutputError {
     NotADirectory { path: PathBuf, dir: PathBuf },
     #[error("error writing {}: it is a directory (give a file name, e.g. {})", path.display(), path.join("image.png").display())]
     IsDirectory { path: PathBuf },
+    #[error("error writing {}: it is not a regular file (a FIFO, socket or block device cannot be written safely); give a file name", path.display())]
+    NotRegular { path: PathBuf },
+    #[error("error writing {}: interrupted", path.display())]
+    Interrupted { path: PathBuf },
     #[error("error writing {}: cannot create files in directory {}: {source} (check its permissions and free space, or choose another output path)", path.display(), dir.display())]
     NotWritable { path: PathBuf, dir: PathBuf, source: io::Error },
     #[error("error writing {}: cannot create temporary file {}: {source}", path.display(), temp.display())]
@@ -57,6 +63,8 @@ impl OutputError {
             | NoDirectory { path, .. }
             | NotADirectory { path, .. }
             | IsDirectory { path }
+            | NotRegular { path }
+            | Interrupted { path }
             | NotWritable { path, .. }
             | TempFile { path, .. }
             | Write { path, .. }
@@ -203,12 +211,16 @@ fn check_dims(img: &Image, path: &Path) -> Result<(), OutputError> {
 }
 
 fn png_bytes(rgb8: &[u8], width: u32, height: u32, path: &Path) -> Result<Vec<u8>, OutputError> {
-    use image::ImageEncoder;
     let mut out = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(rgb8, width, height, image::ExtendedColorType::Rgb8)
-        .map_err(|e| encode_err(path, format!("PNG encoding failed: {e}")))?;
+    png_to(rgb8, width, height, path, &mut out)?;
     Ok(out)
+}
+
+fn png_to(rgb8: &[u8], width: u32, height: u32, path: &Path, w: &mut dyn Write) -> Result<(), OutputError> {
+    use image::ImageEncoder;
+    image::codecs::png::PngEncoder::new(w)
+        .write_image(rgb8, width, height, image::ExtendedColorType::Rgb8)
+        .map_err(|e| encode_err(path, format!("PNG encoding failed: {e}")))
 }
 
 /// The `.png` file's bytes: 8-bit sRGB RGB through [`to_srgb8`]. `path` only
@@ -221,35 +233,67 @@ pub fn encode_png(img: &Image, opts: &PngOptions, path: &Path) -> Result<Vec<u8>
 /// The `.pfm` file's bytes: `"PF\n{w} {h}\n-1.0\n"`, then the rows from the
 /// bottom row up, each pixel's R, G, B as little-endian f32, bits unchanged.
 pub fn encode_pfm(img: &Image) -> Vec<u8> {
+    let mut out = Vec::with_capacity(img.pixels.len() * 12 + 32);
+    pfm_to(img, &mut out).expect("writing to a Vec cannot fail");
+    out
+}
+
+/// [`encode_pfm`], streamed to `out` one row at a time.
+fn pfm_to(img: &Image, out: &mut dyn Write) -> io::Result<()> {
     let (w, h) = (img.width as usize, img.height as usize);
-    let header = format!("PF\n{} {}\n-1.0\n", img.width, img.height);
-    let mut out = Vec::with_capacity(header.len() + w * h * 12);
-    out.extend_from_slice(header.as_bytes());
+    write!(out, "PF\n{} {}\n-1.0\n", img.width, img.height)?;
+    let mut row = Vec::with_capacity(w * 12);
     for y in (0..h).rev() {
+        row.clear();
         for p in &img.pixels[y * w..(y + 1) * w] {
             for c in p {
-                out.extend_from_slice(&c.to_le_bytes());
+                row.extend_from_slice(&c.to_le_bytes());
             }
         }
+        out.write_all(&row)?;
     }
-    out
+    Ok(())
 }
 
 /// The `.exr` file's bytes: one layer of 32-bit float R, G, B, ZIP
 /// compressed (lossless), values unchanged.
 pub fn encode_exr(img: &Image, path: &Path) -> Result<Vec<u8>, OutputError> {
-    use exr::prelude::{Encoding, SpecificChannels, Vec2, WritableImage};
     check_dims(img, path)?;
+    let mut cursor = Cursor::new(Vec::new());
+    exr_to(img, path, &mut cursor)?;
+    Ok(cursor.into_inner())
+}
+
+/// [`encode_exr`], streamed to `out` block by block (the encoder seeks back
+/// to fill in its offset table).
+fn exr_to(img: &Image, path: &Path, out: &mut dyn WriteSeek) -> Result<(), OutputError> {
+    use exr::prelude::{Encoding, SpecificChannels, Vec2, WritableImage};
     let w = img.width as usize;
     let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
         let p = img.pixels[y * w + x];
         (p[0], p[1], p[2])
     });
     let image = exr::image::Image::from_encoded_channels((w, img.height as usize), Encoding::SMALL_LOSSLESS, channels);
-    let mut cursor = Cursor::new(Vec::new());
-    image.write().to_buffered(&mut cursor).map_err(|e| encode_err(path, format!("EXR encoding failed: {e}")))?;
-    Ok(cursor.into_inner())
+    image.write().to_buffered(out).map_err(|e| encode_err(path, format!("EXR encoding failed: {e}")))
 }
+
+/// Extra bytes, beyond the image itself, that writing a `width` x `height`
+/// image in `format` holds: the 8-bit raster for `.png` (the PNG and EXR
+/// encoders stream their output; `.pfm` is written row by row).
+pub fn encode_bytes(format: Format, width: u32, height: u32) -> u64 {
+    let pixels = width as u64 * height as u64;
+    match format {
+        Format::Png => pixels * 3,
+        Format::Pfm => 0,
+        // The EXR encoder compresses blocks of 16 rows in parallel, and holds
+        // a few dozen of them in flight (measured: ~5 MiB for 2048 columns).
+        Format::Exr => width as u64 * 12 * 16 * 32,
+    }
+}
+
+/// What the streaming encoders write to: a file (or, for a device, a buffer).
+pub trait WriteSeek: Write + Seek {}
+impl<T: Write + Seek> WriteSeek for T {}
 
 /// The bytes of `img` in `format`.
 pub fn encode(img: &Image, format: Format, opts: &PngOptions, path: &Path) -> Result<Vec<u8>, OutputError> {
@@ -257,6 +301,22 @@ pub fn encode(img: &Image, format: Format, opts: &PngOptions, path: &Path) -> Re
         Format::Png => encode_png(img, opts, path),
         Format::Pfm => check_dims(img, path).map(|_| encode_pfm(img)),
         Format::Exr => encode_exr(img, path),
+    }
+}
+
+/// [`encode`], streamed to `out`.
+fn encode_to(
+    img: &Image,
+    format: Format,
+    opts: &PngOptions,
+    path: &Path,
+    out: &mut dyn WriteSeek,
+) -> Result<(), OutputError> {
+    check_dims(img, path)?;
+    match format {
+        Format::Png => png_to(&to_srgb8_image(img, opts), img.width, img.height, path, out),
+        Format::Pfm => pfm_to(img, out).map_err(|e| OutputError::Write { path: path.to_path_buf(), source: e }),
+        Format::Exr => exr_to(img, path, out),
     }
 }
 
@@ -297,7 +357,10 @@ enum Target {
 fn classify(path: &Path) -> Result<Target, OutputError> {
     match fs::metadata(path) {
         Ok(m) if m.is_dir() => Err(OutputError::IsDirectory { path: path.to_path_buf() }),
-        Ok(m) if !m.is_file() => Ok(Target::Direct),
+        Ok(m) if is_char_device(&m) => Ok(Target::Direct),
+        // A FIFO would block the write (and the process) until a reader
+        // comes; a socket or block device is no place for an image.
+        Ok(m) if !m.is_file() => Err(OutputError::NotRegular { path: path.to_path_buf() }),
         Ok(_) => {
             let is_link = fs::symlink_metadata(path).map(|m| m.file_type().is_symlink()).unwrap_or(false);
             if is_link {
@@ -344,6 +407,90 @@ fn classify(path: &Path) -> Result<Target, OutputError> {
     }
 }
 
+#[cfg(unix)]
+fn is_char_device(m: &fs::Metadata) -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    m.file_type().is_char_device()
+}
+
+#[cfg(not(unix))]
+fn is_char_device(_: &fs::Metadata) -> bool {
+    false
+}
+
+// ---------------------------------------------------------------------------
+// What this process wrote, for interrupts
+// ---------------------------------------------------------------------------
+
+/// The temporary files being written and the outputs finished by this
+/// process. An interrupted command removes them all ([`abandon_outputs`]),
+/// so Ctrl-C leaves no output, whichever stage it lands in.
+struct Written {
+    temps: Vec<PathBuf>,
+    outputs: Vec<PathBuf>,
+    /// Set by [`abandon_outputs`]: no write may finish any more.
+    abandoned: bool,
+    /// Set by [`seal_outputs`]: the command is done; keep what it wrote.
+    sealed: bool,
+}
+
+static WRITTEN: Mutex<Written> = Mutex::new(Written { temps: Vec::new(), outputs: Vec::new(), abandoned: false, sealed: false });
+
+fn written() -> std::sync::MutexGuard<'static, Written> {
+    WRITTEN.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Removes every temporary file in flight and every output this process
+/// wrote, and makes any write still running fail instead of finishing.
+/// Returns false (and removes nothing) when [`seal_outputs`] came first.
+/// For an interrupt handler: call it, then exit.
+pub fn abandon_outputs() -> bool {
+    let mut w = written();
+    if w.sealed {
+        return false;
+    }
+    w.abandoned = true;
+    for p in w.temps.iter().chain(w.outputs.iter()) {
+        let _ = fs::remove_file(p);
+    }
+    true
+}
+
+/// The command has finished: a later [`abandon_outputs`] leaves its outputs.
+/// Returns false when an interrupt abandoned them first.
+pub fn seal_outputs() -> bool {
+    let mut w = written();
+    w.sealed = !w.abandoned;
+    w.sealed
+}
+
+/// Records `temp` before it is created, so an interrupt from here on removes it.
+fn track_temp(temp: &Path) -> Result<(), ()> {
+    let mut w = written();
+    if w.abandoned {
+        return Err(());
+    }
+    w.temps.push(temp.to_path_buf());
+    Ok(())
+}
+
+fn untrack_temp(temp: &Path) {
+    written().temps.retain(|p| p != temp);
+}
+
+/// Renames `temp` over `real` and records `real` as written, in one step
+/// under the record's lock, so an interrupt sees the one or the other.
+fn commit(temp: &Path, real: &Path) -> io::Result<()> {
+    let mut w = written();
+    if w.abandoned {
+        return Err(io::Error::new(io::ErrorKind::Interrupted, "interrupted"));
+    }
+    fs::rename(temp, real)?;
+    w.temps.retain(|p| p != temp);
+    w.outputs.push(real.to_path_buf());
+    Ok(())
+}
+
 /// Checks, before rendering, that `path` can be written: its directory
 /// exists, and a file can be created and removed there (a probe file next to
 /// the target). A path that exists and is not a regular file (a device) is
@@ -370,14 +517,17 @@ pub fn check_writable(path: &Path) -> Result<(), OutputError> {
             let dir = parent_dir(&real);
             let name = real.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             let probe = dir.join(format!(".{name}.{}.check.tmp", std::process::id()));
-            match OpenOptions::new().write(true).create(true).truncate(true).open(&probe) {
+            track_temp(&probe).map_err(|_| OutputError::Interrupted { path: path.to_path_buf() })?;
+            let r = match OpenOptions::new().write(true).create(true).truncate(true).open(&probe) {
                 Ok(f) => {
                     drop(f);
                     let _ = fs::remove_file(&probe);
                     Ok(())
                 }
                 Err(e) => Err(OutputError::NotWritable { path: path.to_path_buf(), dir, source: e }),
-            }
+            };
+            untrack_temp(&probe);
+            r
         }
     }
 }
@@ -394,45 +544,40 @@ pub fn check_output(path: &Path) -> Result<Format, OutputError> {
 /// none), never a truncated one: the bytes go to [`temp_path_for`]`(path)`,
 /// which is `fsync`ed and renamed over `path` (an existing file's permission
 /// bits are kept). On any error the temporary file is removed. A `path` that
-/// exists and is not a regular file (`/dev/full`, a pipe) is written directly
-/// and its error reported.
+/// is a character device (`/dev/full`, `/dev/null`) is written directly and
+/// its error reported; any other non-regular file (a FIFO) is refused.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    write_atomic_with(path, |w| w.write_all(bytes).map_err(|e| OutputError::Write { path: path.to_path_buf(), source: e }))
+}
+
+/// [`write_bytes_atomic`] for a writer that streams its bytes: `fill`
+/// writes the file's content to the temporary file through a buffer (to a
+/// buffer in memory, then the device, for a character device).
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn WriteSeek) -> Result<(), OutputError>,
+) -> Result<(), OutputError> {
     let _guard = WRITE_LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let werr = |e: io::Error| OutputError::Write { path: path.to_path_buf(), source: e };
     let real = match classify(path)? {
         Target::Direct => {
+            // A device cannot seek back (EXR does): fill a buffer first.
+            let mut buf = Cursor::new(Vec::new());
+            fill(&mut buf)?;
             let mut f = OpenOptions::new().write(true).open(path).map_err(werr)?;
-            f.write_all(bytes).map_err(werr)?;
+            f.write_all(buf.get_ref()).map_err(werr)?;
             return f.flush().map_err(werr);
         }
         Target::Atomic(real) => real,
     };
     let temp = temp_path_for(&real);
-    let mut f = match OpenOptions::new().write(true).create(true).truncate(true).open(&temp) {
-        Ok(f) => f,
-        Err(e) => {
-            return Err(match e.kind() {
-                io::ErrorKind::PermissionDenied => {
-                    OutputError::NotWritable { path: path.to_path_buf(), dir: parent_dir(&real), source: e }
-                }
-                _ => OutputError::TempFile { path: path.to_path_buf(), temp, source: e },
-            })
-        }
-    };
-    let result = (|| -> io::Result<()> {
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        if let Ok(m) = fs::metadata(&real) {
-            let _ = f.set_permissions(m.permissions());
-        }
-        drop(f);
-        fs::rename(&temp, &real)
-    })();
-    if let Err(e) = result {
-        // `f` may still be open (dropped with the closure); remove the name.
+    track_temp(&temp).map_err(|_| OutputError::Interrupted { path: path.to_path_buf() })?;
+    let result = write_temp(path, &real, &temp, fill);
+    if result.is_err() {
         let _ = fs::remove_file(&temp);
-        return Err(werr(e));
+        untrack_temp(&temp);
     }
+    result?;
     // Make the rename durable; not every file system allows this.
     if let Ok(d) = File::open(parent_dir(&real)) {
         let _ = d.sync_all();
@@ -440,13 +585,46 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> 
     Ok(())
 }
 
-/// Writes `img` to `path` in the format its extension names ([`format_for`]):
-/// the file is encoded in memory, then written by [`write_bytes_atomic`].
-/// `opts` only matters for `.png`.
+/// The body of [`write_atomic_with`]: create `temp`, fill it, sync it, and
+/// rename it over `real`.
+fn write_temp(
+    path: &Path,
+    real: &Path,
+    temp: &Path,
+    fill: impl FnOnce(&mut dyn WriteSeek) -> Result<(), OutputError>,
+) -> Result<(), OutputError> {
+    let werr = |e: io::Error| OutputError::Write { path: path.to_path_buf(), source: e };
+    let f = match OpenOptions::new().write(true).create(true).truncate(true).open(temp) {
+        Ok(f) => f,
+        Err(e) => {
+            return Err(match e.kind() {
+                io::ErrorKind::PermissionDenied => {
+                    OutputError::NotWritable { path: path.to_path_buf(), dir: parent_dir(real), source: e }
+                }
+                _ => OutputError::TempFile { path: path.to_path_buf(), temp: temp.to_path_buf(), source: e },
+            })
+        }
+    };
+    let mut w = BufWriter::with_capacity(1 << 16, f);
+    fill(&mut w)?;
+    let f = w.into_inner().map_err(|e| werr(e.into_error()))?;
+    f.sync_all().map_err(werr)?;
+    if let Ok(m) = fs::metadata(real) {
+        let _ = f.set_permissions(m.permissions());
+    }
+    drop(f);
+    commit(temp, real).map_err(|e| match e.kind() {
+        io::ErrorKind::Interrupted => OutputError::Interrupted { path: path.to_path_buf() },
+        _ => werr(e),
+    })
+}
+
+/// Writes `img` to `path` in the format its extension names ([`format_for`]),
+/// streamed through [`write_atomic_with`]. `opts` only matters for `.png`.
 pub fn write_image(img: &Image, path: &Path, opts: &PngOptions) -> Result<(), OutputError> {
     let format = format_for(path)?;
-    let bytes = encode(img, format, opts, path)?;
-    write_bytes_atomic(path, &bytes)
+    check_dims(img, path)?;
+    write_atomic_with(path, |w| encode_to(img, format, opts, path, w))
 }
 
 // ---------------------------------------------------------------------------

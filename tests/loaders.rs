@@ -83,7 +83,7 @@ const BROKEN: &[(&str, Option<usize>, &str)] = &[
     ("field_not_for_type.toml", Some(16), "'normal' does not apply to a 'sphere' object"),
     ("unknown_object_type.toml", Some(13), "unknown object type 'torus'"),
     ("unknown_preset.toml", Some(9), "unknown preset 'chrome'"),
-    ("vector_too_short.toml", Some(14), "invalid length 2"),
+    ("vector_too_short.toml", Some(14), "expected exactly 3 numbers, found 2"),
     ("two_backgrounds.toml", Some(14), "exactly one of 'color', 'envmap' or 'sky'"),
     ("bad_face.toml", Some(14), "bad_face.obj:5: face vertex index 4 out of range"),
     ("bad_mtl.toml", Some(14), "bad.mtl:3: 'Kd' needs 1 or 3 numbers"),

@@ -2,7 +2,8 @@
 //! bad input (exit 2), already naming the file and line where there is one.
 
 use super::progress::Progress;
-use super::{BenchArgs, EngineArg, GenArgs, InfoArgs, RaytreeArgs, RenderArgs, EXIT_CHECK, EXIT_INTERRUPTED, EXIT_OK};
+use super::signals;
+use super::{BenchArgs, EngineArg, GenArgs, InfoArgs, RaytreeArgs, RenderArgs, EXIT_CHECK, EXIT_OK};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -11,12 +12,28 @@ use std::time::Instant;
 use wavetrace::film::Image;
 use wavetrace::output::{self, PngOptions};
 use wavetrace::render::Control;
+use wavetrace::scene::LoadLimits;
 use wavetrace::{Crop, Engine, RenderOptions, RenderResult, Scene};
+
+/// `println!` that fails the command (exit 2, one line) instead of
+/// panicking when standard output cannot be written (`info > /dev/full`).
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout(), $($arg)*).map_err(stdout_error)?
+    }};
+}
+
+fn stdout_error(e: std::io::Error) -> String {
+    format!("cannot write to standard output: {e}")
+}
 
 /// Largest accepted image edge, samples per pixel and depth.
 const MAX_EDGE: u32 = 65_536;
 const MAX_SPP: u32 = 1 << 16;
 const MAX_DEPTH: u32 = 64;
+/// Most worker threads; 0 means one per core.
+const MAX_THREADS: usize = 1024;
 
 fn engine_of(e: EngineArg) -> Engine {
     match e {
@@ -25,10 +42,23 @@ fn engine_of(e: EngineArg) -> Engine {
     }
 }
 
-fn load_scene(path: &Path) -> Result<(Scene, f64), String> {
+/// Load a scene within the memory limit (`--max-memory` MiB, else the
+/// available memory), so a small file declaring a huge environment map is
+/// refused before it is decoded.
+fn load_scene(path: &Path, max_memory: Option<u64>) -> Result<(Scene, f64), String> {
     let t0 = Instant::now();
-    let scene = Scene::load(path).map_err(|e| e.to_string())?;
+    let max_bytes = memory_limit(max_memory).map(|(bytes, _)| bytes).unwrap_or(u64::MAX);
+    let scene = Scene::load_with(path, LoadLimits { max_bytes }).map_err(|e| e.to_string())?;
     Ok((scene, t0.elapsed().as_secs_f64()))
+}
+
+/// The memory limit in bytes (saturating) and in MiB as given or found:
+/// `--max-memory`, else the memory the kernel says is available.
+fn memory_limit(max_memory: Option<u64>) -> Option<(u64, u64)> {
+    match max_memory {
+        Some(mib) => Some((mib.saturating_mul(1 << 20), mib)),
+        None => available_memory().map(|b| (b, b >> 20)),
+    }
 }
 
 fn parse_crop(s: &str, w: u32, h: u32) -> Result<Crop, String> {
@@ -57,19 +87,74 @@ fn available_memory() -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// Bytes a render will hold: the f32 framebuffer, per-worker queues and film
-/// of one tile, the scene's primitives and the BVH.
+/// What the program holds before any render: code, libraries, the
+/// allocator's arenas, thread stacks (about 6 MiB measured, with room).
+const PROGRAM_BYTES: u64 = 16 << 20;
+
+/// Bytes a render will hold: the program itself, the f32 framebuffer, per-worker queues and film
+/// of one tile, the scene's primitives and the BVH, the environment map, and
+/// the stage timeline of `--trace`. Saturating: an absurd request estimates
+/// to `u64::MAX` bytes, never wraps to a small number.
 pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u64 {
     let win = opts.window();
-    let pixels = (win.x1 - win.x0) as u64 * (win.y1 - win.y0) as u64;
-    let frame = pixels * 12;
-    let tile_rays = (opts.tile as u64).pow(2) * opts.spp as u64;
+    let (w, h) = ((win.x1 - win.x0) as u64, (win.y1 - win.y0) as u64);
+    let frame = w * h * 12; // at most 65,536² pixels: no overflow
+    // Tiles are clipped to the window: a large --tile over a small crop holds only the crop.
+    let tile_pixels = (opts.tile as u64).min(w) * (opts.tile as u64).min(h);
+    let tile_rays = tile_pixels.saturating_mul(opts.spp as u64);
     // Six ray-sized queues of ~64 bytes a ray, shadows per light, and the tile film.
-    let per_worker = tile_rays * 64 * (6 + scene.lights.len() as u64) + (opts.tile as u64).pow(2) * 48;
+    let queues = tile_rays.saturating_mul(64).saturating_mul(6 + scene.lights.len() as u64);
+    let per_worker = queues.saturating_add(tile_pixels * 48);
     // Primitives (~160 B each) and their BVH (at most 2 nodes of 32 B per primitive, plus the index),
     // and its 8-wide form: the leaves' lane copies (36 B) and wide nodes (256 B per 8 or so primitives).
     let prims = scene.prims.len() as u64 * (160 + 2 * 32 + 4 + 36 + 32);
-    frame + per_worker * threads as u64 + prims
+    let envmap = match &scene.background {
+        wavetrace::scene::Background::EnvMap { map, .. } => map.texels.len() as u64 * 12,
+        _ => 0,
+    };
+    PROGRAM_BYTES
+        .saturating_add(frame)
+        .saturating_add(per_worker.saturating_mul(threads as u64))
+        .saturating_add(prims)
+        .saturating_add(envmap)
+        .saturating_add(trace_bytes(opts))
+}
+
+/// `--trace`: every tile records up to [`events_per_tile`] events of 48
+/// bytes, in vectors that grow by doubling and are then joined (3 copies at
+/// worst). The JSON is streamed to the file.
+///
+/// [`events_per_tile`]: wavetrace::wavefront::profile::events_per_tile
+fn trace_bytes(opts: &RenderOptions) -> u64 {
+    if !opts.trace {
+        return 0;
+    }
+    let win = opts.window();
+    let t = opts.tile.max(1);
+    let tiles = ((win.x1 - win.x0).div_ceil(t) as u64) * ((win.y1 - win.y0).div_ceil(t) as u64);
+    let event = std::mem::size_of::<wavetrace::wavefront::profile::TraceEvent>() as u64;
+    tiles.saturating_mul(wavetrace::wavefront::profile::events_per_tile(opts.max_depth)).saturating_mul(event * 3)
+}
+
+/// Refuse a render whose estimate plus `extra` bytes (what the command
+/// holds beside the render: encoders, AOVs, a second image) exceeds the limit.
+fn check_memory(
+    scene: &Scene,
+    o: &RenderOptions,
+    max_memory: Option<u64>,
+    extra: u64,
+) -> Result<(), String> {
+    let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
+    let need = estimate_memory(scene, o, threads).saturating_add(extra);
+    if let Some((limit, limit_mib)) = memory_limit(max_memory) {
+        if need > limit {
+            return Err(format!(
+                "this render needs about {} MiB but only {limit_mib} MiB are allowed; lower --width/--height, --spp or --tile, or render in pieces with --crop",
+                need >> 20
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Check the frame options and set them on `o`.
@@ -94,9 +179,11 @@ fn apply_frame(f: &super::FrameArgs, scene: &Scene, o: &mut RenderOptions) -> Re
     Ok(())
 }
 
-/// Load the scene and turn the arguments into checked render options.
+/// Load the scene and turn the arguments into checked render options; the
+/// memory check, which needs to know what else the command holds, is
+/// [`check_memory`].
 fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
-    let (scene, load_s) = load_scene(&a.scene)?;
+    let (scene, load_s) = load_scene(&a.scene, a.max_memory)?;
     let mut o = RenderOptions::for_scene(&scene);
     apply_frame(&a.frame, &scene, &mut o)?;
     if a.tile == 0 || a.tile > 4096 {
@@ -121,20 +208,8 @@ fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
     if let Some(c) = &a.crop {
         o.crop = Some(parse_crop(c, o.width, o.height)?);
     }
-    let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
-    if o.threads > 1024 {
-        return Err(format!("--threads {} is out of range: use 1 to 1024", o.threads));
-    }
-    let need = estimate_memory(&scene, &o, threads);
-    let limit = a.max_memory.map(|m| m * 1024 * 1024).or_else(available_memory);
-    if let Some(limit) = limit {
-        if need > limit {
-            return Err(format!(
-                "this render needs about {} MiB but only {} MiB are allowed; lower --width/--height, --spp or --tile, or render in pieces with --crop",
-                need / (1 << 20),
-                limit / (1 << 20)
-            ));
-        }
+    if o.threads > MAX_THREADS {
+        return Err(format!("--threads {} is out of range: use 1 to {MAX_THREADS}, or 0 for all cores", o.threads));
     }
     Ok((scene, o, load_s))
 }
@@ -144,19 +219,21 @@ fn default_output(scene: &Path) -> PathBuf {
     PathBuf::from(format!("{stem}.png"))
 }
 
-fn control() -> Arc<Control> {
+/// The render's progress counters and cancel flag; the first call installs
+/// the signal handling ([`signals`]), so call it before anything else.
+pub fn control() -> Arc<Control> {
     static CONTROL: OnceLock<Arc<Control>> = OnceLock::new();
     CONTROL
         .get_or_init(|| {
             let c = Arc::new(Control::default());
-            let h = c.clone();
-            let _ = ctrlc::set_handler(move || h.cancel.store(true, Ordering::SeqCst));
+            signals::install(c.clone());
             c
         })
         .clone()
 }
 
-fn run_render(scene: &Scene, opts: &RenderOptions, engine: Engine, quiet: bool) -> (RenderResult, bool) {
+/// Render with the progress bar; the signal that interrupted it, if any.
+fn run_render(scene: &Scene, opts: &RenderOptions, engine: Engine, quiet: bool) -> (RenderResult, Option<i32>) {
     let ctl = control();
     ctl.pixels_done.store(0, Ordering::Relaxed);
     ctl.rays_done.store(0, Ordering::Relaxed);
@@ -165,9 +242,9 @@ fn run_render(scene: &Scene, opts: &RenderOptions, engine: Engine, quiet: bool) 
     let win = o.window();
     let total = (win.x1 - win.x0) as u64 * (win.y1 - win.y0) as u64;
     let bar = Progress::start(ctl.clone(), total, quiet, engine.name());
-    let r = wavetrace::render(scene, &o, engine);
+    let (r, sig) = signals::cooperative(|| wavetrace::render(scene, &o, engine));
     bar.finish();
-    (r, ctl.cancel.load(Ordering::SeqCst))
+    (r, sig)
 }
 
 pub fn stats_json(
@@ -257,6 +334,22 @@ fn wave_json(w: &wavetrace::wavefront::WaveStats) -> serde_json::Value {
     })
 }
 
+/// Warn, without `--check-finite`, that the image holds NaN or infinite
+/// pixels: how many, and the first.
+fn warn_non_finite(img: &Image, opts: &RenderOptions) {
+    let Some((x, y, v)) = img.first_non_finite() else {
+        return;
+    };
+    let n = img.pixels.iter().filter(|p| p.iter().any(|c| !c.is_finite())).count();
+    let win = opts.window();
+    eprintln!(
+        "warning: {n} pixel{} not finite (NaN or infinite), the first at ({}, {}): {v:?}; written as they are (--check-finite reports the ray tree and exits 1)",
+        if n == 1 { " is" } else { "s are" },
+        x + win.x0,
+        y + win.y0
+    );
+}
+
 fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), String> {
     let text = serde_json::to_string_pretty(v).map_err(|e| e.to_string())?;
     output::write_bytes_atomic(path, text.as_bytes()).map_err(|e| e.to_string())
@@ -287,47 +380,52 @@ fn report_non_finite(img: &Image, scene: &Scene, opts: &RenderOptions) -> bool {
 }
 
 pub fn render(a: &RenderArgs) -> Result<i32, String> {
-    let ctl = control(); // Ctrl-C is ours from here on, loading included.
     let out = a.output.clone().unwrap_or_else(|| default_output(&a.scene));
     let aovs = a
         .aov
         .iter()
         .map(|k| k.parse::<wavetrace::aov::AovKind>().map_err(|e| format!("--aov: {e}")))
         .collect::<Result<Vec<_>, _>>()?;
-    output::format_for(&out).map_err(|e| e.to_string())?;
+    let format = output::format_for(&out).map_err(|e| e.to_string())?;
     let (scene, o, load_s) = prepare(a)?;
-    output::check_writable(&out).map_err(|e| e.to_string())?;
-    if ctl.cancel.load(Ordering::SeqCst) {
-        eprintln!("interrupted: no image written");
-        return Ok(EXIT_INTERRUPTED);
-    }
+    let win = o.window();
+    let (w, h) = (win.x1 - win.x0, win.y1 - win.y0);
+    // Beside the render: the encoder's buffers, and per AOV its values (4 B)
+    // and its 8-bit heat map (3 B) per pixel.
+    let extra = output::encode_bytes(format, w, h).saturating_add(aovs.len() as u64 * w as u64 * h as u64 * 7);
+    check_memory(&scene, &o, a.max_memory, extra)?;
+    let outputs = render_outputs(a, &out, &aovs);
+    check_outputs(&outputs, &scene.sources)?;
     let engine = engine_of(a.engine);
     let (r, interrupted) = run_render(&scene, &o, engine, a.quiet);
     let png = PngOptions { exposure: a.exposure, tonemap: a.tonemap };
-    if interrupted {
+    if let Some(sig) = interrupted {
         eprintln!("interrupted: no image written");
         if a.save_partial {
-            let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
-            let ext = out.extension().and_then(|s| s.to_str()).unwrap_or("png");
-            let partial = out.with_file_name(format!("{stem}.partial.{ext}"));
-            output::write_image(&r.image, &partial, &png).map_err(|e| e.to_string())?;
-            eprintln!("partial image (unfinished tiles black) written to {}", partial.display());
+            let partial = partial_path(&out);
+            match output::write_image(&r.image, &partial, &png) {
+                Ok(()) => eprintln!("partial image (unfinished tiles black) written to {}", partial.display()),
+                // Still an interruption (exit 130), not bad input.
+                Err(e) => eprintln!("error: partial image not saved: {e}"),
+            }
         }
-        return Ok(EXIT_INTERRUPTED);
+        return Ok(128 + sig);
     }
-    if a.check_finite && report_non_finite(&r.image, &scene, &o) {
-        return Ok(EXIT_CHECK);
+    if a.check_finite {
+        if report_non_finite(&r.image, &scene, &o) {
+            return Ok(EXIT_CHECK);
+        }
+    } else {
+        warn_non_finite(&r.image, &o);
     }
     output::write_image(&r.image, &out, &png).map_err(|e| e.to_string())?;
     if let Some(s) = &a.stats {
         write_json(s, &stats_json(&a.scene, engine, &o, load_s, &r, &scene))?;
     }
     for kind in aovs {
-        let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
-        let path = out.with_file_name(format!("{stem}.aov-{}.png", kind.name()));
+        let path = aov_path(&out, kind);
         let values = wavetrace::aov::compute(&scene, &o, kind);
-        let win = o.window();
-        wavetrace::aov::write(&values, win.x1 - win.x0, win.y1 - win.y0, kind, &path).map_err(|e| e.to_string())?;
+        wavetrace::aov::write(&values, w, h, kind, &path).map_err(|e| e.to_string())?;
         if !a.quiet {
             eprintln!("{}: {}", path.display(), kind.label());
         }
@@ -336,7 +434,11 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
         if engine != Engine::Wavefront {
             eprintln!("note: --trace records the wavefront engine's stages; the recursive engine has none");
         }
-        write_json(t, &wavetrace::wavefront::profile::chrome_trace(&r.trace))?;
+        output::write_atomic_with(t, |w| {
+            wavetrace::wavefront::profile::write_chrome_trace(&r.trace, w)
+                .map_err(|e| output::OutputError::Write { path: t.clone(), source: e })
+        })
+        .map_err(|e| e.to_string())?;
     }
     if !a.quiet {
         eprintln!(
@@ -352,21 +454,108 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
     Ok(EXIT_OK)
 }
 
+/// `OUTPUT-stem.partial.EXT`, where `--save-partial` writes an interrupted render.
+fn partial_path(out: &Path) -> PathBuf {
+    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
+    let ext = out.extension().and_then(|s| s.to_str()).unwrap_or("png");
+    out.with_file_name(format!("{stem}.partial.{ext}"))
+}
+
+/// `OUTPUT-stem.aov-KIND.png`.
+fn aov_path(out: &Path, kind: wavetrace::aov::AovKind) -> PathBuf {
+    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
+    out.with_file_name(format!("{stem}.aov-{}.png", kind.name()))
+}
+
+/// Every file `render` may write, with the option that names it, and
+/// whether it must be writable before rendering (the partial image is
+/// written only on an interrupt, and a failure then is reported, not fatal).
+fn render_outputs(a: &RenderArgs, out: &Path, aovs: &[wavetrace::aov::AovKind]) -> Vec<(String, PathBuf, bool)> {
+    let mut v = vec![("-o".to_string(), out.to_path_buf(), true)];
+    if let Some(p) = &a.stats {
+        v.push(("--stats".into(), p.clone(), true));
+    }
+    if let Some(p) = &a.trace {
+        v.push(("--trace".into(), p.clone(), true));
+    }
+    for &k in aovs {
+        v.push((format!("--aov {}", k.name()), aov_path(out, k), true));
+    }
+    if a.save_partial {
+        v.push(("--save-partial".into(), partial_path(out), false));
+    }
+    v
+}
+
+/// Before rendering: every output can be written, and none is the same file
+/// (through symlinks and hard links too) as an input the scene was read from
+/// or another output of the command, which it would overwrite.
+fn check_outputs(outputs: &[(String, PathBuf, bool)], inputs: &[PathBuf]) -> Result<(), String> {
+    for (_, path, must_write) in outputs {
+        if *must_write {
+            output::check_writable(path).map_err(|e| e.to_string())?;
+        }
+    }
+    for (i, (what, path, _)) in outputs.iter().enumerate() {
+        if let Some(input) = inputs.iter().find(|p| same_file(p, path)) {
+            return Err(format!(
+                "{what} {} is the input file {}: writing it would destroy the input; choose another name",
+                path.display(),
+                input.display()
+            ));
+        }
+        if let Some((other, opath, _)) = outputs[..i].iter().find(|(_, p, _)| same_file(p, path)) {
+            return Err(format!(
+                "{what} {} and {other} {} are the same file: one would overwrite the other; choose another name",
+                path.display(),
+                opath.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Whether `a` and `b` name the same file: the same inode when both exist
+/// (following symlinks), else the same canonical path. Character devices
+/// (`/dev/null`) may take any number of outputs.
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::{FileTypeExt, MetadataExt};
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino() && !x.file_type().is_char_device(),
+        (Err(_), Err(_)) => canonical_target(a) == canonical_target(b),
+        _ => false,
+    }
+}
+
+/// The canonical path a write to `p` (which need not exist) would create.
+fn canonical_target(p: &Path) -> PathBuf {
+    let dir = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match (std::fs::canonicalize(dir), p.file_name()) {
+        (Ok(d), Some(name)) => d.join(name),
+        _ => p.to_path_buf(),
+    }
+}
+
 pub fn compare(a: &RenderArgs) -> Result<i32, String> {
-    let _ = control();
     let (scene, o, _) = prepare(a)?;
+    // Both images are held at once.
+    let win = o.window();
+    check_memory(&scene, &o, a.max_memory, (win.x1 - win.x0) as u64 * (win.y1 - win.y0) as u64 * 12)?;
     let (r, i1) = run_render(&scene, &o, Engine::Recursive, a.quiet);
-    if i1 {
+    if let Some(sig) = i1 {
         eprintln!("interrupted");
-        return Ok(EXIT_INTERRUPTED);
+        return Ok(128 + sig);
     }
     let (w, i2) = run_render(&scene, &o, Engine::Wavefront, a.quiet);
-    if i2 {
+    if let Some(sig) = i2 {
         eprintln!("interrupted");
-        return Ok(EXIT_INTERRUPTED);
+        return Ok(128 + sig);
     }
     let c = (&r.counts, &w.counts);
-    println!(
+    outln!(
         "rays    recursive: primary {} (hits {}), shadow {}, reflection {}, refraction {}, total {}",
         c.0.primary,
         c.0.primary_hits,
@@ -375,7 +564,7 @@ pub fn compare(a: &RenderArgs) -> Result<i32, String> {
         c.0.refraction,
         c.0.total()
     );
-    println!(
+    outln!(
         "rays    wavefront: primary {} (hits {}), shadow {}, reflection {}, refraction {}, total {}",
         c.1.primary,
         c.1.primary_hits,
@@ -384,7 +573,7 @@ pub fn compare(a: &RenderArgs) -> Result<i32, String> {
         c.1.refraction,
         c.1.total()
     );
-    println!(
+    outln!(
         "time    recursive {:.3} s, wavefront {:.3} s, ratio {:.2}x",
         r.seconds,
         w.seconds,
@@ -394,7 +583,7 @@ pub fn compare(a: &RenderArgs) -> Result<i32, String> {
     let win = o.window();
     for &(x, y) in diffs.iter().take(10) {
         let (p, q) = (r.image.get(x, y), w.image.get(x, y));
-        println!(
+        outln!(
             "differ  pixel ({}, {}): recursive {:?} bits {:08x?}, wavefront {:?} bits {:08x?}",
             x + win.x0,
             y + win.y0,
@@ -405,10 +594,10 @@ pub fn compare(a: &RenderArgs) -> Result<i32, String> {
         );
     }
     if diffs.is_empty() && r.counts == w.counts {
-        println!("identical: {}x{} pixels, bit for bit, and identical ray counts", r.image.width, r.image.height);
+        outln!("identical: {}x{} pixels, bit for bit, and identical ray counts", r.image.width, r.image.height);
         Ok(EXIT_OK)
     } else {
-        println!(
+        outln!(
             "DIFFERENT: {} pixels differ; ray counts {}",
             diffs.len(),
             if r.counts == w.counts { "agree" } else { "differ" }
@@ -431,6 +620,12 @@ fn median(v: &mut [f64]) -> f64 {
 
 pub fn bench(a: &BenchArgs) -> Result<i32, String> {
     let (scene, o, load_s) = prepare(&a.render)?;
+    // One warm-up image per engine is kept.
+    let win = o.window();
+    check_memory(&scene, &o, a.render.max_memory, (win.x1 - win.x0) as u64 * (win.y1 - win.y0) as u64 * 12)?;
+    if let Some(p) = &a.json {
+        output::check_writable(p).map_err(|e| e.to_string())?;
+    }
     let engines: Vec<Engine> = match a.engines.as_str() {
         "both" => vec![Engine::Recursive, Engine::Wavefront],
         "wavefront" => vec![Engine::Wavefront],
@@ -468,7 +663,7 @@ pub fn bench(a: &BenchArgs) -> Result<i32, String> {
         let med = median(&mut secs[k]);
         let (min, max) = (secs[k][0], secs[k][secs[k].len() - 1]);
         let mr = |n: u64, s: f64| n as f64 / s.max(1e-12) / 1e6;
-        println!(
+        outln!(
             "{:<9} {} threads: median {:.4} s (min {:.4}, max {:.4}) over {} runs; {:.2} Mrays/s [{:.2} .. {:.2}]",
             engine.name(),
             threads,
@@ -486,7 +681,7 @@ pub fn bench(a: &BenchArgs) -> Result<i32, String> {
             let mode = |by_ray: bool| if by_ray { "single rays" } else { "packets" };
             // Lane occupancy is a property of packets; single rays fill every lane of a box test.
             let occ = |by_ray: bool, o: f64| if by_ray { "-".to_string() } else { format!("{:.0}%", o * 100.0) };
-            println!(
+            outln!(
                 "          traversal kernels (warm-up run, stage timers): primary {:.2}, reflection {:.2}, refraction {:.2}, shadow {:.2} Mrays/s; primary in {}, secondary and shadow in {}; packet lane occupancy primary {}, secondary {}, shadow {}",
                 per(w.primary.rays, st.intersect_primary),
                 per(w.reflection.rays, st.intersect_reflection),
@@ -512,7 +707,7 @@ pub fn bench(a: &BenchArgs) -> Result<i32, String> {
     {
         let ratio =
             r["seconds"]["render"].as_f64().unwrap_or(0.0) / w["seconds"]["render"].as_f64().unwrap_or(1.0).max(1e-12);
-        println!("wavefront / recursive speed-up (median): {ratio:.2}x");
+        outln!("wavefront / recursive speed-up (median): {ratio:.2}x");
     }
     if let Some(p) = &a.json {
         write_json(p, &json!({ "results": results }))?;
@@ -530,7 +725,7 @@ fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
 }
 
 pub fn raytree(a: &RaytreeArgs) -> Result<i32, String> {
-    let (scene, _) = load_scene(&a.scene)?;
+    let (scene, _) = load_scene(&a.scene, None)?;
     let mut o = RenderOptions::for_scene(&scene);
     apply_frame(&a.frame, &scene, &mut o)?;
     let (x, y) = parse_pixel(&a.pixel)?;
@@ -546,39 +741,39 @@ pub fn raytree(a: &RaytreeArgs) -> Result<i32, String> {
         Engine::Recursive => wavetrace::reference::ray_tree(&scene, &o, x, y, a.sample),
         Engine::Wavefront => wavetrace::wavefront::ray_tree(&scene, &o, x, y, a.sample),
     };
-    println!(
+    outln!(
         "ray tree of pixel ({x}, {y}), sample {}, {} engine, {} rays:",
         a.sample.unwrap_or(0),
         engine_of(a.engine).name(),
         tree.nodes.len()
     );
-    print!("{}", tree.render_text());
-    println!("sample value: ({:e}, {:e}, {:e})", v.x, v.y, v.z);
+    outln!("{}", tree.render_text().trim_end_matches('\n'));
+    outln!("sample value: ({:e}, {:e}, {:e})", v.x, v.y, v.z);
     Ok(EXIT_OK)
 }
 
 pub fn info(a: &InfoArgs) -> Result<i32, String> {
-    let (scene, load_s) = load_scene(&a.scene)?;
-    println!("scene       {}", a.scene.display());
-    println!("resolution  {}x{}", scene.width, scene.height);
-    println!("primitives  {}", scene.prims.len());
+    let (scene, load_s) = load_scene(&a.scene, None)?;
+    outln!("scene       {}", a.scene.display());
+    outln!("resolution  {}x{}", scene.width, scene.height);
+    outln!("primitives  {}", scene.prims.len());
     for (k, n) in scene.counts() {
-        println!("  {:<16}{}", k.name(), n);
+        outln!("  {:<16}{}", k.name(), n);
     }
     let b = scene.bounds;
     if b.is_empty() {
-        println!("bounds      (no bounded primitives)");
+        outln!("bounds      (no bounded primitives)");
     } else {
-        println!(
+        outln!(
             "bounds      ({:.4}, {:.4}, {:.4}) .. ({:.4}, {:.4}, {:.4}), diagonal {:.4}",
             b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z, scene.scene_scale
         );
     }
-    println!("lights      {}", scene.lights.len());
-    println!("materials   {}", scene.materials.len());
-    println!("load        {load_s:.4} s");
+    outln!("lights      {}", scene.lights.len());
+    outln!("materials   {}", scene.materials.len());
+    outln!("load        {load_s:.4} s");
     let bvh = scene.bvh();
-    println!(
+    outln!(
         "bvh         {} nodes, {} leaves, depth {}, {} unbounded primitives, built in {:.4} s (binned SAH)",
         bvh.nodes.len(),
         bvh.leaf_count(),
@@ -586,7 +781,7 @@ pub fn info(a: &InfoArgs) -> Result<i32, String> {
         bvh.unbounded.len(),
         bvh.build_seconds
     );
-    println!("            collapsed to {} 8-wide nodes, depth {}", bvh.wide.nodes.len(), bvh.wide.depth);
+    outln!("            collapsed to {} 8-wide nodes, depth {}", bvh.wide.nodes.len(), bvh.wide.depth);
     Ok(EXIT_OK)
 }
 

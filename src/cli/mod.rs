@@ -1,17 +1,18 @@
 //! Command-line parsing and the subcommands. Exit status: 0 done, 1 a check
-//! found a problem, 2 bad usage or input, 130 interrupted.
+//! found a problem, 2 bad usage or input, 130 interrupted by SIGINT (143 by
+//! SIGTERM).
 
 mod commands;
 mod progress;
+mod signals;
 
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
-use wavetrace::output::ToneMap;
+use wavetrace::output::{self, ToneMap};
 
 pub const EXIT_OK: i32 = 0;
 pub const EXIT_CHECK: i32 = 1;
 pub const EXIT_INPUT: i32 = 2;
-pub const EXIT_INTERRUPTED: i32 = 130;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -111,7 +112,7 @@ pub struct RenderArgs {
     pub engine: EngineArg,
     #[command(flatten)]
     pub frame: FrameArgs,
-    /// Worker threads (default: all cores).
+    /// Worker threads, 1 to 1024; 0 (the default) means one per core.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Write statistics as JSON.
@@ -212,8 +213,12 @@ pub struct GenArgs {
     pub output: PathBuf,
 }
 
-/// Parse the command line and run; returns the exit status.
+/// Parse the command line and run; returns the exit status. A command that
+/// fails (exit 2) leaves none of its outputs behind: what it wrote before
+/// the failure is removed, as on an interrupt.
 pub fn run() -> i32 {
+    // Ctrl-C and SIGTERM are ours from here on, loading included.
+    let _ = commands::control();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -231,13 +236,16 @@ pub fn run() -> i32 {
         Command::Gen(a) => commands::gen(&a),
     };
     match r {
-        Ok(code) => code,
+        Ok(code) => {
+            output::seal_outputs();
+            code
+        }
         Err(e) => {
-            if e.starts_with("error") {
-                eprintln!("{e}");
-            } else {
-                eprintln!("error: {e}");
-            }
+            output::abandon_outputs();
+            // One form for every message: `error: ...` (the library's own
+            // say `error writing FILE: ...`).
+            let msg = e.strip_prefix("error: ").or_else(|| e.strip_prefix("error ")).unwrap_or(&e);
+            eprintln!("error: {msg}");
             EXIT_INPUT
         }
     }

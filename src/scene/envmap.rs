@@ -16,26 +16,47 @@ pub struct EnvMap {
 impl EnvMap {
     /// Load a map; the error is one line naming the problem (the caller adds the file).
     pub fn load(path: &Path) -> Result<EnvMap, String> {
+        EnvMap::load_within(path, u64::MAX)
+    }
+
+    /// [`EnvMap::load`], refusing from the file's header, before decoding, a
+    /// map whose decoding would take more than `max_bytes`: a small
+    /// compressed file can declare a huge image.
+    pub fn load_within(path: &Path, max_bytes: u64) -> Result<EnvMap, String> {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         if !path.is_file() {
             return Err(format!("environment map '{}' not found", path.display()));
         }
-        let (width, height, texels) = match ext.as_str() {
-            "exr" => read_exr(path)?,
-            "hdr" => read_hdr(path)?,
+        let (width, height) = match ext.as_str() {
+            "exr" => exr_size(path)?,
+            "hdr" => image::image_dimensions(path)
+                .map(|(w, h)| (w as usize, h as usize))
+                .map_err(|e| format!("cannot read environment map '{}': {e}", path.display()))?,
             _ => return Err(format!("environment map '{}' must be .exr or .hdr", path.display())),
+        };
+        let need = decode_bytes(&ext, width, height);
+        if need > max_bytes {
+            return Err(format!(
+                "environment map '{}' declares {width}x{height} texels, which take {} MiB to decode, more than the {} MiB allowed (--max-memory, or the available memory)",
+                path.display(),
+                need >> 20,
+                max_bytes >> 20
+            ));
+        }
+        let (width, height, mut texels) = match ext.as_str() {
+            "exr" => read_exr(path)?,
+            _ => read_hdr(path)?,
         };
         if width == 0 || height == 0 {
             return Err(format!("environment map '{}' is empty", path.display()));
         }
-        let mut out = Vec::with_capacity(texels.len());
-        for t in texels {
+        for t in texels.iter_mut() {
             if !t.is_finite() {
                 return Err(format!("environment map '{}' holds a non-finite texel", path.display()));
             }
-            out.push(V3::new(t.x.max_cs0(), t.y.max_cs0(), t.z.max_cs0()));
+            *t = V3::new(t.x.max_cs0(), t.y.max_cs0(), t.z.max_cs0());
         }
-        Ok(EnvMap { width, height, texels: out })
+        Ok(EnvMap { width, height, texels })
     }
 
     /// Nearest texel in direction `(x, y, z)` of the dome's frame (`y` up),
@@ -75,6 +96,21 @@ impl Clamp0 for f32 {
 
 type Texels = (usize, usize, Vec<Vec3>);
 
+/// Peak bytes that decoding a `width` x `height` map takes: the texels
+/// (12 bytes each), and for `.hdr` the decoder's own f32 image beside them.
+pub fn decode_bytes(ext: &str, width: usize, height: usize) -> u64 {
+    let per_texel: u64 = if ext == "hdr" { 24 } else { 12 };
+    (width as u64).saturating_mul(height as u64).saturating_mul(per_texel)
+}
+
+/// The largest layer an EXR file declares, from its header alone.
+fn exr_size(path: &Path) -> Result<(usize, usize), String> {
+    let meta = exr::meta::MetaData::read_from_file(path, false)
+        .map_err(|e| format!("cannot read environment map '{}': {e}", path.display()))?;
+    let size = meta.headers.iter().map(|h| h.layer_size).max_by_key(|s| s.width() as u64 * s.height() as u64);
+    size.map(|s| (s.width(), s.height())).ok_or_else(|| format!("environment map '{}' has no layer", path.display()))
+}
+
 fn read_exr(path: &Path) -> Result<Texels, String> {
     use exr::prelude::*;
     let image = read_first_rgba_layer_from_file(
@@ -93,7 +129,7 @@ fn read_exr(path: &Path) -> Result<Texels, String> {
 
 fn read_hdr(path: &Path) -> Result<Texels, String> {
     let img = image::open(path).map_err(|e| format!("cannot read environment map '{}': {e}", path.display()))?;
-    let rgb = img.to_rgb32f();
+    let rgb = img.into_rgb32f();
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
     let px = rgb.pixels().map(|p| V3::new(p[0], p[1], p[2])).collect();
     Ok((w, h, px))

@@ -13,8 +13,30 @@ pub struct SceneError {
 
 impl SceneError {
     pub fn new(file: &Path, line: Option<usize>, message: impl Into<String>) -> Self {
-        SceneError { file: file.display().to_string(), line, message: message.into() }
+        SceneError { file: file.display().to_string(), line, message: one_line(&message.into()) }
     }
+}
+
+/// The longest message kept, in characters.
+const MAX_MESSAGE_CHARS: usize = 400;
+
+/// A message as one short printable line, whatever the input put in it (a
+/// parser library may echo a whole token): control characters escaped, and
+/// cut after [`MAX_MESSAGE_CHARS`].
+fn one_line(message: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in message.chars().enumerate() {
+        if i == MAX_MESSAGE_CHARS {
+            out.push_str(" …(cut)");
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 impl fmt::Display for SceneError {

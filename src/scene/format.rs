@@ -7,7 +7,8 @@
 
 use super::obj::{self, MeshMaterial, MeshTransform};
 use super::{
-    Background, Checker, EnvMap, Falloff, Light, Material, ProceduralSky, Scene, SceneBuilder, SceneError, UpAxis,
+    Background, Checker, EnvMap, Falloff, Light, LoadLimits, Material, ProceduralSky, Scene, SceneBuilder, SceneError,
+    UpAxis,
 };
 use crate::geometry::{Plane, Polygon, Shape, Sphere, Triangle};
 use crate::optics::FresnelModel;
@@ -22,13 +23,27 @@ use toml::Spanned;
 type S<T> = Spanned<T>;
 type R<T> = Result<T, SceneError>;
 
+/// A vector or colour: exactly 3 numbers. (serde's `[f32; 3]` reads the
+/// first three elements of a longer array and drops the rest without a word.)
+#[derive(Clone, Copy, Debug)]
+struct Triple([f32; 3]);
+
+impl<'de> Deserialize<'de> for Triple {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v: Vec<f32> = Vec::deserialize(d)?;
+        <[f32; 3]>::try_from(v.as_slice())
+            .map(Triple)
+            .map_err(|_| serde::de::Error::custom(format!("expected exactly 3 numbers, found {}", v.len())))
+    }
+}
+
 /* ---------- the file, as serde sees it ---------- */
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileDef {
     camera: Option<CameraDef>,
-    ambient: Option<S<[f32; 3]>>,
+    ambient: Option<S<Triple>>,
     background: Option<BackgroundDef>,
     #[serde(default)]
     light: Vec<LightDef>,
@@ -41,9 +56,9 @@ struct FileDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CameraDef {
-    from: S<[f32; 3]>,
-    at: S<[f32; 3]>,
-    up: Option<S<[f32; 3]>>,
+    from: S<Triple>,
+    at: S<Triple>,
+    up: Option<S<Triple>>,
     fov: S<f32>,
     width: Option<S<u32>>,
     height: Option<S<u32>>,
@@ -52,8 +67,8 @@ struct CameraDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct LightDef {
-    position: S<[f32; 3]>,
-    color: Option<S<[f32; 3]>>,
+    position: S<Triple>,
+    color: Option<S<Triple>>,
     intensity: Option<S<f32>>,
     falloff: Option<S<Falloff>>,
 }
@@ -61,8 +76,8 @@ struct LightDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CheckerDef {
-    a: S<[f32; 3]>,
-    b: S<[f32; 3]>,
+    a: S<Triple>,
+    b: S<Triple>,
     scale: S<f32>,
 }
 
@@ -70,15 +85,15 @@ struct CheckerDef {
 #[serde(deny_unknown_fields)]
 struct MaterialDef {
     preset: Option<S<String>>,
-    color: Option<S<[f32; 3]>>,
+    color: Option<S<Triple>>,
     glossy: Option<S<f32>>,
-    kd: Option<S<[f32; 3]>>,
-    ks: Option<S<[f32; 3]>>,
+    kd: Option<S<Triple>>,
+    ks: Option<S<Triple>>,
     shininess: Option<S<f32>>,
-    kr: Option<S<[f32; 3]>>,
-    kt: Option<S<[f32; 3]>>,
+    kr: Option<S<Triple>>,
+    kt: Option<S<Triple>>,
     ior: Option<S<f32>>,
-    sigma: Option<S<[f32; 3]>>,
+    sigma: Option<S<Triple>>,
     fresnel: Option<S<FresnelModel>>,
     checker: Option<CheckerDef>,
 }
@@ -89,20 +104,20 @@ struct ObjectDef {
     #[serde(rename = "type")]
     kind: S<String>,
     material: Option<S<String>>,
-    center: Option<S<[f32; 3]>>,
+    center: Option<S<Triple>>,
     radius: Option<S<f32>>,
-    normal: Option<S<[f32; 3]>>,
-    point: Option<S<[f32; 3]>>,
+    normal: Option<S<Triple>>,
+    point: Option<S<Triple>>,
     offset: Option<S<f32>>,
-    vertices: Option<S<Vec<[f32; 3]>>>,
-    normals: Option<S<Vec<[f32; 3]>>>,
-    base: Option<S<[f32; 3]>>,
-    apex: Option<S<[f32; 3]>>,
+    vertices: Option<S<Vec<Triple>>>,
+    normals: Option<S<Vec<Triple>>>,
+    base: Option<S<Triple>>,
+    apex: Option<S<Triple>>,
     base_radius: Option<S<f32>>,
     apex_radius: Option<S<f32>>,
     file: Option<S<String>>,
-    translate: Option<S<[f32; 3]>>,
-    rotate: Option<S<[f32; 3]>>,
+    translate: Option<S<Triple>>,
+    rotate: Option<S<Triple>>,
     scale: Option<S<f32>>,
     smooth: Option<S<bool>>,
 }
@@ -110,7 +125,7 @@ struct ObjectDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct BackgroundDef {
-    color: Option<S<[f32; 3]>>,
+    color: Option<S<Triple>>,
     envmap: Option<S<String>>,
     intensity: Option<S<f32>>,
     up: Option<S<UpAxis>>,
@@ -121,11 +136,11 @@ struct BackgroundDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SkyDef {
-    zenith: S<[f32; 3]>,
-    horizon: S<[f32; 3]>,
-    ground: S<[f32; 3]>,
-    sun_dir: Option<S<[f32; 3]>>,
-    sun_radiance: Option<S<[f32; 3]>>,
+    zenith: S<Triple>,
+    horizon: S<Triple>,
+    ground: S<Triple>,
+    sun_dir: Option<S<Triple>>,
+    sun_radiance: Option<S<Triple>>,
     sun_radius_deg: Option<S<f32>>,
     up: Option<S<UpAxis>>,
 }
@@ -134,14 +149,26 @@ struct SkyDef {
 
 /// Read and parse a `.toml` scene.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    load_with(path, LoadLimits::default())
+}
+
+/// [`load`] within `limits`.
+pub fn load_with(path: &Path, limits: LoadLimits) -> Result<Scene, SceneError> {
     let text = super::nff::read_text(path)?;
-    parse(&text, path)
+    let mut scene = parse_with(&text, path, limits)?;
+    scene.sources.insert(0, path.to_path_buf());
+    Ok(scene)
 }
 
 /// Parse TOML scene text; `path` names the scene, and relative paths inside
 /// it (meshes, environment maps) resolve against its directory.
 pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
-    let cx = Cx { path, text, dir: path.parent().map(Path::to_path_buf).unwrap_or_default() };
+    parse_with(text, path, LoadLimits::default())
+}
+
+/// [`parse`] within `limits`.
+pub fn parse_with(text: &str, path: &Path, limits: LoadLimits) -> Result<Scene, SceneError> {
+    let cx = Cx { path, text, dir: path.parent().map(Path::to_path_buf).unwrap_or_default(), limits };
     let def: FileDef = toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| cx.line(s.start));
         SceneError::new(path, line, e.message().trim().replace('\n', "; "))
@@ -153,6 +180,7 @@ struct Cx<'a> {
     path: &'a Path,
     text: &'a str,
     dir: PathBuf,
+    limits: LoadLimits,
 }
 
 impl Cx<'_> {
@@ -174,15 +202,15 @@ impl Cx<'_> {
         Ok(x)
     }
 
-    fn vec3(&self, v: &S<[f32; 3]>, what: &str) -> R<Vec3> {
-        let a = *v.get_ref();
+    fn vec3(&self, v: &S<Triple>, what: &str) -> R<Vec3> {
+        let a = v.get_ref().0;
         if !a.iter().all(|x| x.is_finite()) {
             return Err(self.err(v.span(), format!("NaN or infinite value in '{what}'")));
         }
         Ok(Vec3::from_array(a))
     }
 
-    fn colour(&self, v: &S<[f32; 3]>, what: &str) -> R<Vec3> {
+    fn colour(&self, v: &S<Triple>, what: &str) -> R<Vec3> {
         let c = self.vec3(v, what)?;
         if c.x < 0.0 || c.y < 0.0 || c.z < 0.0 {
             return Err(self.err(v.span(), format!("'{what}' must be non-negative")));
@@ -190,7 +218,7 @@ impl Cx<'_> {
         Ok(c)
     }
 
-    fn unit(&self, v: &S<[f32; 3]>, what: &str) -> R<Vec3> {
+    fn unit(&self, v: &S<Triple>, what: &str) -> R<Vec3> {
         let d = self.vec3(v, what)?;
         let l = dot(d, d).sqrt();
         if !(l > 0.0 && l.is_finite()) {
@@ -278,12 +306,15 @@ impl Cx<'_> {
         /* background */
         if let Some(bg) = &def.background {
             b.background = self.background(bg)?;
+            if let Some(e) = &bg.envmap {
+                b.sources.push(self.dir.join(e.get_ref()));
+            }
         }
         Ok(b.build())
     }
 
     fn material(&self, d: &MaterialDef) -> R<Material> {
-        let col = |v: &Option<S<[f32; 3]>>, what: &str| v.as_ref().map(|v| self.colour(v, what)).transpose();
+        let col = |v: &Option<S<Triple>>, what: &str| v.as_ref().map(|v| self.colour(v, what)).transpose();
         let c = col(&d.color, "color")?.unwrap_or(Vec3::ONE);
         let mut m = Material {
             kd: Vec3::ZERO,
@@ -374,27 +405,21 @@ impl Cx<'_> {
             }
             m.checker = Some(Checker { a: self.colour(&cd.a, "a")?, b: self.colour(&cd.b, "b")?, scale });
         }
-        // Reflectances above 1 add energy at every bounce and can overflow the
-        // ray weights; WHITTED.md's materials all lie in [0, 1].
-        let over = |v: Vec3| v.x > 1.0 || v.y > 1.0 || v.z > 1.0;
-        let checker_over = m.checker.as_ref().is_some_and(|c| over(c.a) || over(c.b));
-        if over(m.kd) || over(m.ks) || over(m.kr) || over(m.kt) || checker_over {
-            let span = d
-                .preset
-                .as_ref()
-                .map(|p| p.span())
-                .or(d.kd.as_ref().map(|v| v.span()))
-                .or(d.ks.as_ref().map(|v| v.span()))
-                .or(d.kr.as_ref().map(|v| v.span()))
-                .or(d.kt.as_ref().map(|v| v.span()))
-                .or(d.color.as_ref().map(|v| v.span()))
-                .or(d.checker.as_ref().map(|v| v.a.span()));
-            let msg = "kd, ks, kr, kt and checker colours must be at most 1 per channel (a larger one adds energy at every bounce); make the lights brighter instead";
-            return Err(match span {
-                Some(sp) => self.err(sp, msg),
-                None => SceneError::new(self.path, None, msg),
-            });
-        }
+        // Blame the first field that set a colour (the preset, else kd, ks, ...).
+        let span = d
+            .preset
+            .as_ref()
+            .map(|p| p.span())
+            .or(d.kd.as_ref().map(|v| v.span()))
+            .or(d.ks.as_ref().map(|v| v.span()))
+            .or(d.kr.as_ref().map(|v| v.span()))
+            .or(d.kt.as_ref().map(|v| v.span()))
+            .or(d.color.as_ref().map(|v| v.span()))
+            .or(d.checker.as_ref().map(|v| v.a.span()));
+        m.validate().map_err(|msg| match span {
+            Some(sp) => self.err(sp, msg),
+            None => SceneError::new(self.path, None, msg),
+        })?;
         Ok(m)
     }
 
@@ -419,7 +444,7 @@ impl Cx<'_> {
             }
         };
         /* every field given must belong to this type */
-        let sp3 = |v: &Option<S<[f32; 3]>>| v.as_ref().map(|s| s.span());
+        let sp3 = |v: &Option<S<Triple>>| v.as_ref().map(|s| s.span());
         let sp1 = |v: &Option<S<f32>>| v.as_ref().map(|s| s.span());
         let given = [
             ("center", sp3(&d.center)),
@@ -557,12 +582,12 @@ impl Cx<'_> {
         Ok(())
     }
 
-    fn points(&self, v: &S<Vec<[f32; 3]>>, what: &str) -> R<Vec<Vec3>> {
+    fn points(&self, v: &S<Vec<Triple>>, what: &str) -> R<Vec<Vec3>> {
         let pts = v.get_ref();
-        if !pts.iter().flatten().all(|x| x.is_finite()) {
+        if !pts.iter().flat_map(|t| t.0).all(|x| x.is_finite()) {
             return Err(self.err(v.span(), format!("NaN or infinite value in '{what}'")));
         }
-        Ok(pts.iter().map(|a| Vec3::from_array(*a)).collect())
+        Ok(pts.iter().map(|a| Vec3::from_array(a.0)).collect())
     }
 
     fn background(&self, d: &BackgroundDef) -> R<Background> {
@@ -608,7 +633,8 @@ impl Cx<'_> {
                 None => 0.0,
             };
             let up = d.up.as_ref().map(|u| *u.get_ref()).unwrap_or_default();
-            let map = EnvMap::load(&self.dir.join(e.get_ref())).map_err(|m| self.err(e.span(), m))?;
+            let map = EnvMap::load_within(&self.dir.join(e.get_ref()), self.limits.max_bytes)
+                .map_err(|m| self.err(e.span(), m))?;
             return Ok(Background::EnvMap { map: Arc::new(map), intensity, up, rotation_deg });
         }
         let s = d.sky.as_ref().unwrap();

@@ -144,7 +144,68 @@ impl Material {
     pub fn casts_shadow_rays(&self) -> bool {
         self.kd.is_nonzero() || self.checker.is_some() || self.ks.is_nonzero()
     }
+
+    /// The checks every loader (NFF, TOML, MTL) applies to a finished
+    /// material, so no format lets through what another refuses: every value
+    /// finite, colours non-negative, the reflectances `kd`, `ks`, `kr`, `kt`
+    /// and checker colours at most 1 per channel (a larger one adds energy at
+    /// every bounce and, over a deep ray tree, overflows the f32 weights into
+    /// NaN), `α ≥ 0`, and `η > 0` for a dielectric. The message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let mut colours = vec![("kd", self.kd), ("ks", self.ks), ("kr", self.kr), ("kt", self.kt)];
+        if let Some(c) = &self.checker {
+            colours.push(("checker a", c.a));
+            colours.push(("checker b", c.b));
+        }
+        for (name, c) in &colours {
+            let show = format!("{name} = ({}, {}, {})", c.x, c.y, c.z);
+            if !c.is_finite() {
+                return Err(format!("{show} is not finite"));
+            }
+            if c.x < 0.0 || c.y < 0.0 || c.z < 0.0 {
+                return Err(format!("{show} must be non-negative"));
+            }
+            if c.x > 1.0 || c.y > 1.0 || c.z > 1.0 {
+                return Err(format!(
+                    "{show}: reflectances (kd, ks, kr, kt and checker colours) must be at most 1 per channel, \
+                     as a larger one adds energy at every bounce; make the lights brighter instead"
+                ));
+            }
+        }
+        if !(self.sigma.is_finite() && self.sigma.x >= 0.0 && self.sigma.y >= 0.0 && self.sigma.z >= 0.0) {
+            return Err("absorption sigma must be finite and non-negative".into());
+        }
+        if !(self.shininess.is_finite() && self.shininess >= 0.0) {
+            return Err(format!("Phong exponent {} must be finite and non-negative", self.shininess));
+        }
+        if self.is_dielectric() && !(self.ior.is_finite() && self.ior > 0.0) {
+            return Err(format!("index of refraction {} must be positive", self.ior));
+        }
+        Ok(())
+    }
 }
+
+/// Bounds on what loading a scene may allocate. The CLI passes its memory
+/// limit (`--max-memory`, else the available memory), so a small file that
+/// declares a huge image (an EXR decompression bomb) is refused from its
+/// header, before anything is decoded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LoadLimits {
+    /// The most bytes an environment map's texels may take.
+    pub max_bytes: u64,
+}
+
+impl Default for LoadLimits {
+    /// No limit beyond what fits the address space.
+    fn default() -> Self {
+        LoadLimits { max_bytes: u64::MAX }
+    }
+}
+
+/// The largest scene, mesh or material file read, in bytes: a bound on what
+/// a text file can make us allocate (a path to `/dev/zero` is refused
+/// earlier, as not a regular file; this catches a file that grows).
+pub const MAX_TEXT_FILE_BYTES: u64 = 1 << 30;
 
 /// A fully built scene: what both engines read.
 #[derive(Clone, Debug)]
@@ -168,6 +229,9 @@ pub struct Scene {
     pub bvh: std::sync::OnceLock<crate::accel::Bvh>,
     /// The brute-force "hierarchy" ([`crate::accel::Bvh::flat`]), built on first use.
     pub flat: std::sync::OnceLock<crate::accel::Bvh>,
+    /// Every file the scene was read from (the scene file, meshes, material
+    /// libraries, environment maps), so outputs can be kept off them.
+    pub sources: Vec<std::path::PathBuf>,
 }
 
 impl Scene {
@@ -186,10 +250,15 @@ impl Scene {
 
     /// Load `.nff` or the project's `.toml` format, chosen by extension.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        Scene::load_with(path, LoadLimits::default())
+    }
+
+    /// [`Scene::load`] within `limits`.
+    pub fn load_with(path: &Path, limits: LoadLimits) -> Result<Scene, SceneError> {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         match ext.as_str() {
             "nff" => nff::load(path),
-            "toml" => format::load(path),
+            "toml" => format::load_with(path, limits),
             _ => Err(SceneError::new(path, None, format!("unknown scene format '.{ext}' (expected .nff or .toml)"))),
         }
     }
@@ -228,6 +297,8 @@ pub struct SceneBuilder {
     pub prims: Vec<Shape>,
     pub prim_material: Vec<u32>,
     pub background: Background,
+    /// The files read so far (see [`Scene::sources`]).
+    pub sources: Vec<std::path::PathBuf>,
 }
 
 impl SceneBuilder {
@@ -243,6 +314,7 @@ impl SceneBuilder {
             prims: Vec::new(),
             prim_material: Vec::new(),
             background: Background::Constant(Vec3::ZERO),
+            sources: Vec::new(),
         }
     }
 
@@ -288,6 +360,7 @@ impl SceneBuilder {
             bounds,
             bvh: std::sync::OnceLock::new(),
             flat: std::sync::OnceLock::new(),
+            sources: self.sources,
         }
     }
 }

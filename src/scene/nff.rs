@@ -15,7 +15,7 @@
 //! | `pp n` + `n` × (vertex, normal) | | smooth triangle, or a fan of them |
 //! | `c` `bx by bz r0` `ax ay az r1` | | open cone or cylinder |
 
-use super::{Background, Falloff, Light, Material, Scene, SceneBuilder, SceneError};
+use super::{Background, Falloff, Light, Material, Scene, SceneBuilder, SceneError, MAX_TEXT_FILE_BYTES};
 use crate::geometry::{Cone, Polygon, Shape, Sphere, Triangle};
 use crate::vec::{cross, dot, Vec3, V3};
 use std::path::Path;
@@ -30,20 +30,73 @@ pub const MAX_RESOLUTION: u32 = 65_536;
 /// Read and parse an NFF file.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let text = read_text(path)?;
-    parse(&text, path)
+    let mut scene = parse(&text, path)?;
+    scene.sources.push(path.to_path_buf());
+    Ok(scene)
 }
 
-/// Read a scene file as UTF-8 text, with a one-line error naming it.
+/// Read a scene, mesh or material file as UTF-8 text, with a one-line error
+/// naming it. Only a regular file is read (a symlink to `/dev/zero` or a
+/// FIFO would never end), and at most [`MAX_TEXT_FILE_BYTES`] of it. A UTF-8
+/// byte-order mark at the start is dropped.
 pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
-    let bytes = std::fs::read(path).map_err(|e| SceneError::new(path, None, format!("cannot read file: {e}")))?;
-    String::from_utf8(bytes).map_err(|e| {
+    use std::io::Read;
+    let fail = |msg: String| SceneError::new(path, None, msg);
+    let meta = std::fs::metadata(path).map_err(|e| fail(format!("cannot read file: {e}")))?;
+    if meta.is_dir() {
+        return Err(fail("is a directory, not a file".into()));
+    }
+    if !meta.is_file() {
+        return Err(fail("is not a regular file (a device, FIFO or socket cannot be read as a scene)".into()));
+    }
+    let too_big = || fail(format!("file is larger than {} MiB; that is not a scene", MAX_TEXT_FILE_BYTES >> 20));
+    if meta.len() > MAX_TEXT_FILE_BYTES {
+        return Err(too_big());
+    }
+    let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot read file: {e}")))?;
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    // One byte past the bound tells a file that grew while read.
+    file.take(MAX_TEXT_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(|e| fail(format!("cannot read file: {e}")))?;
+    if bytes.len() as u64 > MAX_TEXT_FILE_BYTES {
+        return Err(too_big());
+    }
+    let mut text = String::from_utf8(bytes).map_err(|e| {
         let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()].iter().filter(|&&b| b == b'\n').count();
         SceneError::new(path, Some(line), "not valid UTF-8 text")
-    })
+    })?;
+    if text.starts_with(BOM) {
+        text.drain(..BOM.len_utf8());
+    }
+    Ok(text)
+}
+
+/// The UTF-8 byte-order mark some editors put at the start of a text file.
+const BOM: char = '\u{feff}';
+
+/// A token from the input as an error message shows it: quoted, control and
+/// other invisible characters escaped, and cut after 40 characters, so a
+/// 50 MB token or a NUL byte cannot make a 50 MB or binary message.
+pub(crate) fn shown(token: &str) -> String {
+    const MAX_CHARS: usize = 40;
+    let mut out = String::from("'");
+    for (i, c) in token.chars().enumerate() {
+        if i == MAX_CHARS {
+            out.push_str(&format!("…' ({} bytes)", token.len()));
+            return out;
+        }
+        if c.is_control() || c == BOM || c == '\'' || c == '\\' {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out.push('\'');
+    out
 }
 
 /// Parse NFF text; `path` names the scene and its messages.
 pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
+    let text = text.strip_prefix(BOM).unwrap_or(text);
     Parser { lex: Lexer::new(text), path, last_line: 1 }.run()
 }
 
@@ -165,11 +218,11 @@ impl<'a, 'p> Parser<'a, 'p> {
                     if x.is_finite() {
                         Ok(x)
                     } else {
-                        Err(self.err(line, format!("NaN or infinite value '{t}' in '{what}'")))
+                        Err(self.err(line, format!("NaN or infinite value {} in '{what}'", shown(t))))
                     }
                 }
-                Err(_) if is_keyword(t) => Err(self.err(self.last_line, format!("{}, but '{t}' comes first", need()))),
-                Err(_) => Err(self.err(line, format!("expected a number in '{what}', found '{t}'"))),
+                Err(_) if is_keyword(t) => Err(self.err(self.last_line, format!("{}, but {} comes first", need(), shown(t)))),
+                Err(_) => Err(self.err(line, format!("expected a number in '{what}', found {}", shown(t)))),
             },
         }
     }
@@ -191,12 +244,12 @@ impl<'a, 'p> Parser<'a, 'p> {
                     return Ok((n, line));
                 }
                 if is_keyword(t) {
-                    return Err(self.err(self.last_line, format!("{}, but '{t}' comes first", need())));
+                    return Err(self.err(self.last_line, format!("{}, but {} comes first", need(), shown(t))));
                 }
                 let msg = match t.parse::<f64>() {
-                    Ok(x) if !x.is_finite() => format!("NaN or infinite value '{t}' in '{what}'"),
-                    Ok(_) => format!("'{what}' needs a whole non-negative number, found '{t}'"),
-                    Err(_) => format!("expected a number in '{what}', found '{t}'"),
+                    Ok(x) if !x.is_finite() => format!("NaN or infinite value {} in '{what}'", shown(t)),
+                    Ok(_) => format!("'{what}' needs a whole non-negative number, found {}", shown(t)),
+                    Err(_) => format!("expected a number in '{what}', found {}", shown(t)),
                 };
                 Err(self.err(line, msg))
             }
@@ -253,13 +306,6 @@ impl<'a, 'p> Parser<'a, 'p> {
                     if shine < 0.0 {
                         return Err(self.err(line, "'f' Phong exponent (Shine) must be non-negative"));
                     }
-                    if kd * r > 1.0 || kd * g > 1.0 || kd * bl > 1.0 || ks > 1.0 || t > 1.0 {
-                        return Err(self.err(
-                            line,
-                            "'f' reflectances must be at most 1 (Kd·r, Kd·g, Kd·b, Ks and T): a larger one adds energy \
-                             at every bounce; make the lights brighter instead",
-                        ));
-                    }
                     if t > 0.0 && ior <= 0.0 {
                         return Err(self.err(line, "'f' index of refraction must be positive when T > 0"));
                     }
@@ -273,6 +319,8 @@ impl<'a, 'p> Parser<'a, 'p> {
                         ior: if t > 0.0 { ior } else { 1.0 },
                         ..Material::default()
                     };
+                    // kd = Kd·(r, g, b), ks = kr = Ks, kt = T: each at most 1.
+                    cur.validate().map_err(|m| self.err(line, format!("'f' material: {m}")))?;
                 }
                 "s" => {
                     let need = &|| "'s' needs 4 numbers".to_string();
@@ -329,13 +377,13 @@ impl<'a, 'p> Parser<'a, 'p> {
                 }
                 t if t.parse::<f64>().is_ok() => {
                     return Err(
-                        self.err(line, format!("unexpected number '{t}' (too many numbers for the entity before it?)"))
+                        self.err(line, format!("unexpected number {} (too many numbers for the entity before it?)", shown(t)))
                     );
                 }
                 t if VIEW_KEYS.contains(&t) => {
                     return Err(self.err(line, format!("'{t}' outside a 'v' camera block")));
                 }
-                t => return Err(self.err(line, format!("unknown entity '{t}'"))),
+                t => return Err(self.err(line, format!("unknown entity {}", shown(t)))),
             }
         }
 

@@ -16,6 +16,7 @@
 //! - dissolve `d < 1` (or `Tr = 1 − d`) on a non-glass material:
 //!   `kd`, `ks`, `kr` scaled by `d`, `kt = 1 − d` (white).
 
+use super::nff::shown;
 use super::{Material, SceneBuilder, SceneError};
 use crate::geometry::{Shape, Triangle};
 use crate::vec::{cross, dot, Vec3, V3};
@@ -108,12 +109,18 @@ pub fn load_mesh(
     }
     let text = super::nff::read_text(path)?;
     let read_mtl = matches!(material, MeshMaterial::Mtl { .. });
-    let checked = precheck(&text, path, read_mtl)?;
+    let m = transform.matrix();
+    let s = transform.scale as f64;
+    let t = [transform.translate.x as f64, transform.translate.y as f64, transform.translate.z as f64];
+    let place = |p: [f32; 3]| apply(&m, s, t, p);
+    let checked = precheck(&text, path, read_mtl, &place)?;
+    builder.sources.push(path.to_path_buf());
+    builder.sources.extend(checked.mtl_files.iter().cloned());
 
     /* tobj, fed the MTL libraries already read, in the order it asks */
     let opts = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let next_lib = Cell::new(0usize);
-    let (models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &opts, |_| {
+    let (models, _) = tobj::load_obj_buf(&mut checked.obj_text.as_bytes(), &opts, |_| {
         let i = next_lib.get();
         next_lib.set(i + 1);
         // tobj's map type is its own (ahash's); build one by collecting.
@@ -134,14 +141,12 @@ pub fn load_mesh(
         })
     };
 
-    let m = transform.matrix();
-    let s = transform.scale as f64;
-    let t = [transform.translate.x as f64, transform.translate.y as f64, transform.translate.z as f64];
     let mut stats = MeshStats { mtl_materials: checked.materials.len(), ..MeshStats::default() };
     for model in &models {
         let mesh = &model.mesh;
         let mat = material_index(mesh.material_id, builder);
-        let pos: Vec<Vec3> = mesh.positions.chunks_exact(3).map(|p| apply(&m, s, t, [p[0], p[1], p[2]])).collect();
+        let pos: Vec<Vec3> = mesh.positions.chunks_exact(3).map(|p| place([p[0], p[1], p[2]])).collect();
+        // `precheck` refused these with their line already; kept for safety.
         if let Some(bad) = pos.iter().find(|p| !p.is_finite()) {
             return Err(SceneError::new(
                 path,
@@ -187,10 +192,15 @@ pub fn load_mesh(
 type Lib = (Vec<tobj::Material>, HashMap<String, usize>);
 
 /// What the check learnt: each `mtllib` line's library (names only, for
-/// tobj), and all their materials, concatenated in the same order.
+/// tobj), and all their materials, concatenated in the same order; the MTL
+/// files read; and the OBJ text tobj reads, with each `v` line cut to its
+/// `x y z` (the optional `w` and vertex colour are ignored, as documented:
+/// tobj would divide by `w`, and refuses colours on only some vertices).
 struct Checked {
     libs: Vec<Lib>,
     materials: Vec<Material>,
+    mtl_files: Vec<PathBuf>,
+    obj_text: String,
 }
 
 /// The rest of the line after its keyword, as tobj reads it.
@@ -198,45 +208,66 @@ fn rest_of_line(line: &str) -> &str {
     line.split_once(' ').map(|(_, r)| r.trim()).unwrap_or("")
 }
 
-fn precheck(text: &str, path: &Path, read_mtl: bool) -> Result<Checked, SceneError> {
+/// `place` is the mesh transform: a vertex that is not finite after it is
+/// refused here, with its line.
+fn precheck(
+    text: &str,
+    path: &Path,
+    read_mtl: bool,
+    place: &dyn Fn([f32; 3]) -> Vec3,
+) -> Result<Checked, SceneError> {
     let err = |line: usize, msg: String| SceneError::new(path, Some(line), msg);
     let dir = path.parent().unwrap_or(Path::new(""));
     let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
-    let mut checked = Checked { libs: Vec::new(), materials: Vec::new() };
+    let mut checked =
+        Checked { libs: Vec::new(), materials: Vec::new(), mtl_files: Vec::new(), obj_text: String::new() };
+    checked.obj_text.reserve(text.len());
     let mut names: HashMap<String, usize> = HashMap::new();
     let mut faces = 0usize;
     for (i, line) in text.lines().enumerate() {
         let ln = i + 1;
         let mut words = line.split_whitespace();
-        let Some(key) = words.next() else { continue };
+        let Some(key) = words.next() else {
+            checked.obj_text.push('\n');
+            continue;
+        };
+        if key == "v" {
+            let xyz: Vec<&str> = line.split_whitespace().skip(1).take(3).collect();
+            checked.obj_text.push_str(&format!("v {}\n", xyz.join(" ")));
+        } else {
+            checked.obj_text.push_str(line);
+            checked.obj_text.push('\n');
+        }
         let args: Vec<&str> = words.collect();
         let numbers = |what: &str, args: &[&str], finite: bool| -> Result<(), SceneError> {
             for a in args {
                 match a.parse::<f32>() {
                     Ok(x) if finite && !x.is_finite() => {
-                        return Err(err(ln, format!("NaN or infinite value '{a}' in '{what}'")))
+                        return Err(err(ln, format!("NaN or infinite value {} in '{what}'", shown(a))))
                     }
                     Ok(_) => {}
-                    Err(_) => return Err(err(ln, format!("expected a number in '{what}', found '{a}'"))),
+                    Err(_) => return Err(err(ln, format!("expected a number in '{what}', found {}", shown(a)))),
                 }
             }
             Ok(())
         };
         match key {
             "v" => {
-                // x y z, then nothing, a weight w ≠ 0, or an r g b colour
+                // x y z, then nothing, a weight w or an r g b colour (both ignored)
                 if args.len() < 3 || args.len() == 5 || args.len() > 6 {
                     return Err(err(
                         ln,
                         format!("'v' needs 3 numbers (or 4 with w, 6 with a colour), found {}", args.len()),
                     ));
                 }
-                numbers("v", &args[..3], true)?;
-                if args.len() == 4 {
-                    numbers("v", &args[3..], true)?;
-                    if args[3].parse::<f32>() == Ok(0.0) {
-                        return Err(err(ln, "'v' weight w must not be zero".into()));
-                    }
+                numbers("v", &args, true)?;
+                let xyz = [0, 1, 2].map(|k| args[k].parse::<f32>().unwrap_or(f32::NAN));
+                let p = place(xyz);
+                if !p.is_finite() {
+                    return Err(err(
+                        ln,
+                        format!("vertex ({}, {}, {}) is not finite after the mesh transform", p.x, p.y, p.z),
+                    ));
                 }
                 nv += 1;
             }
@@ -281,6 +312,7 @@ fn precheck(text: &str, path: &Path, read_mtl: bool) -> Result<Checked, SceneErr
                         if !f.is_file() {
                             return Err(err(ln, format!("material library '{}' not found", f.display())));
                         }
+                        checked.mtl_files.push(f.clone());
                         for (mname, m) in read_mtl_file(&f)? {
                             let idx = lib.0.len();
                             lib.1.insert(mname.clone(), idx);
@@ -301,7 +333,7 @@ fn precheck(text: &str, path: &Path, read_mtl: bool) -> Result<Checked, SceneErr
                     return Err(err(ln, "'usemtl' needs a material name".into()));
                 }
                 if read_mtl && !names.contains_key(name) {
-                    return Err(err(ln, format!("unknown material '{name}' (not in any 'mtllib' read so far)")));
+                    return Err(err(ln, format!("unknown material {} (not in any 'mtllib' read so far)", shown(name))));
                 }
             }
             _ => {}
@@ -317,17 +349,17 @@ fn precheck(text: &str, path: &Path, read_mtl: bool) -> Result<Checked, SceneErr
 fn check_face_vertex(a: &str, nv: usize, nvt: usize, nvn: usize) -> Result<(), String> {
     let parts: Vec<&str> = a.split('/').collect();
     if parts.len() > 3 {
-        return Err(format!("bad face vertex '{a}' (expected v, v/vt, v//vn or v/vt/vn)"));
+        return Err(format!("bad face vertex {} (expected v, v/vt, v//vn or v/vt/vn)", shown(a)));
     }
     for (k, p) in parts.iter().enumerate() {
         let (what, n) = [("vertex", nv), ("texture coordinate", nvt), ("normal", nvn)][k];
         if p.is_empty() {
             if k == 0 {
-                return Err(format!("face vertex '{a}' has no position index"));
+                return Err(format!("face vertex {} has no position index", shown(a)));
             }
             continue;
         }
-        let x: i64 = p.parse().map_err(|_| format!("bad face vertex '{a}' (indices must be whole numbers)"))?;
+        let x: i64 = p.parse().map_err(|_| format!("bad face vertex {} (indices must be whole numbers)", shown(a)))?;
         let ok = if x > 0 { x as u64 <= n as u64 } else { x < 0 && x.unsigned_abs() <= n as u64 };
         if !ok {
             return Err(format!("face {what} index {x} out of range ({n} defined so far)"));
@@ -386,7 +418,8 @@ impl Mtl {
 fn read_mtl_file(path: &Path) -> Result<Vec<(String, Material)>, SceneError> {
     let text = super::nff::read_text(path)?;
     let err = |line: usize, msg: String| SceneError::new(path, Some(line), msg);
-    let mut out: Vec<(String, Mtl)> = Vec::new();
+    // Each material with the line of its `newmtl`, for the final check.
+    let mut out: Vec<(String, Mtl, usize)> = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let ln = i + 1;
         let mut words = line.split_whitespace();
@@ -397,20 +430,20 @@ fn read_mtl_file(path: &Path) -> Result<Vec<(String, Material)>, SceneError> {
             if name.is_empty() {
                 return Err(err(ln, "'newmtl' needs a material name".into()));
             }
-            out.push((name.to_string(), Mtl::default()));
+            out.push((name.to_string(), Mtl::default(), ln));
             continue;
         }
         if !["Kd", "Ks", "Tf", "Ns", "Ni", "d", "Tr", "illum"].contains(&key) {
             continue; // Ka, Ke, maps and the rest play no part here
         }
-        let Some((_, cur)) = out.last_mut() else {
+        let Some((_, cur, _)) = out.last_mut() else {
             return Err(err(ln, format!("'{key}' before any 'newmtl'")));
         };
         let num = |a: &str| -> Result<f32, SceneError> {
             match a.parse::<f32>() {
                 Ok(x) if x.is_finite() => Ok(x),
-                Ok(_) => Err(err(ln, format!("NaN or infinite value '{a}' in '{key}'"))),
-                Err(_) => Err(err(ln, format!("expected a number in '{key}', found '{a}'"))),
+                Ok(_) => Err(err(ln, format!("NaN or infinite value {} in '{key}'", shown(a)))),
+                Err(_) => Err(err(ln, format!("expected a number in '{key}', found {}", shown(a)))),
             }
         };
         match key {
@@ -460,5 +493,12 @@ fn read_mtl_file(path: &Path) -> Result<Vec<(String, Material)>, SceneError> {
             }
         }
     }
-    Ok(out.into_iter().map(|(n, m)| (n, m.material())).collect())
+    // The checks NFF and TOML apply too (reflectances at most 1, ...).
+    out.into_iter()
+        .map(|(name, mtl, ln)| {
+            let m = mtl.material();
+            m.validate().map_err(|msg| err(ln, format!("material {}: {msg}", shown(&name))))?;
+            Ok((name, m))
+        })
+        .collect()
 }

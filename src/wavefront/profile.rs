@@ -127,15 +127,52 @@ impl Clock {
 
 /// The events as a Chrome trace (`{"traceEvents": [...]}`, complete events, one row per thread).
 pub fn chrome_trace(events: &[TraceEvent]) -> serde_json::Value {
-    let ev: Vec<_> = events
-        .iter()
-        .map(|e| {
-            serde_json::json!({
-                "name": e.stage, "cat": "wavefront", "ph": "X",
-                "ts": e.start_us, "dur": e.dur_us, "pid": 1, "tid": e.thread,
-                "args": { "tile": e.tile }
-            })
-        })
-        .collect();
-    serde_json::json!({ "traceEvents": ev, "displayTimeUnit": "ms" })
+    let mut bytes = Vec::new();
+    write_chrome_trace(events, &mut bytes).expect("writing to a Vec cannot fail");
+    serde_json::from_slice(&bytes).expect("the trace is valid JSON")
+}
+
+/// [`chrome_trace`], written event by event to `out`: a trace of many small
+/// tiles is large, and a JSON tree of it in memory is some 15 times larger.
+pub fn write_chrome_trace(events: &[TraceEvent], out: &mut dyn std::io::Write) -> std::io::Result<()> {
+    #[derive(Serialize)]
+    struct Args {
+        tile: u64,
+    }
+    #[derive(Serialize)]
+    struct Event {
+        name: &'static str,
+        cat: &'static str,
+        ph: &'static str,
+        ts: f64,
+        dur: f64,
+        pid: u32,
+        tid: usize,
+        args: Args,
+    }
+    out.write_all(b"{\"traceEvents\": [")?;
+    for (i, e) in events.iter().enumerate() {
+        if i > 0 {
+            out.write_all(b",\n")?;
+        }
+        let ev = Event {
+            name: e.stage,
+            cat: "wavefront",
+            ph: "X",
+            ts: e.start_us,
+            dur: e.dur_us,
+            pid: 1,
+            tid: e.thread,
+            args: Args { tile: e.tile },
+        };
+        serde_json::to_writer(&mut *out, &ev)?;
+    }
+    out.write_all(b"],\n\"displayTimeUnit\": \"ms\"}\n")
+}
+
+/// An upper bound on the events one tile records at `max_depth`: generate
+/// and film, four stages of the primary wave, and at each further depth a
+/// reorder and four stages for each of the reflection and refraction waves.
+pub fn events_per_tile(max_depth: u32) -> u64 {
+    2 + 4 + 9 * max_depth.saturating_sub(1) as u64
 }

@@ -1,0 +1,93 @@
+//! SIGINT and SIGTERM, handled the same way at every stage of every command:
+//! stop, remove the temporary files and outputs this process wrote, and exit
+//! 130 (SIGINT) or 143 (SIGTERM) with one line saying so.
+//!
+//! The handler only records the signal (all it may safely do). A watcher
+//! thread acts on it. While a render loop runs ([`cooperative`]), which polls
+//! the render's cancel flag once per row or tile, the watcher sets that flag
+//! and the loop stops itself, so `--save-partial` can write what is done. At
+//! every other stage (loading, building the BVH, encoding and writing files,
+//! computing AOVs) nothing polls a flag, so the watcher removes this
+//! process's files ([`output::abandon_outputs`]) and exits at once.
+
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use wavetrace::output;
+use wavetrace::render::Control;
+
+/// The first signal not yet acted on (0: none).
+static PENDING: AtomicI32 = AtomicI32::new(0);
+/// A render loop that polls the cancel flag is running.
+static COOPERATIVE: AtomicBool = AtomicBool::new(false);
+
+/// How often the watcher looks for a signal: short next to a person's
+/// patience, long next to the cost of a look.
+const POLL: Duration = Duration::from_millis(10);
+
+extern "C" fn on_signal(sig: libc::c_int) {
+    // An atomic store is async-signal-safe; everything else waits for the watcher.
+    let _ = PENDING.compare_exchange(0, sig, Ordering::SeqCst, Ordering::SeqCst);
+}
+
+/// Installs the handlers and starts the watcher; `control` is the cancel
+/// flag that render loops poll. Call once, before any other thread starts.
+pub fn install(control: Arc<Control>) {
+    for sig in [libc::SIGINT, libc::SIGTERM] {
+        // SAFETY: a zeroed `sigaction` is a valid value of the C struct; the
+        // handler is an `extern "C" fn(c_int)` that only touches an atomic.
+        unsafe {
+            let mut sa: libc::sigaction = std::mem::zeroed();
+            sa.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
+            sa.sa_flags = libc::SA_RESTART;
+            libc::sigemptyset(&mut sa.sa_mask);
+            libc::sigaction(sig, &sa, std::ptr::null_mut());
+        }
+    }
+    std::thread::spawn(move || loop {
+        std::thread::sleep(POLL);
+        let sig = PENDING.load(Ordering::SeqCst);
+        if sig == 0 {
+            continue;
+        }
+        if COOPERATIVE.load(Ordering::SeqCst) {
+            control.cancel.store(true, Ordering::SeqCst);
+        } else {
+            stop_now(sig);
+        }
+    });
+}
+
+/// Removes what this process wrote and exits with `128 + sig`; does nothing
+/// (and parks, leaving the exit to `main`) when the command already finished.
+fn stop_now(sig: i32) {
+    if !output::abandon_outputs() {
+        loop {
+            std::thread::park();
+        }
+    }
+    eprintln!("interrupted ({}): stopped, no output written", name(sig));
+    std::process::exit(128 + sig);
+}
+
+fn name(sig: i32) -> &'static str {
+    if sig == libc::SIGTERM {
+        "SIGTERM"
+    } else {
+        "SIGINT"
+    }
+}
+
+/// Runs `f`, a render loop that polls the cancel flag, with signals turned
+/// into that flag. Returns `f`'s result and the signal that arrived during
+/// it, if any; that signal is taken, so the caller decides what follows
+/// (a partial image, then its exit status `128 + sig`).
+pub fn cooperative<T>(f: impl FnOnce() -> T) -> (T, Option<i32>) {
+    COOPERATIVE.store(true, Ordering::SeqCst);
+    let r = f();
+    // Take the signal before leaving: one arriving after this is acted on
+    // at once, as at any other stage.
+    let sig = PENDING.swap(0, Ordering::SeqCst);
+    COOPERATIVE.store(false, Ordering::SeqCst);
+    (r, (sig != 0).then_some(sig))
+}
