@@ -74,7 +74,8 @@ def mkfifo(d, name):
 
 def exr_bomb(d, b):
     # A small ZIP-compressed EXR that declares 2400x2400 texels (66 MiB).
-    sphere(d, b, name="gen.toml")
+    write(d, "gen.toml", '[camera]\nfrom = [0.0, 0.0, 5.0]\nat = [0.0, 0.0, 0.0]\nfov = 40.0\n\n'
+                         '[background]\ncolor = [0.2, 0.3, 0.4]\n')
     subprocess.run([b, "render", str(d / "gen.toml"), "-o", str(d / "bomb.exr"), "--width", "2400", "--height",
                     "2400", "--quiet"], check=True)
     (d / "gen.toml").unlink()
@@ -82,13 +83,15 @@ def exr_bomb(d, b):
 
 
 def many_lights(d, b):
-    lights = "".join(f"l {i * 1e-3} 5 5\n" for i in range(65530))
+    # 65,530 lights in all: 64 B x (6 + 65,530) x 4096^2 x 65,536 x 4 threads wraps to 0.
+    lights = "".join(f"l {i * 1e-3} 5 5\n" for i in range(1, 65530))
     write(d, "lights.nff", NFF_HEAD + lights + "s 0 0 0 1\n")
 
 
 def big_nff(d, b):
-    rows = (f"s {i % 100} {(i // 100) % 100} -{i // 10000} 0.3\n" for i in range(600_000))
-    write(d, "big.nff", NFF_HEAD + "".join(rows))
+    with open(d / "big.nff", "w") as f:
+        f.write(NFF_HEAD)
+        f.writelines(f"s {i % 100} {(i // 100) % 100} -{i // 10000} 0.3\n" for i in range(1_500_000))
 
 
 def mesh(d, b, obj, mtl=None, extra='material = "white"\n'):
@@ -120,7 +123,9 @@ def signal_after(sig, seconds):
 
 def signal_when_temp(sig):
     def during(proc, d):
-        if wait_for(lambda: any(p.name.endswith(".tmp") for p in d.iterdir()), proc):
+        # A write's temporary file, not the writability probe (.check.tmp).
+        tmp = lambda: any(p.name.endswith(".tmp") and not p.name.endswith(".check.tmp") for p in d.iterdir())
+        if wait_for(tmp, proc):
             proc.send_signal(sig)
     return during
 
@@ -160,7 +165,7 @@ CASES = [
     Case("scene-fifo", ["info", "{d}/f.toml"], 2, "not a regular file", left={"f.toml"},
          setup=lambda d, b: mkfifo(d, "f.toml")),
     Case("sigint-while-loading", ["info", "{d}/big.nff"], 130, "interrupted", left={"big.nff"}, setup=big_nff,
-         during=signal_after(signal.SIGINT, 0.3)),
+         during=signal_after(signal.SIGINT, 0.1)),
     # 7. clobbered files
     Case("stats-onto-scene", R + ["-o", "{d}/o.png", "--stats", "{d}/s.toml"], 2, "input", left={"s.toml"},
          setup=sphere),

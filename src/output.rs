@@ -434,7 +434,8 @@ struct Written {
     sealed: bool,
 }
 
-static WRITTEN: Mutex<Written> = Mutex::new(Written { temps: Vec::new(), outputs: Vec::new(), abandoned: false, sealed: false });
+static WRITTEN: Mutex<Written> =
+    Mutex::new(Written { temps: Vec::new(), outputs: Vec::new(), abandoned: false, sealed: false });
 
 fn written() -> std::sync::MutexGuard<'static, Written> {
     WRITTEN.lock().unwrap_or_else(|e| e.into_inner())
@@ -547,7 +548,9 @@ pub fn check_output(path: &Path) -> Result<Format, OutputError> {
 /// is a character device (`/dev/full`, `/dev/null`) is written directly and
 /// its error reported; any other non-regular file (a FIFO) is refused.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    write_atomic_with(path, |w| w.write_all(bytes).map_err(|e| OutputError::Write { path: path.to_path_buf(), source: e }))
+    write_atomic_with(path, |w| {
+        w.write_all(bytes).map_err(|e| OutputError::Write { path: path.to_path_buf(), source: e })
+    })
 }
 
 /// [`write_bytes_atomic`] for a writer that streams its bytes: `fill`

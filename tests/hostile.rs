@@ -3,6 +3,10 @@
 //! binary (or a loader) and asserts the exit status, the message and that
 //! nothing is left behind. Memory bounds are the child's peak RSS (from
 //! `wait4`), never timings.
+//!
+//! A forked child's peak RSS starts at the parent's RSS at the fork, so no
+//! test here holds much memory itself (big inputs are written streaming, or
+//! by the binary): the children's peaks are then their own.
 
 use std::ffi::OsStr;
 use std::io::Read;
@@ -27,8 +31,8 @@ struct Run {
 }
 
 /// A safety net so a regression cannot take the machine down with it:
-/// address space capped at 8 GiB, killed after 120 s.
-const AS_LIMIT: u64 = 8 << 30;
+/// address space capped at 4 GiB, killed after 120 s.
+const AS_LIMIT: u64 = 4 << 30;
 const DEADLINE: Duration = Duration::from_secs(120);
 
 fn bin() -> Command {
@@ -119,8 +123,10 @@ fn listing(dir: &Path) -> Vec<String> {
     v
 }
 
+/// A write's temporary file is there (not the writability probe made
+/// before rendering, `.NAME.PID.check.tmp`).
 fn has_temp(dir: &Path) -> bool {
-    listing(dir).iter().any(|n| n.ends_with(".tmp"))
+    listing(dir).iter().any(|n| n.ends_with(".tmp") && !n.ends_with(".check.tmp"))
 }
 
 fn p(p: &Path) -> &str {
@@ -152,33 +158,43 @@ fn toml_scene(dir: &Path, name: &str, extra: &str) -> PathBuf {
     path
 }
 
-const NFF_HEAD: &str = "v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\nangle 40\nresolution 16 16\nl 2 3 4\nf 0.8 0.8 0.8 1 0 0 0 1\n";
+const NFF_HEAD: &str =
+    "v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\nangle 40\nresolution 16 16\nl 2 3 4\nf 0.8 0.8 0.8 1 0 0 0 1\n";
 
-/// Spheres enough to take seconds to load and build (for signals during loading).
+/// Spheres enough to take seconds to load and build (for signals during
+/// loading), written streaming.
 fn big_nff(dir: &Path) -> PathBuf {
-    let mut text = String::from(NFF_HEAD);
-    for i in 0..600_000u32 {
-        let (x, y, z) = ((i % 100) as f32, ((i / 100) % 100) as f32, (i / 10_000) as f32);
-        text.push_str(&format!("s {x} {y} -{z} 0.3\n"));
-    }
+    use std::io::Write;
     let path = dir.join("big.nff");
-    std::fs::write(&path, text).unwrap();
+    let mut f = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+    f.write_all(NFF_HEAD.as_bytes()).unwrap();
+    for i in 0..1_500_000u32 {
+        writeln!(f, "s {} {} -{} 0.3", i % 100, (i / 100) % 100, i / 10_000).unwrap();
+    }
+    f.flush().unwrap();
     path
 }
 
 /* ---------- 2. EXR decompression bomb ---------- */
 
-/// A ZIP-compressed, constant EXR of `w` x `h` (small on disk).
-fn write_exr(path: &Path, w: usize, h: usize) {
-    use exr::prelude::*;
-    let channels = SpecificChannels::rgb(|_: Vec2<usize>| (0.25f32, 0.5f32, 0.75f32));
-    Image::from_encoded_channels((w, h), Encoding::SMALL_LOSSLESS, channels).write().to_file(path).unwrap();
+/// A ZIP-compressed EXR of `w` x `h`, small on disk (a smooth image),
+/// rendered by the binary so this process stays small.
+fn write_exr(path: &Path, w: u32, h: u32) {
+    let dir = tempfile::tempdir().unwrap();
+    // No objects: a constant sky, which compresses to almost nothing.
+    let scene = dir.path().join("gen.toml");
+    let text =
+        "[camera]\nfrom = [0.0, 0.0, 5.0]\nat = [0.0, 0.0, 0.0]\nfov = 40.0\n\n[background]\ncolor = [0.2, 0.3, 0.4]\n";
+    std::fs::write(&scene, text).unwrap();
+    let r =
+        run(&["render", p(&scene), "-o", p(path), "--width", &w.to_string(), "--height", &h.to_string(), "--quiet"]);
+    assert_eq!(r.code, Some(0), "{r:?}");
 }
 
 #[test]
 fn exr_envmap_declaring_more_than_max_memory_is_refused_from_its_header() {
     let dir = tempfile::tempdir().unwrap();
-    write_exr(&dir.path().join("bomb.exr"), 2400, 2400); // 66 MiB of texels, ~100 KB on disk
+    write_exr(&dir.path().join("bomb.exr"), 2400, 2400); // 66 MiB of texels, a few KB on disk
     assert!(std::fs::metadata(dir.path().join("bomb.exr")).unwrap().len() < 4 << 20);
     let scene = toml_scene(dir.path(), "s.toml", "[background]\nenvmap = \"bomb.exr\"\n");
     let out = dir.path().join("o.png");
@@ -204,7 +220,8 @@ fn max_memory_near_the_u64_range_is_not_wrapped_to_zero() {
 fn estimate_with_many_lights_huge_tile_and_spp_saturates_and_refuses() {
     let dir = tempfile::tempdir().unwrap();
     let mut text = String::from(NFF_HEAD);
-    for i in 0..65_530 {
+    // 65,530 lights in all: 64 B × (6 + 65,530) × 4096² × 65,536 × 4 threads is 2^64.
+    for i in 1..65_530 {
         text.push_str(&format!("l {} 5 5\n", i as f32 * 1e-3));
     }
     text.push_str("s 0 0 0 1\n");
@@ -213,8 +230,21 @@ fn estimate_with_many_lights_huge_tile_and_spp_saturates_and_refuses() {
     let out = dir.path().join("o.png");
     for threads in ["3", "4"] {
         let r = run(&[
-            "render", p(&scene), "-o", p(&out), "--width", "2", "--height", "2", "--tile", "4096", "--spp", "65536",
-            "--threads", threads, "--quiet",
+            "render",
+            p(&scene),
+            "-o",
+            p(&out),
+            "--width",
+            "2",
+            "--height",
+            "2",
+            "--tile",
+            "4096",
+            "--spp",
+            "65536",
+            "--threads",
+            threads,
+            "--quiet",
         ]);
         assert_refused(&r, &["needs about", "MiB"]);
         assert!(r.peak_mib < 200.0, "threads {threads}: peak {} MiB", r.peak_mib);
@@ -232,16 +262,31 @@ fn trace_memory_is_counted_so_an_accepted_trace_stays_within_max_memory() {
         let out = dir.path().join("o.png");
         let trace = dir.path().join("t.json");
         let r = run(&[
-            "render", p(&scene), "-o", p(&out), "--width", "128", "--height", "128", "--tile", "1", "--max-memory",
-            limit, "--trace", p(&trace), "--quiet",
+            "render",
+            p(&scene),
+            "-o",
+            p(&out),
+            "--width",
+            "128",
+            "--height",
+            "128",
+            "--tile",
+            "1",
+            "--max-memory",
+            limit,
+            "--trace",
+            p(&trace),
+            "--quiet",
         ]);
         let limit: f64 = limit.parse().unwrap();
         match r.code {
             Some(2) => assert_refused(&r, &["needs about"]),
             Some(0) => {
                 assert!(r.peak_mib <= limit, "accepted under {limit} MiB, peak {} MiB", r.peak_mib);
-                let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&trace).unwrap()).unwrap();
-                assert!(v["traceEvents"].as_array().unwrap().len() >= 128 * 128);
+                // Counted, not parsed: a JSON tree of it would swell this process.
+                let text = std::fs::read_to_string(&trace).unwrap();
+                assert!(text.starts_with("{\"traceEvents\"") && text.trim_end().ends_with('}'));
+                assert!(text.matches("\"ph\":\"X\"").count() >= 128 * 128);
             }
             _ => panic!("{r:?}"),
         }
@@ -262,8 +307,17 @@ fn accepted_renders_stay_within_max_memory_while_encoding() {
         for limit in [60.0, 95.0] {
             let out = dir.path().join(format!("o.{ext}"));
             let r = run(&[
-                "render", p(&scene), "-o", p(&out), "--width", "2048", "--height", "2048", "--max-memory",
-                &limit.to_string(), "--quiet",
+                "render",
+                p(&scene),
+                "-o",
+                p(&out),
+                "--width",
+                "2048",
+                "--height",
+                "2048",
+                "--max-memory",
+                &limit.to_string(),
+                "--quiet",
             ]);
             match r.code {
                 Some(2) => assert_refused(&r, &["needs about"]),
@@ -302,7 +356,7 @@ fn sigint_while_the_scene_loads_exits_130() {
     let mut c = bin();
     c.args(["info", p(&scene)]);
     let r = run_cmd(c, |pid| {
-        std::thread::sleep(Duration::from_millis(300));
+        std::thread::sleep(Duration::from_millis(100)); // parsing 1.5M spheres takes longer
         signal(pid, libc::SIGINT);
     });
     assert_eq!(r.code, Some(130), "{r:?}");
@@ -329,14 +383,14 @@ fn outputs_onto_the_scene_a_mesh_or_each_other_are_refused_before_rendering() {
         (vec!["--stats".into(), p(&d.join("mesh.json")).into()], vec!["--stats", "mesh.json", "input"]),
         (vec!["--trace".into(), p(&d.join("./o.png")).into()], vec!["--trace", "same file"]),
         (vec!["--stats".into(), p(&d.join("nodir/s.json")).into()], vec!["nodir"]),
-        (vec!["--trace".into(), p(&d.join("t.json")).into(), "--stats".into(), p(&d.join("t.json")).into()], vec![
-            "--stats",
-            "--trace",
-            "same file",
-        ]),
+        (
+            vec!["--trace".into(), p(&d.join("t.json")).into(), "--stats".into(), p(&d.join("t.json")).into()],
+            vec!["--stats", "--trace", "same file"],
+        ),
     ];
     for (extra, names) in cases {
-        let mut args: Vec<String> = vec!["render".into(), p(&scene).into(), "-o".into(), p(&o).into(), "--quiet".into()];
+        let mut args: Vec<String> =
+            vec!["render".into(), p(&scene).into(), "-o".into(), p(&o).into(), "--quiet".into()];
         args.extend(extra);
         let r = run(&args);
         assert_refused(&r, &names);
@@ -380,7 +434,18 @@ fn sigint_during_aov_computation_exits_130_and_removes_the_image() {
     let out = d.join("o.png");
     let mut c = bin();
     c.args([
-        "render", p(&scene), "-o", p(&out), "--width", "1200", "--height", "1200", "--spp", "8", "--aov", "depth",
+        "render",
+        p(&scene),
+        "-o",
+        p(&out),
+        "--width",
+        "1200",
+        "--height",
+        "1200",
+        "--spp",
+        "8",
+        "--aov",
+        "depth",
         "--quiet",
     ]);
     let o2 = out.clone();
@@ -541,7 +606,17 @@ fn threads_zero_means_all_cores_in_words_and_deeds() {
     let dir = tempfile::tempdir().unwrap();
     let scene = toml_scene(dir.path(), "s.toml", "");
     let stats = dir.path().join("s.json");
-    let r = run(&["render", p(&scene), "-o", p(&dir.path().join("o.png")), "--threads", "0", "--stats", p(&stats), "--quiet"]);
+    let r = run(&[
+        "render",
+        p(&scene),
+        "-o",
+        p(&dir.path().join("o.png")),
+        "--threads",
+        "0",
+        "--stats",
+        p(&stats),
+        "--quiet",
+    ]);
     assert_eq!(r.code, Some(0), "{r:?}");
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
     let cores = std::thread::available_parallelism().unwrap().get() as u64;
@@ -573,8 +648,23 @@ fn small_crop_with_a_large_tile_is_not_refused_as_if_the_tile_were_full() {
     let scene = toml_scene(dir.path(), "s.toml", "");
     let out = dir.path().join("o.pfm");
     let r = run(&[
-        "render", p(&scene), "-o", p(&out), "--width", "4096", "--height", "4096", "--crop", "2040,2040,2048,2048",
-        "--tile", "4096", "--spp", "16", "--max-memory", "300", "--quiet",
+        "render",
+        p(&scene),
+        "-o",
+        p(&out),
+        "--width",
+        "4096",
+        "--height",
+        "4096",
+        "--crop",
+        "2040,2040,2048,2048",
+        "--tile",
+        "4096",
+        "--spp",
+        "16",
+        "--max-memory",
+        "300",
+        "--quiet",
     ]);
     assert_eq!(r.code, Some(0), "{r:?}");
     assert_eq!(wavetrace::output::read_pfm(&out).unwrap().width, 8);
@@ -588,8 +678,20 @@ fn save_partial_onto_a_directory_still_exits_130() {
     std::fs::create_dir(d.join("o.partial.png")).unwrap();
     let mut c = bin();
     c.args([
-        "render", p(&scene), "-o", p(&d.join("o.png")), "--width", "2000", "--height", "2000", "--spp", "64",
-        "--threads", "1", "--save-partial", "--quiet",
+        "render",
+        p(&scene),
+        "-o",
+        p(&d.join("o.png")),
+        "--width",
+        "2000",
+        "--height",
+        "2000",
+        "--spp",
+        "64",
+        "--threads",
+        "1",
+        "--save-partial",
+        "--quiet",
     ]);
     let r = run_cmd(c, |pid| {
         std::thread::sleep(Duration::from_millis(700));

@@ -99,7 +99,7 @@ pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u
     let win = opts.window();
     let (w, h) = ((win.x1 - win.x0) as u64, (win.y1 - win.y0) as u64);
     let frame = w * h * 12; // at most 65,536² pixels: no overflow
-    // Tiles are clipped to the window: a large --tile over a small crop holds only the crop.
+                            // Tiles are clipped to the window: a large --tile over a small crop holds only the crop.
     let tile_pixels = (opts.tile as u64).min(w) * (opts.tile as u64).min(h);
     let tile_rays = tile_pixels.saturating_mul(opts.spp as u64);
     // Six ray-sized queues of ~64 bytes a ray, shadows per light, and the tile film.
@@ -138,12 +138,7 @@ fn trace_bytes(opts: &RenderOptions) -> u64 {
 
 /// Refuse a render whose estimate plus `extra` bytes (what the command
 /// holds beside the render: encoders, AOVs, a second image) exceeds the limit.
-fn check_memory(
-    scene: &Scene,
-    o: &RenderOptions,
-    max_memory: Option<u64>,
-    extra: u64,
-) -> Result<(), String> {
+fn check_memory(scene: &Scene, o: &RenderOptions, max_memory: Option<u64>, extra: u64) -> Result<(), String> {
     let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
     let need = estimate_memory(scene, o, threads).saturating_add(extra);
     if let Some((limit, limit_mib)) = memory_limit(max_memory) {
@@ -766,7 +761,13 @@ pub fn info(a: &InfoArgs) -> Result<i32, String> {
     } else {
         outln!(
             "bounds      ({:.4}, {:.4}, {:.4}) .. ({:.4}, {:.4}, {:.4}), diagonal {:.4}",
-            b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z, scene.scene_scale
+            b.min.x,
+            b.min.y,
+            b.min.z,
+            b.max.x,
+            b.max.y,
+            b.max.z,
+            scene.scene_scale
         );
     }
     outln!("lights      {}", scene.lights.len());

@@ -237,10 +237,16 @@ pub fn run() -> i32 {
     };
     match r {
         Ok(code) => {
-            output::seal_outputs();
+            if !output::seal_outputs() {
+                // An interrupt came first; its exit status (130, 143) wins.
+                signals::park_forever();
+            }
             code
         }
         Err(e) => {
+            if signals::stopping() {
+                signals::park_forever();
+            }
             output::abandon_outputs();
             // One form for every message: `error: ...` (the library's own
             // say `error writing FILE: ...`).

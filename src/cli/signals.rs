@@ -20,6 +20,8 @@ use wavetrace::render::Control;
 static PENDING: AtomicI32 = AtomicI32::new(0);
 /// A render loop that polls the cancel flag is running.
 static COOPERATIVE: AtomicBool = AtomicBool::new(false);
+/// The watcher is removing this process's files and will exit.
+static STOPPING: AtomicBool = AtomicBool::new(false);
 
 /// How often the watcher looks for a signal: short next to a person's
 /// patience, long next to the cost of a look.
@@ -61,13 +63,26 @@ pub fn install(control: Arc<Control>) {
 /// Removes what this process wrote and exits with `128 + sig`; does nothing
 /// (and parks, leaving the exit to `main`) when the command already finished.
 fn stop_now(sig: i32) {
+    STOPPING.store(true, Ordering::SeqCst);
     if !output::abandon_outputs() {
-        loop {
-            std::thread::park();
-        }
+        STOPPING.store(false, Ordering::SeqCst);
+        park_forever();
     }
     eprintln!("interrupted ({}): stopped, no output written", name(sig));
     std::process::exit(128 + sig);
+}
+
+/// Whether an interrupt is ending the process: a write that failed because
+/// of it is no error of its own (the exit status is the signal's).
+pub fn stopping() -> bool {
+    STOPPING.load(Ordering::SeqCst)
+}
+
+/// Leaves the exit to the thread that is already ending the process.
+pub fn park_forever() -> ! {
+    loop {
+        std::thread::park();
+    }
 }
 
 fn name(sig: i32) -> &'static str {

@@ -221,7 +221,9 @@ impl<'a, 'p> Parser<'a, 'p> {
                         Err(self.err(line, format!("NaN or infinite value {} in '{what}'", shown(t))))
                     }
                 }
-                Err(_) if is_keyword(t) => Err(self.err(self.last_line, format!("{}, but {} comes first", need(), shown(t)))),
+                Err(_) if is_keyword(t) => {
+                    Err(self.err(self.last_line, format!("{}, but {} comes first", need(), shown(t))))
+                }
                 Err(_) => Err(self.err(line, format!("expected a number in '{what}', found {}", shown(t)))),
             },
         }
@@ -376,9 +378,10 @@ impl<'a, 'p> Parser<'a, 'p> {
                     put(&mut b, &cur, &mut mat, Shape::Cone(cone));
                 }
                 t if t.parse::<f64>().is_ok() => {
-                    return Err(
-                        self.err(line, format!("unexpected number {} (too many numbers for the entity before it?)", shown(t)))
-                    );
+                    return Err(self.err(
+                        line,
+                        format!("unexpected number {} (too many numbers for the entity before it?)", shown(t)),
+                    ));
                 }
                 t if VIEW_KEYS.contains(&t) => {
                     return Err(self.err(line, format!("'{t}' outside a 'v' camera block")));

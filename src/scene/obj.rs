@@ -210,12 +210,7 @@ fn rest_of_line(line: &str) -> &str {
 
 /// `place` is the mesh transform: a vertex that is not finite after it is
 /// refused here, with its line.
-fn precheck(
-    text: &str,
-    path: &Path,
-    read_mtl: bool,
-    place: &dyn Fn([f32; 3]) -> Vec3,
-) -> Result<Checked, SceneError> {
+fn precheck(text: &str, path: &Path, read_mtl: bool, place: &dyn Fn([f32; 3]) -> Vec3) -> Result<Checked, SceneError> {
     let err = |line: usize, msg: String| SceneError::new(path, Some(line), msg);
     let dir = path.parent().unwrap_or(Path::new(""));
     let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
