@@ -204,6 +204,17 @@ fn exr_envmap_declaring_more_than_max_memory_is_refused_from_its_header() {
     assert!(!out.exists());
 }
 
+#[test]
+fn hdr_envmap_declaring_a_huge_size_is_refused_from_its_header() {
+    let dir = tempfile::tempdir().unwrap();
+    // A Radiance header alone: 50000 x 50000 texels, no data.
+    std::fs::write(dir.path().join("bomb.hdr"), "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 50000 +X 50000\n").unwrap();
+    let scene = toml_scene(dir.path(), "s.toml", "[background]\nenvmap = \"bomb.hdr\"\n");
+    let r = run(&["info", p(&scene)]);
+    assert_refused(&r, &["s.toml:", "bomb.hdr", "50000x50000"]);
+    assert_eq!(listing(dir.path()), vec!["bomb.hdr", "s.toml"]);
+}
+
 /* ---------- 3. the estimate overflows ---------- */
 
 #[test]
@@ -419,6 +430,36 @@ fn sigterm_while_the_image_is_written_exits_143_and_leaves_nothing() {
     // Killed once the temporary file exists: during the write, not the render.
     let r = run_cmd(c, |pid| {
         wait_for(|| has_temp(&d));
+        signal(pid, libc::SIGTERM);
+    });
+    assert_eq!(r.code, Some(143), "{r:?}");
+    assert!(r.stderr.contains("interrupted"), "{r:?}");
+    assert_eq!(listing(&d), vec!["s.toml"]);
+}
+
+#[test]
+fn sigterm_during_the_render_exits_143_and_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_path_buf();
+    let scene = toml_scene(&d, "s.toml", "");
+    let mut c = bin();
+    c.args([
+        "render",
+        p(&scene),
+        "-o",
+        p(&d.join("o.pfm")),
+        "--width",
+        "2000",
+        "--height",
+        "2000",
+        "--spp",
+        "64",
+        "--threads",
+        "1",
+        "--quiet",
+    ]);
+    let r = run_cmd(c, |pid| {
+        std::thread::sleep(Duration::from_millis(700));
         signal(pid, libc::SIGTERM);
     });
     assert_eq!(r.code, Some(143), "{r:?}");

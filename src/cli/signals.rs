@@ -2,15 +2,15 @@
 //! stop, remove the temporary files and outputs this process wrote, and exit
 //! 130 (SIGINT) or 143 (SIGTERM) with one line saying so.
 //!
-//! The handler only records the signal (all it may safely do). A watcher
-//! thread acts on it. While a render loop runs ([`cooperative`]), which polls
-//! the render's cancel flag once per row or tile, the watcher sets that flag
-//! and the loop stops itself, so `--save-partial` can write what is done. At
-//! every other stage (loading, building the BVH, encoding and writing files,
-//! computing AOVs) nothing polls a flag, so the watcher removes this
+//! The handler only stores to atomics (all it may safely do). While a render
+//! loop runs ([`cooperative`]), which polls the render's cancel flag once per
+//! row or tile, the handler sets that flag and the loop stops itself, so
+//! `--save-partial` can write what is done. At every other stage (loading,
+//! building the BVH, encoding and writing files, computing AOVs) nothing
+//! polls a flag: a watcher thread sees the recorded signal, removes this
 //! process's files ([`output::abandon_outputs`]) and exits at once.
 
-use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicPtr, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use wavetrace::output;
@@ -22,19 +22,29 @@ static PENDING: AtomicI32 = AtomicI32::new(0);
 static COOPERATIVE: AtomicBool = AtomicBool::new(false);
 /// The watcher is removing this process's files and will exit.
 static STOPPING: AtomicBool = AtomicBool::new(false);
+/// The render's progress and cancel flag (from [`install`], never freed).
+static CONTROL: AtomicPtr<Control> = AtomicPtr::new(std::ptr::null_mut());
 
 /// How often the watcher looks for a signal: short next to a person's
 /// patience, long next to the cost of a look.
 const POLL: Duration = Duration::from_millis(10);
 
 extern "C" fn on_signal(sig: libc::c_int) {
-    // An atomic store is async-signal-safe; everything else waits for the watcher.
+    // Atomic loads and stores are async-signal-safe; the rest waits for the watcher.
     let _ = PENDING.compare_exchange(0, sig, Ordering::SeqCst, Ordering::SeqCst);
+    let control = CONTROL.load(Ordering::SeqCst);
+    if COOPERATIVE.load(Ordering::SeqCst) && !control.is_null() {
+        // SAFETY: `install` stored a pointer into an `Arc` it keeps alive for
+        // the whole process; `cancel` is an atomic.
+        unsafe { (*control).cancel.store(true, Ordering::SeqCst) };
+    }
 }
 
 /// Installs the handlers and starts the watcher; `control` is the cancel
 /// flag that render loops poll. Call once, before any other thread starts.
 pub fn install(control: Arc<Control>) {
+    // One reference is leaked into CONTROL, so the pointer never dangles.
+    CONTROL.store(Arc::into_raw(control.clone()) as *mut Control, Ordering::SeqCst);
     for sig in [libc::SIGINT, libc::SIGTERM] {
         // SAFETY: a zeroed `sigaction` is a valid value of the C struct; the
         // handler is an `extern "C" fn(c_int)` that only touches an atomic.
@@ -53,6 +63,8 @@ pub fn install(control: Arc<Control>) {
             continue;
         }
         if COOPERATIVE.load(Ordering::SeqCst) {
+            // The handler set the flag already; this covers a signal that
+            // came just before the loop started.
             control.cancel.store(true, Ordering::SeqCst);
         } else {
             stop_now(sig);
