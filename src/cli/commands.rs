@@ -91,15 +91,16 @@ fn available_memory() -> Option<u64> {
 /// allocator's arenas, thread stacks (about 6 MiB measured, with room).
 const PROGRAM_BYTES: u64 = 16 << 20;
 
-/// Bytes a render will hold: the program itself, the f32 framebuffer, per-worker queues and film
-/// of one tile, the scene's primitives and the BVH, the environment map, and
-/// the stage timeline of `--trace`. Saturating: an absurd request estimates
+/// Bytes a render will hold: the program itself, the f32 framebuffer,
+/// per-worker queues and film of one tile, the scene's primitives and the
+/// BVH, the environment map, and the stage timeline of `--trace`. Saturating: an absurd request estimates
 /// to `u64::MAX` bytes, never wraps to a small number.
 pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u64 {
     let win = opts.window();
     let (w, h) = ((win.x1 - win.x0) as u64, (win.y1 - win.y0) as u64);
-    let frame = w * h * 12; // at most 65,536² pixels: no overflow
-                            // Tiles are clipped to the window: a large --tile over a small crop holds only the crop.
+    // At most 65,536² pixels: no overflow here.
+    let frame = w * h * 12;
+    // Tiles are clipped to the window: a large --tile over a small crop holds only the crop.
     let tile_pixels = (opts.tile as u64).min(w) * (opts.tile as u64).min(h);
     let tile_rays = tile_pixels.saturating_mul(opts.spp as u64);
     // Six ray-sized queues of ~64 bytes a ray, shadows per light, and the tile film.
