@@ -22,7 +22,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-AS_LIMIT = 4 << 30  # address space of every run
+# Address space of every run: 4 GiB, plus 256 MiB per core (each worker thread
+# may reserve a 64 MiB malloc arena and its stack).
+AS_LIMIT = (4 << 30) + (os.cpu_count() or 1) * (256 << 20)
 TIME_LIMIT = 60.0  # seconds for every run
 
 SPHERE_TOML = """[camera]

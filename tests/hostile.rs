@@ -31,16 +31,21 @@ struct Run {
 }
 
 /// A safety net so a regression cannot take the machine down with it:
-/// address space capped at 4 GiB, killed after 120 s.
-const AS_LIMIT: u64 = 4 << 30;
+/// address space capped at 4 GiB plus 256 MiB per core (each worker thread
+/// may reserve a 64 MiB malloc arena and its stack), killed after 120 s.
+fn as_limit() -> u64 {
+    let cores = std::thread::available_parallelism().map(|n| n.get() as u64).unwrap_or(1);
+    (4 << 30) + cores * (256 << 20)
+}
 const DEADLINE: Duration = Duration::from_secs(120);
 
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_wavetrace"));
+    let limit = as_limit();
     // SAFETY: setrlimit is async-signal-safe; nothing else runs between fork and exec.
     unsafe {
-        c.pre_exec(|| {
-            let lim = libc::rlimit { rlim_cur: AS_LIMIT, rlim_max: AS_LIMIT };
+        c.pre_exec(move || {
+            let lim = libc::rlimit { rlim_cur: limit, rlim_max: limit };
             libc::setrlimit(libc::RLIMIT_AS, &lim);
             Ok(())
         });
