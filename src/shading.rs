@@ -79,11 +79,17 @@ pub fn attenuate(t_in: Vec3, sigma: Vec3, t: f32) -> Vec3 {
     V3::new(t_in.x * (-(sigma.x * t)).exp(), t_in.y * (-(sigma.y * t)).exp(), t_in.z * (-(sigma.z * t)).exp())
 }
 
-/// Offset origin `I ± ε·Ng` (§6): `+` for reflection and shadow rays (the
-/// incident side), `−` for refraction rays.
+/// The origin of a secondary ray (reflection, refraction or shadow) of
+/// direction `d` from the hit point `p` (WHITTED.md §6): `p + ε·n` with
+/// `n = Ng` when `dot(Ng, d) ≥ 0`, else `n = −Ng`, `Ng` as [`orient`] turned it.
+///
+/// The ray starts on the side it travels into. With smooth normals a
+/// reflected or shadow ray can head into the back of the surface; offset to
+/// the incident side it would hit the same surface again at a tiny `t`.
+/// `p + (−Ng)·ε` is computed as `p + Ng·(−ε)`: the same bits, one form.
 #[inline]
-pub fn offset(p: Vec3, ng: Vec3, eps: f32, into_incident_side: bool) -> Vec3 {
-    let s = if into_incident_side { eps } else { -eps };
+pub fn offset(p: Vec3, ng: Vec3, eps: f32, d: Vec3) -> Vec3 {
+    let s = if dot(ng, d) >= 0.0 { eps } else { -eps };
     p + ng.scale(s)
 }
 

@@ -102,9 +102,10 @@ impl<'a> Tracer<'a> {
         let f = de.map_or(0.0, |d| d.fresnel);
         let w = shading::reflection_weight(m, f);
         if w.is_nonzero() {
+            let rd = reflect(ray.d, or.n);
             let child = Ray {
-                o: shading::offset(sp.p, or.ng, eps, true),
-                d: reflect(ray.d, or.n),
+                o: shading::offset(sp.p, or.ng, eps, rd),
+                d: rd,
                 weight: weight.hadamard(w),
                 sigma: ray.sigma,
                 depth: ray.depth + 1,
@@ -117,7 +118,7 @@ impl<'a> Tracer<'a> {
                 let w = shading::refraction_weight(m, f);
                 if w.is_nonzero() {
                     let child = Ray {
-                        o: shading::offset(sp.p, or.ng, eps, false),
+                        o: shading::offset(sp.p, or.ng, eps, dir),
                         d: dir,
                         weight: weight.hadamard(w),
                         sigma: shading::refracted_sigma(m, or.entering),
@@ -157,7 +158,7 @@ impl<'a> Tracer<'a> {
                 continue;
             }
             st.counts.shadow += 1;
-            let origin = shading::offset(p, or.ng, eps, true);
+            let origin = shading::offset(p, or.ng, eps, l);
             let mut blocker = self.is_visible(origin, l, dist - eps);
             if st.tree.is_some() && blocker.is_some() {
                 // The ray tree shows the nearest blocker, the same in every engine.

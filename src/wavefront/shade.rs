@@ -89,7 +89,7 @@ pub fn shade(
                     continue;
                 }
                 let c = weight.hadamard(shading::light_contribution(kd, m, or.n, l, ndl, d, e));
-                let so = shading::offset(sp.p, or.ng, eps, true);
+                let so = shading::offset(sp.p, or.ng, eps, l);
                 out.shadow.push(so.x, so.y, so.z, l.x, l.y, l.z, dist - eps, c.x, c.y, c.z, pixel, me, li as u32);
             }
         }
@@ -102,8 +102,8 @@ pub fn shade(
         let f = de.map_or(0.0, |x| x.fresnel);
         let w = shading::reflection_weight(m, f);
         if w.is_nonzero() {
-            let ro = shading::offset(sp.p, or.ng, eps, true);
             let rd = reflect(d, or.n);
+            let ro = shading::offset(sp.p, or.ng, eps, rd);
             push_ray(out.reflection, ro, rd, weight.hadamard(w), sigma, pixel, depth + 1, me);
         }
         /* refraction */
@@ -111,8 +111,8 @@ pub fn shade(
             if !de.tir() {
                 let w = shading::refraction_weight(m, f);
                 if w.is_nonzero() {
-                    let to = shading::offset(sp.p, or.ng, eps, false);
                     let td = shading::refracted_direction(d, or.n, &de);
+                    let to = shading::offset(sp.p, or.ng, eps, td);
                     let s = shading::refracted_sigma(m, or.entering);
                     push_ray(out.refraction, to, td, weight.hadamard(w), s, pixel, depth + 1, me);
                 }
