@@ -1,21 +1,31 @@
 //! The exact film of WHITTED.md §7, shared by both engines.
 //!
 //! Every deposit (a channel value `c`) is turned into a fixed-point integer,
-//! `round(c · 2^32)` (round half away from zero), and added as an `i128`.
-//! Integer addition is associative, so the sum — and the pixel — does not
-//! depend on the order in which deposits arrive: the recursive reference
-//! adds them depth-first, the wavefront engine wave by wave, and both get the
-//! same bits. 32 fractional bits resolve 2.3e-10; 95 integer bits hold any
-//! sky times any spp. A pixel's value is the sum divided by `spp`, rounded
-//! once (to nearest, ties to even) to f32 by [`fixed_to_f32`].
+//! `round(c · 2^32)` (round half away from zero), clamped to ±2^94, and added
+//! to an `i128`. Integer addition is associative, so the sum — and the pixel
+//! — does not depend on the order in which deposits arrive: the recursive
+//! reference adds them depth-first, the wavefront engine wave by wave, and
+//! both get the same bits. 32 fractional bits resolve 2.3e-10.
+//!
+//! The sum can still leave the `i128` range: 2^33 deposits of 2^94 make
+//! 2^127 (a deep ray tree under a very bright light, times many samples).
+//! So each channel adds with wrapping and counts its wraps in a carry:
+//! `sum + carry·2^128` is the exact integer sum, in every order (wrapping
+//! addition is associative too, and the pair is fixed by the exact sum). A
+//! channel whose carry is not 0 is saturated: it resolves to ±∞, which
+//! `--check-finite` reports like any non-finite pixel. Otherwise a pixel's
+//! value is the sum divided by `spp`, rounded once (to nearest, ties to
+//! even) to f32 by [`fixed_to_f32`].
 
 use crate::vec::{Vec3, V3};
 
 /// Fractional bits of the fixed-point film.
 pub const FRAC_BITS: u32 = 32;
 const SCALE: f64 = (1u64 << FRAC_BITS) as f64;
-/// Deposits are clamped to ±2^94 (in fixed point) so no sum can overflow.
-/// 2^94, in fixed-point units (so 2^62 in radiance): 2^33 such deposits still fit an i128.
+/// Deposits are clamped to ±2^94 in fixed-point units (2^62 in radiance), so
+/// that one deposit always fits; fewer than 2^33 of them fit an i128
+/// (2^33 · 2^94 = 2^127 is one more than `i128::MAX`), and more are caught
+/// by [`PixelSum`]'s carry.
 const LIMIT: f64 = 19_807_040_628_566_084_398_385_987_584.0;
 
 /// One channel value as a fixed-point integer: `round(c · 2^32)`, clamped;
@@ -95,15 +105,31 @@ pub fn fixed_to_f32(n: i128, spp: u32) -> f32 {
     }
 }
 
-/// The running exact sum of one pixel's deposits.
+/// The running exact sum of one pixel's deposits: per channel, the exact
+/// integer is `r + carry[0]·2^128` (and so on), see the module docs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PixelSum {
     pub r: i128,
     pub g: i128,
     pub b: i128,
+    /// Wraps of `r`, `g`, `b` past the `i128` range (+1 upward, −1 downward).
+    /// Each takes at least 2^33 deposits, so an `i32` cannot overflow.
+    pub carry: [i32; 3],
     /// Some deposit held NaN or ±∞: the pixel resolves to NaN, so that
     /// `--check-finite` reports it instead of the film hiding it.
     pub non_finite: bool,
+}
+
+/// `*sum += x` with wrapping, counting a wrap in `carry`: the exact value
+/// `sum + carry·2^128` grows by exactly `x`.
+#[inline(always)]
+fn add_exact(sum: &mut i128, carry: &mut i32, x: i128) {
+    let (v, wrapped) = sum.overflowing_add(x);
+    *sum = v;
+    if wrapped {
+        // Only a positive `x` wraps upward, a negative one downward.
+        *carry += if x > 0 { 1 } else { -1 };
+    }
 }
 
 impl PixelSum {
@@ -111,23 +137,36 @@ impl PixelSum {
     #[inline(always)]
     pub fn deposit(&mut self, c: Vec3) {
         self.non_finite |= !c.is_finite();
-        self.r += to_fixed(c.x);
-        self.g += to_fixed(c.y);
-        self.b += to_fixed(c.z);
+        add_exact(&mut self.r, &mut self.carry[0], to_fixed(c.x));
+        add_exact(&mut self.g, &mut self.carry[1], to_fixed(c.y));
+        add_exact(&mut self.b, &mut self.carry[2], to_fixed(c.z));
     }
     #[inline(always)]
     pub fn add(&mut self, o: &PixelSum) {
-        self.r += o.r;
-        self.g += o.g;
-        self.b += o.b;
+        add_exact(&mut self.r, &mut self.carry[0], o.r);
+        add_exact(&mut self.g, &mut self.carry[1], o.g);
+        add_exact(&mut self.b, &mut self.carry[2], o.b);
+        for k in 0..3 {
+            self.carry[k] += o.carry[k];
+        }
         self.non_finite |= o.non_finite;
     }
-    /// The pixel value: the sum over `spp` samples divided by `spp`.
+    /// Some channel's exact sum left the `i128` range.
+    pub fn saturated(&self) -> bool {
+        self.carry != [0; 3]
+    }
+    /// The pixel value: the sum over `spp` samples divided by `spp`; NaN if a
+    /// deposit was not finite; ±∞ in a saturated channel.
     pub fn resolve(&self, spp: u32) -> Vec3 {
         if self.non_finite {
             return V3::new(f32::NAN, f32::NAN, f32::NAN);
         }
-        V3::new(fixed_to_f32(self.r, spp), fixed_to_f32(self.g, spp), fixed_to_f32(self.b, spp))
+        let channel = |sum: i128, carry: i32| match carry.signum() {
+            1 => f32::INFINITY,
+            -1 => f32::NEG_INFINITY,
+            _ => fixed_to_f32(sum, spp),
+        };
+        V3::new(channel(self.r, self.carry[0]), channel(self.g, self.carry[1]), channel(self.b, self.carry[2]))
     }
 }
 

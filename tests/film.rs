@@ -291,7 +291,7 @@ fn resolve_is_fixed_to_f32_per_channel() {
             r: (r.next_u64() >> r.below(64)) as i128,
             g: -((r.next_u64() >> r.below(64)) as i128),
             b: ((r.next_u64() as i128) << 30) >> r.below(64),
-            non_finite: false,
+            ..Default::default()
         };
         let spp = 1 + r.below(64);
         let v = s.resolve(spp);
@@ -369,4 +369,94 @@ fn a_non_finite_deposit_makes_the_pixel_nan_instead_of_vanishing() {
     let mut t = PixelSum::default();
     t.deposit(V3::new(0.0, f32::INFINITY, 0.0));
     assert!(t.resolve(2).y.is_nan());
+}
+
+/// 2^33 deposits of the clamp 2^94 make 2^127, one more than `i128::MAX`.
+/// The film must not wrap (a wrapped sum is a plausible, wrong pixel, the
+/// same in both engines): the channel saturates to +∞, which the finite
+/// checks report.
+#[test]
+fn a_sum_past_the_i128_range_saturates_instead_of_wrapping() {
+    let huge = V3::new(1e30, 1.0, 0.0); // red clamps to 2^94
+    let mut s = PixelSum::default();
+    s.deposit(huge);
+    assert_eq!(s.r, 1i128 << 94);
+    // Doubling 32 times: the sum of 2^32 such deposits (2^126), still exact.
+    for _ in 0..32 {
+        let c = s;
+        s.add(&c);
+    }
+    assert_eq!(s.r, 1i128 << 126);
+    assert!(!s.saturated() && s.resolve(1).is_finite());
+    // 2^33 − 1 deposits: 2^127 − 2^94, the largest sum that fits.
+    // (2^32 − 1 single deposits one by one would take too long: their sum
+    // goes in at once, then the deposit path is checked at the boundary.)
+    let mut fits = s;
+    fits.r += (1i128 << 126) - (1i128 << 94);
+    assert!(!fits.saturated());
+    assert!(fits.resolve(1).x.is_finite() && fits.resolve(1).x > 1e28);
+    // One more deposit of 2^94 reaches 2^127: saturated, +∞ in red only.
+    fits.deposit(huge);
+    assert!(fits.saturated());
+    let v = fits.resolve(1);
+    assert_eq!(v.x, f32::INFINITY, "the red sum wrapped to {}", fits.r);
+    assert!(v.y.is_finite() && v.z == 0.0);
+    // The same through `add` (how sums of samples or tiles combine).
+    let mut t = s;
+    t.add(&s);
+    assert!(t.saturated() && t.resolve(4).x == f32::INFINITY);
+    // Downward: −∞.
+    let mut n = PixelSum::default();
+    n.deposit(V3::new(-1e30, 0.0, 0.0));
+    for _ in 0..33 {
+        let c = n;
+        n.add(&c);
+    }
+    // 2^33 deposits of −2^94 make −2^127 = i128::MIN, which fits; one more does not.
+    assert_eq!(n.r, i128::MIN);
+    assert!(!n.saturated());
+    n.deposit(V3::new(-1.0, 0.0, 0.0));
+    assert_eq!(n.resolve(1).x, f32::NEG_INFINITY);
+    // The image of such a pixel is reported by the finite check.
+    let mut img = wavetrace::film::Image::new(2, 1);
+    img.set(1, 0, fits.resolve(1));
+    assert_eq!(img.first_non_finite().map(|p| (p.0, p.1)), Some((1, 0)));
+}
+
+/// The carry makes the sum exact past the `i128` range, so it stays
+/// independent of the order of deposits: going past the top and coming back
+/// gives the same pixel as never leaving the range.
+#[test]
+fn a_sum_that_leaves_the_i128_range_and_returns_is_exact_in_every_order() {
+    let mut big = PixelSum::default();
+    big.deposit(V3::new(1e30, 1e30, 1e30));
+    for _ in 0..32 {
+        let c = big;
+        big.add(&c); // 2^126 in every channel
+    }
+    let mut neg = PixelSum::default();
+    neg.deposit(V3::new(-1e30, -1e30, -1e30));
+    for _ in 0..32 {
+        let c = neg;
+        neg.add(&c); // −2^126
+    }
+    let mut small = PixelSum::default();
+    small.deposit(V3::new(0.25, 0.5, 1.0));
+    let parts = [big, big, big, neg, neg, neg, small];
+    let mut r = Rng::new(5);
+    let mut first: Option<PixelSum> = None;
+    for _ in 0..50 {
+        let mut order = parts;
+        shuffle(&mut order, &mut r);
+        let mut s = PixelSum::default();
+        for p in &order {
+            s.add(p);
+        }
+        assert!(!s.saturated());
+        assert_eq!(s.resolve(1).to_array(), [0.25, 0.5, 1.0]);
+        match first {
+            None => first = Some(s),
+            Some(f) => assert_eq!(f, s),
+        }
+    }
 }

@@ -271,6 +271,13 @@ fn report_non_finite(img: &Image, scene: &Scene, opts: &RenderOptions) -> bool {
     let win = opts.window();
     let (fx, fy) = (x + win.x0, y + win.y0);
     eprintln!("non-finite pixel at ({fx}, {fy}): {v:?}");
+    if v.iter().all(|c| !c.is_nan()) {
+        // A non-finite deposit makes the pixel NaN; ±∞ alone is the film's
+        // saturation (film.rs), and the ray trees below hold only finite values.
+        eprintln!(
+            "  saturated: the exact sum of the pixel's deposits exceeds the film's range (2^95 over all samples)"
+        );
+    }
     for k in 0..opts.spp {
         let (tree, _) = wavetrace::reference::ray_tree(scene, opts, fx, fy, Some(k));
         let bad = tree.nodes.iter().any(|n| !(n.weight.is_finite() && n.contribution.is_finite() && !n.t.is_nan()));
