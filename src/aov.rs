@@ -9,8 +9,9 @@
 //!   (sample 0) in a closest-hit traversal.
 //!
 //! The ray-tree AOVs come from the reference engine
-//! ([`crate::reference::ray_tree`]), so they count exactly the rays both
-//! engines trace. The node count comes from [`counted_closest_hit`], a copy of
+//! ([`crate::reference::tree_size`], which counts a tree's rays and depth
+//! without storing it, so a pixel of 2^24 rays costs no memory), so they
+//! count exactly the rays both engines trace. The node count comes from [`counted_closest_hit`], a copy of
 //! the reference's single-ray traversal (same slab test, same near-first
 //! order, planes first) that also counts; its hits equal
 //! [`crate::reference::Traverser::closest_hit`]'s (`tests/aov.rs`).
@@ -171,14 +172,8 @@ pub fn counted_closest_hit(scene: &Scene, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f3
 /// The AOV of one full-frame pixel `(x, y)`.
 pub fn pixel_value(scene: &Scene, opts: &RenderOptions, cam: &PrimaryRays, kind: AovKind, x: u32, y: u32) -> f32 {
     match kind {
-        AovKind::Rays => {
-            let n: usize = (0..opts.spp).map(|k| reference::ray_tree(scene, opts, x, y, Some(k)).0.nodes.len()).sum();
-            n as f32
-        }
-        AovKind::Depth => (0..opts.spp)
-            .map(|k| reference::ray_tree(scene, opts, x, y, Some(k)).0.nodes.iter().map(|n| n.depth).max().unwrap_or(0))
-            .max()
-            .unwrap_or(0) as f32,
+        AovKind::Rays => (0..opts.spp).map(|k| reference::tree_size(scene, opts, x, y, k).0).sum::<u64>() as f32,
+        AovKind::Depth => (0..opts.spp).map(|k| reference::tree_size(scene, opts, x, y, k).1).max().unwrap_or(0) as f32,
         AovKind::Nodes => {
             let (o, d) = cam.ray(x, y, 0);
             counted_closest_hit(scene, scene.accel(opts.accel), o, d, f32::INFINITY).nodes as f32

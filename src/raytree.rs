@@ -8,6 +8,12 @@ use crate::stats::RayKind;
 use crate::vec::Vec3;
 use std::fmt::Write;
 
+/// The most rays a ray tree may have to be stored and printed (`raytree`,
+/// `--check-finite`'s report): a tree grows as 2^depth, and 100,000 nodes
+/// take about 7 MB stored and 15 MB as text. Larger trees are counted
+/// without storing them ([`crate::reference::tree_size`]) and refused.
+pub const MAX_TREE_NODES: u64 = 100_000;
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct TreeNode {
     pub parent: Option<u32>,
@@ -37,21 +43,32 @@ impl RayTree {
         (self.nodes.len() - 1) as u32
     }
 
-    fn children(&self, parent: Option<u32>) -> Vec<u32> {
-        let mut c: Vec<u32> =
-            (0..self.nodes.len() as u32).filter(|&i| self.nodes[i as usize].parent == parent).collect();
-        c.sort_by_key(|&i| {
-            let n = &self.nodes[i as usize];
-            (n.kind, n.light)
-        });
+    /// Each node's children (and, last, the roots) in the canonical order:
+    /// by kind, then light, then index. Built once: O(n log n).
+    fn children(&self) -> Vec<Vec<u32>> {
+        let n = self.nodes.len();
+        let mut c = vec![Vec::new(); n + 1];
+        for (i, node) in self.nodes.iter().enumerate() {
+            c[node.parent.map_or(n, |p| p as usize)].push(i as u32);
+        }
+        for v in &mut c {
+            v.sort_by_key(|&i| {
+                let n = &self.nodes[i as usize];
+                (n.kind, n.light)
+            });
+        }
         c
     }
 
     /// The tree as indented text, one node a line.
     pub fn render_text(&self) -> String {
         let mut s = String::new();
-        for root in self.children(None) {
-            self.write_node(&mut s, root, 0);
+        let children = self.children();
+        // Depth first with an explicit stack: a deep tree must not overflow the call stack.
+        let mut stack: Vec<(u32, usize)> = children[self.nodes.len()].iter().rev().map(|&r| (r, 0)).collect();
+        while let Some((i, indent)) = stack.pop() {
+            self.write_node(&mut s, i, indent);
+            stack.extend(children[i as usize].iter().rev().map(|&c| (c, indent + 1)));
         }
         s
     }
@@ -81,8 +98,5 @@ impl RayTree {
             n.contribution.z,
             indent = indent * 2
         );
-        for c in self.children(Some(i)) {
-            self.write_node(s, c, indent + 1);
-        }
     }
 }

@@ -84,6 +84,10 @@ pub struct RenderOptions {
     pub reorder: bool,
     /// Packets or single rays (wavefront).
     pub traversal: Traversal,
+    /// Rays per wave chunk of the wavefront engine, 0 for
+    /// [`crate::wavefront::WAVE_CAPACITY`]: it bounds the rays in flight
+    /// (the image and ray counts are the same whatever it is).
+    pub wave_capacity: usize,
 }
 
 /// Progress counter and cancel flag of a running render.
@@ -110,6 +114,7 @@ impl RenderOptions {
             trace: false,
             reorder: true,
             traversal: Traversal::Auto,
+            wave_capacity: 0,
         }
     }
     #[inline]

@@ -10,6 +10,7 @@ use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 use wavetrace::film::Image;
 use wavetrace::output::{self, PngOptions};
+use wavetrace::raytree::MAX_TREE_NODES;
 use wavetrace::render::Control;
 use wavetrace::{Crop, Engine, RenderOptions, RenderResult, Scene};
 
@@ -63,13 +64,17 @@ pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u
     let win = opts.window();
     let pixels = (win.x1 - win.x0) as u64 * (win.y1 - win.y0) as u64;
     let frame = pixels * 12;
-    let tile_rays = (opts.tile as u64).pow(2) * opts.spp as u64;
-    // Six ray-sized queues of ~64 bytes a ray, shadows per light, and the tile film.
-    let per_worker = tile_rays * 64 * (6 + scene.lights.len() as u64) + (opts.tile as u64).pow(2) * 48;
+    // The wavefront engine's queues are bounded by its wave chunks, whatever
+    // the depth, spp and branching (the recursive engine holds less: one
+    // ray path per worker).
+    let per_worker = wavetrace::wavefront::QueueBounds::new(opts, scene.lights.len()).worker_bytes();
+    // Workers render bands of tiles: no more of them are busy than there are bands.
+    let bands = (win.y1 - win.y0).div_ceil(opts.tile.max(1)) as u64;
+    let workers = (threads as u64).min(bands).max(1);
     // Primitives (~160 B each) and their BVH (at most 2 nodes of 32 B per primitive, plus the index),
     // and its 8-wide form: the leaves' lane copies (36 B) and wide nodes (256 B per 8 or so primitives).
     let prims = scene.prims.len() as u64 * (160 + 2 * 32 + 4 + 36 + 32);
-    frame + per_worker * threads as u64 + prims
+    frame + per_worker.saturating_mul(workers) + prims
 }
 
 /// Check the frame options and set them on `o`.
@@ -130,7 +135,7 @@ fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
     if let Some(limit) = limit {
         if need > limit {
             return Err(format!(
-                "this render needs about {} MiB but only {} MiB are allowed; lower --width/--height, --spp or --tile, or render in pieces with --crop",
+                "this render needs about {} MiB but only {} MiB are allowed; lower --width/--height, --spp, --tile or --max-depth, or render in pieces with --crop",
                 need / (1 << 20),
                 limit / (1 << 20)
             ));
@@ -279,6 +284,12 @@ fn report_non_finite(img: &Image, scene: &Scene, opts: &RenderOptions) -> bool {
         );
     }
     for k in 0..opts.spp {
+        // Count first: a tree larger than MAX_TREE_NODES is not stored.
+        let (rays, _) = wavetrace::reference::tree_size(scene, opts, fx, fy, k);
+        if rays > MAX_TREE_NODES {
+            eprintln!("ray tree of sample {k}: {rays} rays, more than the {MAX_TREE_NODES} printed (lower --max-depth to see it)");
+            break;
+        }
         let (tree, _) = wavetrace::reference::ray_tree(scene, opts, fx, fy, Some(k));
         let bad = tree.nodes.iter().any(|n| !(n.weight.is_finite() && n.contribution.is_finite() && !n.t.is_nan()));
         if bad {
@@ -548,6 +559,13 @@ pub fn raytree(a: &RaytreeArgs) -> Result<i32, String> {
         if k >= o.spp {
             return Err(format!("--sample {k} must be below --spp {}", o.spp));
         }
+    }
+    // Count first (no memory), so a deep tree is refused before it is stored.
+    let (rays, _) = wavetrace::reference::tree_size(&scene, &o, x, y, a.sample.unwrap_or(0));
+    if rays > MAX_TREE_NODES {
+        return Err(format!(
+            "the ray tree of pixel ({x}, {y}) has {rays} rays, more than the {MAX_TREE_NODES} that raytree prints; lower --max-depth"
+        ));
     }
     let (tree, v) = match engine_of(a.engine) {
         Engine::Recursive => wavetrace::reference::ray_tree(&scene, &o, x, y, a.sample),

@@ -41,7 +41,7 @@ pub enum Command {
         after_help = "Example:\n  wavetrace bench scenes/spheres_mirror.toml --runs 5 --engine both --json bench.json"
     )]
     Bench(BenchArgs),
-    /// Print one pixel's ray tree.
+    /// Print one pixel's ray tree (a tree of more than 100,000 rays is refused, exit 2).
     #[command(
         after_help = "Example:\n  wavetrace raytree scenes/glass_and_mirror.toml --pixel 320,240 --engine recursive"
     )]

@@ -47,6 +47,8 @@ pub struct PathState<'t> {
     pub sum: PixelSum,
     pub counts: RayCounts,
     pub tree: Option<&'t mut RayTree>,
+    /// The deepest ray traced so far (eye ray = 1).
+    pub deepest: u32,
 }
 
 impl PathState<'_> {
@@ -69,6 +71,7 @@ impl<'a> Tracer<'a> {
             RayKind::Refraction => st.counts.refraction += 1,
             RayKind::Shadow => unreachable!("shadow rays go through is_visible"),
         }
+        st.deepest = st.deepest.max(ray.depth);
         let scene = self.scene;
         let Some(hit) = self.accel.closest_hit(ray.o, ray.d, f32::INFINITY) else {
             let c = ray.weight.hadamard(scene.background.eval(ray.d));
@@ -233,7 +236,8 @@ pub fn render(scene: &Scene, opts: &RenderOptions) -> (Image, RayCounts) {
             }
             let y = win.y0 + row as u32;
             for (i, px) in out.iter_mut().enumerate() {
-                let mut st = PathState { sum: PixelSum::default(), counts: RayCounts::default(), tree: None };
+                let mut st =
+                    PathState { sum: PixelSum::default(), counts: RayCounts::default(), tree: None, deepest: 0 };
                 trace_pixel(&tracer, &cam, win.x0 + i as u32, y, opts.spp, &mut st);
                 *px = st.sum.resolve(opts.spp).to_array();
                 counts += st.counts;
@@ -253,10 +257,24 @@ pub fn ray_tree(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: Opt
     let tracer = Tracer::new(scene, opts);
     let cam = PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed);
     let mut tree = RayTree::default();
-    let mut st = PathState { sum: PixelSum::default(), counts: RayCounts::default(), tree: Some(&mut tree) };
+    let mut st =
+        PathState { sum: PixelSum::default(), counts: RayCounts::default(), tree: Some(&mut tree), deepest: 0 };
     let (o, d) = cam.ray(x, y, sample.unwrap_or(0));
     let ray = Ray { o, d, weight: Vec3::ONE, sigma: Vec3::ZERO, depth: 1, kind: RayKind::Primary };
     tracer.trace(ray, &mut st, None);
     let v = st.sum.resolve(1);
     (tree, v)
+}
+
+/// The size of one sample's ray tree without storing it: its rays (the
+/// tree's nodes, shadow rays included) and its deepest ray (eye ray = 1).
+/// Memory stays one ray path, whatever the depth.
+pub fn tree_size(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: u32) -> (u64, u32) {
+    let tracer = Tracer::new(scene, opts);
+    let cam = PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed);
+    let mut st = PathState { sum: PixelSum::default(), counts: RayCounts::default(), tree: None, deepest: 0 };
+    let (o, d) = cam.ray(x, y, sample);
+    let ray = Ray { o, d, weight: Vec3::ONE, sigma: Vec3::ZERO, depth: 1, kind: RayKind::Primary };
+    tracer.trace(ray, &mut st, None);
+    (st.counts.total(), st.deepest)
 }

@@ -10,6 +10,21 @@
 //!
 //! until the queues are empty or the depth cap is reached.
 //!
+//! **Bounded memory.** A ray tree grows as 2^depth, so a whole depth of a
+//! tile need not fit in memory. Waves are therefore chunks of at most
+//! `C` rays ([`WAVE_CAPACITY`], or `RenderOptions::wave_capacity`), taken
+//! depth first: `levels[d]` holds the spawned, untraced rays of depth `d`,
+//! and the next chunk always comes from the deepest non-empty level (eye
+//! rays are generated `C` at a time once every level is empty). A level is
+//! refilled only when every deeper one is empty, so it holds at most one
+//! chunk's children: `C` reflection and `C` refraction rays. A worker thus
+//! holds at most `(2·(max_depth − 1) + 4)·C` rays, whatever the depth,
+//! samples and branching; the shade stage hands its shadow queue over every
+//! `8C / lights` rays, which bounds the shadow rays by `max(8C, lights)`.
+//! Every queue is reserved once at these bounds ([`QueueBounds`]), which the
+//! CLI's memory estimate sums. At depth 5 a 32 × 32 tile's levels fit one
+//! chunk each: the waves are those of an unbounded engine.
+//!
 //! Why its image is bit for bit the reference's: every value a ray carries is
 //! computed by the same shared formula from the same inputs (the camera, the
 //! per-primitive tests evaluated 8-wide over [`crate::lanes::Real`], the
@@ -141,21 +156,48 @@ pub struct CapturedRay {
     pub t_max: f32,
 }
 
+/// Rays per wave chunk by default (see the module docs): at depth 5 a
+/// 32 × 32 tile's waves stay whole (1,024 eye rays, at most a few thousand
+/// secondary rays of one depth), and a worker holds at most two such chunks
+/// of each depth in flight.
+pub const WAVE_CAPACITY: usize = 4096;
+
+/// Shadow rays per shadow stage: the shade stage hands its shadow queue to
+/// the shadow stage whenever the next ray's lights could push it past this
+/// (eight lights' worth of a full chunk, so that every SPD scene's waves stay whole).
+const SHADOW_CAPACITY: usize = 8 * WAVE_CAPACITY;
+
+/// Rays waiting to be traced at one ray-tree depth.
+#[derive(Default)]
+struct Level {
+    reflection: RayQueue,
+    refraction: RayQueue,
+}
+
+impl Level {
+    fn is_empty(&self) -> bool {
+        self.reflection.is_empty() && self.refraction.is_empty()
+    }
+}
+
 /// One worker's queues and film, reused from tile to tile.
 struct Workspace {
     clock: profile::Clock,
     /// Every traced ray, when capturing ([`capture_rays`]).
     capture: Option<Vec<CapturedRay>>,
+    /// The chunk being traced: eye rays, or one depth's reflection and refraction rays.
     primary: RayQueue,
     reflection: RayQueue,
     refraction: RayQueue,
-    next_reflection: RayQueue,
-    next_refraction: RayQueue,
+    /// `levels[d]`: the rays of depth `d` spawned and not yet traced.
+    levels: Vec<Level>,
     hits: HitQueue,
     shadow: ShadowQueue,
     occlusion: OcclusionQueue,
     scratch_rays: RayQueue,
     scratch_shadow: ShadowQueue,
+    /// Indices of a chunk taken from a level (to copy it out).
+    take: Vec<u32>,
     reorder: reorder::Reorder,
     film: Vec<PixelSum>,
     stats: WaveStats,
@@ -169,57 +211,92 @@ impl Workspace {
             primary: Default::default(),
             reflection: Default::default(),
             refraction: Default::default(),
-            next_reflection: Default::default(),
-            next_refraction: Default::default(),
+            levels: Vec::new(),
             hits: Default::default(),
             shadow: Default::default(),
             occlusion: Default::default(),
             scratch_rays: Default::default(),
             scratch_shadow: Default::default(),
+            take: Vec::new(),
             reorder: Default::default(),
             film: Vec::new(),
             stats: WaveStats::default(),
         }
     }
 
+    /// Bytes the queues, the reordering buffers and the tile film hold.
     fn memory_bytes(&self) -> u64 {
-        (self.primary.memory_bytes()
+        let levels: usize = self.levels.iter().map(|l| l.reflection.memory_bytes() + l.refraction.memory_bytes()).sum();
+        (levels
+            + std::mem::size_of::<Level>() * self.levels.capacity()
+            + self.primary.memory_bytes()
             + self.reflection.memory_bytes()
             + self.refraction.memory_bytes()
-            + self.next_reflection.memory_bytes()
-            + self.next_refraction.memory_bytes()
+            + self.scratch_rays.memory_bytes()
             + self.hits.memory_bytes()
             + self.shadow.memory_bytes()
+            + self.scratch_shadow.memory_bytes()
             + self.occlusion.memory_bytes()
+            + self.take.capacity() * 4
+            + self.reorder.memory_bytes()
             + self.film.capacity() * std::mem::size_of::<PixelSum>()) as u64
     }
 
-    /// Render one tile: the wave loop. Leaves the tile's exact sums in `self.film`.
+    /// Reserve every queue at its bound (once: later calls find the room there).
+    fn reserve(&mut self, b: &QueueBounds) {
+        // Levels 0 to max_depth + 1 (the children of the deepest wave, always empty).
+        self.levels.reserve_exact((b.levels + 3).saturating_sub(self.levels.len()));
+        for q in [&mut self.primary, &mut self.reflection, &mut self.refraction, &mut self.scratch_rays] {
+            q.reserve(b.rays);
+        }
+        self.hits.reserve(b.rays);
+        self.shadow.reserve(b.shadows);
+        self.scratch_shadow.reserve(b.shadows);
+        self.occlusion.reserve(b.shadows);
+        self.take.reserve_exact(b.rays.saturating_sub(self.take.len()));
+        self.reorder.reserve(b.rays, b.shadows);
+        self.film.reserve_exact(b.tile_pixels.saturating_sub(self.film.len()));
+    }
+
+    /// Render one tile. Leaves the tile's exact sums in `self.film`.
+    ///
+    /// Depth first over chunks: a chunk of at most `ctx.capacity` eye rays,
+    /// then everything it spawns ([`Self::drain`]), then the next chunk.
     fn render_tile(&mut self, ctx: &Ctx, tile: &Tile, counts: &mut RayCounts, tree: &mut TreeLog) {
+        self.reserve(&ctx.bounds);
         self.film.clear();
         self.film.resize((tile.w * tile.h) as usize, PixelSum::default());
-
-        /* generate */
         self.clock.tile = self.stats.tiles;
-        let t = Instant::now();
-        generate::generate(&ctx.cam, tile, ctx.spp, &mut self.primary);
-        self.clock.stop(Stage::Generate, t);
-        counts.primary += self.primary.len as u64;
-        self.wave(ctx, RayKind::Primary, counts, tree);
-
-        self.bounce(ctx, counts, tree);
+        let mut cursor = generate::Cursor::default();
+        loop {
+            /* generate */
+            let t = Instant::now();
+            let more = generate::generate(&ctx.cam, tile, ctx.spp, &mut cursor, ctx.bounds.capacity, &mut self.primary);
+            self.clock.stop(Stage::Generate, t);
+            if !more {
+                break;
+            }
+            counts.primary += self.primary.len as u64;
+            self.wave(ctx, RayKind::Primary, counts, tree);
+            self.drain(ctx, counts, tree);
+        }
         self.stats.tiles += 1;
         self.stats.queue_bytes = self.stats.queue_bytes.max(self.memory_bytes());
     }
 
-    /// bounce: the reflection and refraction queues become the next wave,
-    /// reordered, until both are empty (the depth cap stops their growth).
-    fn bounce(&mut self, ctx: &Ctx, counts: &mut RayCounts, tree: &mut TreeLog) {
-        while !(self.next_reflection.is_empty() && self.next_refraction.is_empty()) {
-            std::mem::swap(&mut self.reflection, &mut self.next_reflection);
-            std::mem::swap(&mut self.refraction, &mut self.next_refraction);
-            self.next_reflection.clear();
-            self.next_refraction.clear();
+    /// Trace every spawned ray, deepest level first, a chunk of at most
+    /// `ctx.capacity` rays of one depth per step. A level is refilled only
+    /// once every deeper one is empty, so it never holds more than one
+    /// chunk's children: at most `ctx.capacity` reflection and as many
+    /// refraction rays. When a level's rays fit one chunk (the usual case)
+    /// its queues become the wave whole, as one reflection and one
+    /// refraction wave.
+    fn drain(&mut self, ctx: &Ctx, counts: &mut RayCounts, tree: &mut TreeLog) {
+        while let Some(d) = self.levels.iter().rposition(|l| !l.is_empty()) {
+            let lv = &mut self.levels[d];
+            let cap = ctx.bounds.capacity;
+            take(&mut lv.reflection, &mut self.reflection, cap, &mut self.take);
+            take(&mut lv.refraction, &mut self.refraction, cap - self.reflection.len, &mut self.take);
             counts.reflection += self.reflection.len as u64;
             counts.refraction += self.refraction.len as u64;
             /* reorder */
@@ -234,7 +311,8 @@ impl Workspace {
         }
     }
 
-    /// intersect → shade → shadow for the queue of `kind`.
+    /// intersect → shade → shadow for the queue of `kind`; the rays it
+    /// spawns go to the next depth's level.
     fn wave(&mut self, ctx: &Ctx, kind: RayKind, counts: &mut RayCounts, tree: &mut TreeLog) {
         let rays = match kind {
             RayKind::Primary => &self.primary,
@@ -268,46 +346,79 @@ impl Workspace {
         intersect::intersect(&ctx.tr, rays, &mut self.hits, kstats, by_ray);
         self.clock.stop(stage, t);
 
-        /* shade */
-        let t = Instant::now();
-        self.shadow.clear();
-        let mut out = shade::ShadeOut {
-            film: &mut self.film,
-            shadow: &mut self.shadow,
-            reflection: &mut self.next_reflection,
-            refraction: &mut self.next_refraction,
-        };
-        shade::shade(ctx.scene, ctx.max_depth, kind, rays, &self.hits, &mut out, counts, tree);
-        self.clock.stop(Stage::Shade, t);
-
-        /* shadow */
-        counts.shadow += self.shadow.len as u64;
-        let ns = self.shadow.len;
-        count_depth(&mut self.stats, depth, ns);
-        let t = Instant::now();
-        if ctx.reorder {
-            self.reorder.shadows(&mut self.shadow, &mut self.scratch_shadow, ctx.scene.lights.len());
-        }
-        self.clock.stop(Stage::Reorder, t);
-        if let Some(c) = self.capture.as_mut() {
-            let q = &self.shadow;
-            for i in 0..q.len {
-                let o = Vec3::new(q.ox.get(i), q.oy.get(i), q.oz.get(i));
-                let d = Vec3::new(q.dx.get(i), q.dy.get(i), q.dz.get(i));
-                c.push(CapturedRay { kind: RayKind::Shadow, o, d, t_max: q.tmax.get(i) });
+        // All rays of a wave have one depth; their children go one level down.
+        let child = depth as usize + 1;
+        while self.levels.len() <= child {
+            let mut lv = Level::default();
+            // Depths 2 to max_depth hold rays; the others stay empty.
+            if (2..=ctx.max_depth as usize).contains(&self.levels.len()) {
+                lv.reflection.reserve(ctx.bounds.rays);
+                lv.refraction.reserve(ctx.bounds.rays);
             }
+            self.levels.push(lv);
         }
-        let t = Instant::now();
-        shadow::shadow(
-            &ctx.tr,
-            &self.shadow,
-            &mut self.occlusion,
-            &mut self.film,
-            &mut self.stats.shadow,
-            tree,
-            ctx.secondary_by_ray,
-        );
-        self.clock.stop(Stage::Shadow, t);
+        // Shade in runs of rays whose shadow rays fit one shadow stage.
+        let run = ctx.bounds.shade_run(ctx.scene.lights.len());
+        let mut start = 0;
+        while start < n {
+            let end = n.min(start + run);
+            /* shade */
+            let t = Instant::now();
+            self.shadow.clear();
+            let lv = &mut self.levels[child];
+            let mut out = shade::ShadeOut {
+                film: &mut self.film,
+                shadow: &mut self.shadow,
+                reflection: &mut lv.reflection,
+                refraction: &mut lv.refraction,
+            };
+            shade::shade(ctx.scene, ctx.max_depth, kind, rays, start..end, &self.hits, &mut out, counts, tree);
+            self.clock.stop(Stage::Shade, t);
+            start = end;
+
+            /* shadow */
+            counts.shadow += self.shadow.len as u64;
+            count_depth(&mut self.stats, depth, self.shadow.len);
+            let t = Instant::now();
+            if ctx.reorder {
+                self.reorder.shadows(&mut self.shadow, &mut self.scratch_shadow, ctx.scene.lights.len());
+            }
+            self.clock.stop(Stage::Reorder, t);
+            if let Some(c) = self.capture.as_mut() {
+                let q = &self.shadow;
+                for i in 0..q.len {
+                    let o = Vec3::new(q.ox.get(i), q.oy.get(i), q.oz.get(i));
+                    let d = Vec3::new(q.dx.get(i), q.dy.get(i), q.dz.get(i));
+                    c.push(CapturedRay { kind: RayKind::Shadow, o, d, t_max: q.tmax.get(i) });
+                }
+            }
+            let t = Instant::now();
+            shadow::shadow(
+                &ctx.tr,
+                &self.shadow,
+                &mut self.occlusion,
+                &mut self.film,
+                &mut self.stats.shadow,
+                tree,
+                ctx.secondary_by_ray,
+            );
+            self.clock.stop(Stage::Shadow, t);
+        }
+    }
+}
+
+/// Move at most `max` rays of `src` into `dst` (which it replaces): all of
+/// them by swapping the queues (no copy), else the last `max` by copying.
+fn take(src: &mut RayQueue, dst: &mut RayQueue, max: usize, idx: &mut Vec<u32>) {
+    if src.len <= max {
+        std::mem::swap(src, dst);
+        src.clear();
+    } else {
+        let first = src.len - max;
+        idx.clear();
+        idx.extend(first as u32..src.len as u32);
+        dst.gather_from(src, idx);
+        src.len = first;
     }
 }
 
@@ -329,6 +440,77 @@ const REORDER_MIN_NODES: usize = 64;
 /// stays one 8-wide box test (PERF.md, "Packets or single rays").
 pub const BY_RAY_MIN_NODES: usize = 16384;
 
+/// The sizes a worker's queues are reserved at, once, from the options and
+/// the number of lights: no queue ever grows past them.
+#[derive(Clone, Copy, Debug)]
+pub struct QueueBounds {
+    /// Rays per wave chunk (`opts.wave_capacity`, or [`WAVE_CAPACITY`]).
+    pub capacity: usize,
+    /// Shadow rays per shadow stage.
+    pub shadow_capacity: usize,
+    /// Most rays one ray queue holds: a chunk, or a tile's whole depth level
+    /// when that is smaller (at most `tile²·spp·2^(d−2)` of each kind at depth `d`).
+    pub rays: usize,
+    /// Most shadow rays one shadow stage holds.
+    pub shadows: usize,
+    /// Depths with queues of their own (2 to `max_depth`).
+    pub levels: usize,
+    /// Pixels of a tile.
+    pub tile_pixels: usize,
+}
+
+impl QueueBounds {
+    pub fn new(opts: &RenderOptions, lights: usize) -> Self {
+        let capacity = if opts.wave_capacity == 0 { WAVE_CAPACITY } else { opts.wave_capacity };
+        let shadow_capacity = capacity.saturating_mul(SHADOW_CAPACITY / WAVE_CAPACITY);
+        let depth = opts.max_depth.max(1);
+        // A tile is at most `opts.tile` square, and no larger than the window.
+        let win = opts.window();
+        let tile = opts.tile.max(1) as usize;
+        let (ww, wh) = (win.x1.saturating_sub(win.x0) as usize, win.y1.saturating_sub(win.y0) as usize);
+        let tile_pixels = tile.min(ww).max(1) * tile.min(wh).max(1);
+        let tile_rays = tile_pixels.saturating_mul(opts.spp.max(1) as usize);
+        let widest = match depth.saturating_sub(2) {
+            k if k < usize::BITS - 1 => tile_rays.saturating_mul(1 << k),
+            _ => usize::MAX,
+        };
+        let rays = capacity.min(widest);
+        let b = QueueBounds {
+            capacity,
+            shadow_capacity,
+            rays,
+            shadows: 0,
+            levels: depth.saturating_sub(1) as usize,
+            tile_pixels,
+        };
+        QueueBounds { shadows: rays.min(b.shade_run(lights)).saturating_mul(lights), ..b }
+    }
+
+    /// Rays shaded per shadow stage: as many as keep the shadow queue
+    /// within `shadow_capacity`, at least one.
+    fn shade_run(&self, lights: usize) -> usize {
+        (self.shadow_capacity / lights.max(1)).max(1)
+    }
+
+    /// Bytes one worker holds at most for its queues, reordering buffers and
+    /// tile film: what [`WaveStats::queue_bytes`] measures.
+    pub fn worker_bytes(&self) -> u64 {
+        let round = |n: usize| n.div_ceil(crate::lanes::LANES) as u64 * crate::lanes::LANES as u64;
+        let (rays, shadows) = (round(self.rays), round(self.shadows));
+        // A ray is 15 four-byte columns, a hit 4, a shadow ray 13, an occlusion
+        // result 1; four working ray queues (the chunk's three kinds and the
+        // reorder scratch) and two per level; two shadow queues (one scratch).
+        let ray_queues = (4 + 2 * self.levels as u64).saturating_mul(rays * 60);
+        let hits = rays * 16;
+        let shadow_queues = shadows * (2 * 52 + 4);
+        // The indices of a chunk taken from a level; the reorder's keys and order.
+        let index = self.rays as u64 * (4 + 16) + self.rays.max(self.shadows) as u64 * 4;
+        let levels = (self.levels as u64 + 3) * std::mem::size_of::<Level>() as u64;
+        let film = self.tile_pixels as u64 * std::mem::size_of::<PixelSum>() as u64;
+        ray_queues.saturating_add(hits + shadow_queues + index + levels + film)
+    }
+}
+
 /// What every tile of one render shares.
 struct Ctx<'a> {
     scene: &'a Scene,
@@ -341,6 +523,8 @@ struct Ctx<'a> {
     primary_by_ray: bool,
     /// Secondary and shadow queues one ray at a time.
     secondary_by_ray: bool,
+    /// Chunk sizes, and the sizes every queue is reserved at.
+    bounds: QueueBounds,
 }
 
 impl<'a> Ctx<'a> {
@@ -362,6 +546,7 @@ impl<'a> Ctx<'a> {
             reorder: opts.reorder && nodes >= REORDER_MIN_NODES && !secondary_by_ray,
             primary_by_ray: opts.traversal == Traversal::Ray,
             secondary_by_ray,
+            bounds: QueueBounds::new(opts, scene.lights.len()),
         }
     }
 }
@@ -464,6 +649,7 @@ pub fn ray_tree(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: Opt
     let mut ws = Workspace::new(profile::Clock::new(Instant::now(), false));
     let mut counts = RayCounts::default();
     let mut log: TreeLog = Some(Recorder { tree: RayTree::default(), hit_weight: Vec::new() });
+    ws.reserve(&ctx.bounds);
     // A one-pixel tile holding only the requested sample.
     ws.film.clear();
     ws.film.resize(1, PixelSum::default());
@@ -471,7 +657,7 @@ pub fn ray_tree(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: Opt
     ws.primary.clear();
     ws.primary.push(ro.x, ro.y, ro.z, rd.x, rd.y, rd.z, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0, 1, u32::MAX);
     ws.wave(&ctx, RayKind::Primary, &mut counts, &mut log);
-    ws.bounce(&ctx, &mut counts, &mut log);
+    ws.drain(&ctx, &mut counts, &mut log);
     let v = ws.film[0].resolve(1);
     (log.map(|l| l.tree).unwrap_or_default(), v)
 }

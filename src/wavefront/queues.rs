@@ -52,6 +52,11 @@ where
     pub fn resize(&mut self, n: usize) {
         self.blocks.resize(n.div_ceil(LANES), Block([T::default(); LANES]));
     }
+    /// Make room for `n` values without reallocating later: the capacity
+    /// becomes exactly the blocks `n` needs, if it was less.
+    pub fn reserve(&mut self, n: usize) {
+        self.blocks.reserve_exact(n.div_ceil(LANES).saturating_sub(self.blocks.len()));
+    }
     #[inline(always)]
     pub fn blocks(&self) -> &[Block<T>] {
         &self.blocks
@@ -133,6 +138,10 @@ macro_rules! soa_queue {
             pub fn resize(&mut self, n: usize) {
                 $(self.$field.resize(n);)*
                 self.len = n;
+            }
+            /// Room for `n` entries in every column, reserved exactly once.
+            pub fn reserve(&mut self, n: usize) {
+                $(self.$field.reserve(n);)*
             }
             /// Fill `self` with `src`'s entries in the order `order` (indices into `src`).
             pub fn gather_from(&mut self, src: &Self, order: &[u32]) {

@@ -39,6 +39,17 @@ pub struct Reorder {
 }
 
 impl Reorder {
+    /// Room for sorting `rays` rays and `shadows` shadow rays without reallocating.
+    pub fn reserve(&mut self, rays: usize, shadows: usize) {
+        self.keys.reserve_exact(rays.saturating_sub(self.keys.len()));
+        self.order.reserve_exact(rays.max(shadows).saturating_sub(self.order.len()));
+    }
+
+    /// Bytes its buffers hold.
+    pub fn memory_bytes(&self) -> usize {
+        self.keys.capacity() * std::mem::size_of::<(u64, u32)>() + self.order.capacity() * 4
+    }
+
     /// Sort `q` by (direction octant, origin Morton code), via `scratch`.
     pub fn rays(&mut self, q: &mut RayQueue, scratch: &mut RayQueue, bounds: &Aabb) {
         if q.len <= crate::lanes::LANES {

@@ -27,19 +27,20 @@ pub struct ShadeOut<'q> {
     pub refraction: &'q mut RayQueue,
 }
 
-/// Shade every ray of `rays` (of one `kind`) at its hit in `hits`.
+/// Shade the rays `range` of `rays` (of one `kind`) at their hits in `hits`.
 #[allow(clippy::too_many_arguments)]
 pub fn shade(
     scene: &Scene,
     max_depth: u32,
     kind: RayKind,
     rays: &RayQueue,
+    range: std::ops::Range<usize>,
     hits: &HitQueue,
     out: &mut ShadeOut,
     counts: &mut RayCounts,
     tree: &mut TreeLog,
 ) {
-    for i in 0..rays.len {
+    for i in range {
         let o = V3::new(rays.ox.get(i), rays.oy.get(i), rays.oz.get(i));
         let d = V3::new(rays.dx.get(i), rays.dy.get(i), rays.dz.get(i));
         let weight_in = V3::new(rays.tr.get(i), rays.tg.get(i), rays.tb.get(i));
