@@ -10,12 +10,15 @@ use crate::camera::PrimaryRays;
 const BLOCK_W: u32 = 4;
 const BLOCK_H: u32 = 2;
 
-/// Where generation of a tile's eye rays stands: the next (block, pixel of
-/// the block, sample) to emit.
+/// Where generation of a tile's eye rays stands: the next block (its
+/// top-left pixel `bx, by`), pixel `tx, ty` and sample to emit. The default
+/// is the tile's first.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Cursor {
-    block: u32,
-    pixel: u32,
+    bx: u32,
+    by: u32,
+    tx: u32,
+    ty: u32,
     sample: u32,
 }
 
@@ -26,29 +29,32 @@ pub struct Cursor {
 pub fn generate(cam: &PrimaryRays, tile: &Tile, spp: u32, cur: &mut Cursor, max: usize, rays: &mut RayQueue) -> bool {
     rays.clear();
     let max = max.max(1);
-    let nbx = tile.w.div_ceil(BLOCK_W);
-    let blocks = nbx * tile.h.div_ceil(BLOCK_H);
-    while cur.block < blocks {
-        let bx = (cur.block % nbx) * BLOCK_W;
-        let by = (cur.block / nbx) * BLOCK_H;
-        let bw = BLOCK_W.min(tile.w - bx);
-        let bh = BLOCK_H.min(tile.h - by);
-        while cur.pixel < bw * bh {
-            let (tx, ty) = (bx + cur.pixel % bw, by + cur.pixel / bw);
-            let pixel = ty * tile.w + tx;
-            while cur.sample < spp {
-                if rays.len == max {
-                    return true;
+    while cur.by < tile.h {
+        let (x_end, y_end) = ((cur.bx + BLOCK_W).min(tile.w), (cur.by + BLOCK_H).min(tile.h));
+        while cur.ty < y_end {
+            while cur.tx < x_end {
+                let pixel = cur.ty * tile.w + cur.tx;
+                while cur.sample < spp {
+                    if rays.len == max {
+                        return true;
+                    }
+                    let (o, d) = cam.ray(tile.x0 + cur.tx, tile.y0 + cur.ty, cur.sample);
+                    rays.push(o.x, o.y, o.z, d.x, d.y, d.z, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, pixel, 1, u32::MAX);
+                    cur.sample += 1;
                 }
-                let (o, d) = cam.ray(tile.x0 + tx, tile.y0 + ty, cur.sample);
-                rays.push(o.x, o.y, o.z, d.x, d.y, d.z, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, pixel, 1, u32::MAX);
-                cur.sample += 1;
+                cur.sample = 0;
+                cur.tx += 1;
             }
-            cur.sample = 0;
-            cur.pixel += 1;
+            cur.tx = cur.bx;
+            cur.ty += 1;
         }
-        cur.pixel = 0;
-        cur.block += 1;
+        // The next block: to the right, or the first of the next block row.
+        cur.bx += BLOCK_W;
+        if cur.bx >= tile.w {
+            cur.bx = 0;
+            cur.by += BLOCK_H;
+        }
+        (cur.tx, cur.ty) = (cur.bx, cur.by);
     }
     !rays.is_empty()
 }
