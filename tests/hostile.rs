@@ -232,11 +232,15 @@ fn max_memory_near_the_u64_range_is_not_wrapped_to_zero() {
     assert!(out.exists());
 }
 
+/// The case that once wrapped the estimate (64 B × (6 + 65,530 lights) ×
+/// 4096² × 65,536 spp × 4 threads is 2^64): the estimate is now of bounded
+/// queues, so it is the same small number at 3 and 4 threads, and a limit
+/// below it refuses the render at both (before the fix, 4 threads wrapped
+/// to a tiny estimate and rendered on past 5.8 GB).
 #[test]
-fn estimate_with_many_lights_huge_tile_and_spp_saturates_and_refuses() {
+fn estimate_with_many_lights_huge_tile_and_spp_does_not_wrap() {
     let dir = tempfile::tempdir().unwrap();
     let mut text = String::from(NFF_HEAD);
-    // 65,530 lights in all: 64 B × (6 + 65,530) × 4096² × 65,536 × 4 threads is 2^64.
     for i in 1..65_530 {
         text.push_str(&format!("l {} 5 5\n", i as f32 * 1e-3));
     }
@@ -244,27 +248,19 @@ fn estimate_with_many_lights_huge_tile_and_spp_saturates_and_refuses() {
     let scene = dir.path().join("lights.nff");
     std::fs::write(&scene, text).unwrap();
     let out = dir.path().join("o.png");
+    let mut estimates = Vec::new();
     for threads in ["3", "4"] {
         let r = run(&[
-            "render",
-            p(&scene),
-            "-o",
-            p(&out),
-            "--width",
-            "2",
-            "--height",
-            "2",
-            "--tile",
-            "4096",
-            "--spp",
-            "65536",
-            "--threads",
-            threads,
-            "--quiet",
+            "render", p(&scene), "-o", p(&out), "--width", "2", "--height", "2", "--tile", "4096", "--spp", "65536",
+            "--threads", threads, "--max-memory", "17", "--quiet",
         ]);
         assert_refused(&r, &["needs about", "MiB"]);
         assert!(r.peak_mib < 200.0, "threads {threads}: peak {} MiB", r.peak_mib);
+        let mib: u64 = r.stderr.split("needs about ").nth(1).and_then(|x| x.split(' ').next()).and_then(|n| n.parse().ok()).unwrap();
+        estimates.push(mib);
     }
+    assert_eq!(estimates[0], estimates[1], "the estimate depends on threads beyond the one band of tiles");
+    assert!((17..1024).contains(&estimates[0]), "estimate {} MiB", estimates[0]);
     assert!(!out.exists());
 }
 

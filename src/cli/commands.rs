@@ -11,6 +11,7 @@ use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 use wavetrace::film::Image;
 use wavetrace::output::{self, PngOptions};
+use wavetrace::raytree::MAX_TREE_NODES;
 use wavetrace::render::Control;
 use wavetrace::scene::LoadLimits;
 use wavetrace::{Crop, Engine, RenderOptions, RenderResult, Scene};
@@ -100,12 +101,13 @@ pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u
     let (w, h) = ((win.x1 - win.x0) as u64, (win.y1 - win.y0) as u64);
     // At most 65,536² pixels: no overflow here.
     let frame = w * h * 12;
-    // Tiles are clipped to the window: a large --tile over a small crop holds only the crop.
-    let tile_pixels = (opts.tile as u64).min(w) * (opts.tile as u64).min(h);
-    let tile_rays = tile_pixels.saturating_mul(opts.spp as u64);
-    // Six ray-sized queues of ~64 bytes a ray, shadows per light, and the tile film.
-    let queues = tile_rays.saturating_mul(64).saturating_mul(6 + scene.lights.len() as u64);
-    let per_worker = queues.saturating_add(tile_pixels * 48);
+    // The wavefront engine's queues are bounded by its wave chunks, whatever
+    // the depth, spp and branching (the recursive engine holds less: one
+    // ray path per worker); tiles are clipped to the window.
+    let per_worker = wavetrace::wavefront::QueueBounds::new(opts, scene.lights.len()).worker_bytes();
+    // Workers render bands of tiles: no more of them are busy than there are bands.
+    let bands = h.div_ceil(opts.tile.max(1) as u64);
+    let workers = (threads as u64).min(bands).max(1);
     // Primitives (~160 B each) and their BVH (at most 2 nodes of 32 B per primitive, plus the index),
     // and its 8-wide form: the leaves' lane copies (36 B) and wide nodes (256 B per 8 or so primitives).
     let prims = scene.prims.len() as u64 * (160 + 2 * 32 + 4 + 36 + 32);
@@ -115,7 +117,7 @@ pub fn estimate_memory(scene: &Scene, opts: &RenderOptions, threads: usize) -> u
     };
     PROGRAM_BYTES
         .saturating_add(frame)
-        .saturating_add(per_worker.saturating_mul(threads as u64))
+        .saturating_add(per_worker.saturating_mul(workers))
         .saturating_add(prims)
         .saturating_add(envmap)
         .saturating_add(trace_bytes(opts))
@@ -145,7 +147,7 @@ fn check_memory(scene: &Scene, o: &RenderOptions, max_memory: Option<u64>, extra
     if let Some((limit, limit_mib)) = memory_limit(max_memory) {
         if need > limit {
             return Err(format!(
-                "this render needs about {} MiB but only {limit_mib} MiB are allowed; lower --width/--height, --spp or --tile, or render in pieces with --crop",
+                "this render needs about {} MiB but only {limit_mib} MiB are allowed; lower --width/--height, --spp, --tile or --max-depth, or render in pieces with --crop",
                 need >> 20
             ));
         }
@@ -360,7 +362,20 @@ fn report_non_finite(img: &Image, scene: &Scene, opts: &RenderOptions) -> bool {
     let win = opts.window();
     let (fx, fy) = (x + win.x0, y + win.y0);
     eprintln!("non-finite pixel at ({fx}, {fy}): {v:?}");
+    if v.iter().all(|c| !c.is_nan()) {
+        // A non-finite deposit makes the pixel NaN; ±∞ alone is the film's
+        // saturation (film.rs), and the ray trees below hold only finite values.
+        eprintln!(
+            "  saturated: the exact sum of the pixel's deposits exceeds the film's range (2^95 over all samples)"
+        );
+    }
     for k in 0..opts.spp {
+        // Count first: a tree larger than MAX_TREE_NODES is not stored.
+        let (rays, _) = wavetrace::reference::tree_size(scene, opts, fx, fy, k);
+        if rays > MAX_TREE_NODES {
+            eprintln!("ray tree of sample {k}: {rays} rays, more than the {MAX_TREE_NODES} printed (lower --max-depth to see it)");
+            break;
+        }
         let (tree, _) = wavetrace::reference::ray_tree(scene, opts, fx, fy, Some(k));
         let bad = tree.nodes.iter().any(|n| !(n.weight.is_finite() && n.contribution.is_finite() && !n.t.is_nan()));
         if bad {
@@ -732,6 +747,13 @@ pub fn raytree(a: &RaytreeArgs) -> Result<i32, String> {
         if k >= o.spp {
             return Err(format!("--sample {k} must be below --spp {}", o.spp));
         }
+    }
+    // Count first (no memory), so a deep tree is refused before it is stored.
+    let (rays, _) = wavetrace::reference::tree_size(&scene, &o, x, y, a.sample.unwrap_or(0));
+    if rays > MAX_TREE_NODES {
+        return Err(format!(
+            "the ray tree of pixel ({x}, {y}) has {rays} rays, more than the {MAX_TREE_NODES} that raytree prints; lower --max-depth"
+        ));
     }
     let (tree, v) = match engine_of(a.engine) {
         Engine::Recursive => wavetrace::reference::ray_tree(&scene, &o, x, y, a.sample),
