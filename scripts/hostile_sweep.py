@@ -149,8 +149,10 @@ CASES = [
     # 3. the estimate overflows
     Case("max-memory-huge", R + ["-o", "{d}/o.png", "--max-memory", "17592186044416"], 0, "",
          left={"s.toml", "o.png"}, setup=sphere),
+    # (bounded queues make this render small, so a limit just below its estimate must refuse it)
     Case("estimate-wraps-4-threads", ["render", "{d}/lights.nff", "-o", "{d}/o.png", "--width", "2", "--height", "2",
-                                      "--tile", "4096", "--spp", "65536", "--threads", "4", "--quiet"], 2,
+                                      "--tile", "4096", "--spp", "65536", "--threads", "4", "--max-memory", "17",
+                                      "--quiet"], 2,
          "needs about", left={"lights.nff"}, setup=many_lights, max_rss_mib=200),
     # 4. --trace memory
     Case("trace-tiny-tiles", R + ["-o", "{d}/o.png", "--width", "512", "--height", "512", "--tile", "1",
