@@ -18,7 +18,7 @@
 
 use crate::accel::bvh::{slab, Bvh, STACK};
 use crate::camera::PrimaryRays;
-use crate::geometry::Ray;
+use crate::geometry::{closer, Ray};
 use crate::output::{self, OutputError};
 use crate::reference::{self, ClosestHit};
 use crate::render::RenderOptions;
@@ -106,10 +106,7 @@ pub struct CountedHit {
 fn test(scene: &Scene, i: u32, ray: &Ray<f32>, t_max: f32, best: &mut Option<ClosestHit>) {
     let h = scene.prims[i as usize].intersect(ray, t_max);
     if h.mask {
-        let better = match best {
-            None => true,
-            Some(b) => h.t < b.t || (h.t == b.t && i < b.prim),
-        };
+        let better = best.is_none_or(|b| closer(h.t, i as i32, b.t, b.prim as i32));
         if better {
             *best = Some(ClosestHit { prim: i, t: h.t, u: h.u, v: h.v });
         }

@@ -34,13 +34,8 @@ const LIMIT: f64 = 19_807_040_628_566_084_398_385_987_584.0;
 pub fn to_fixed(c: f32) -> i128 {
     // f32 → f64 is exact and so is the power-of-two scale; one rounding.
     let x = (c as f64 * SCALE).round();
-    let x = if x > LIMIT {
-        LIMIT
-    } else if x < -LIMIT {
-        -LIMIT
-    } else {
-        x
-    };
+    // NaN stays NaN (and becomes 0 below), as `clamp` keeps it.
+    let x = x.clamp(-LIMIT, LIMIT);
     // Most deposits fit an i64; its conversion is one instruction, i128's a libcall.
     if x.abs() < 9.2e18 {
         x as i64 as i128
@@ -81,9 +76,9 @@ pub fn fixed_to_f32(n: i128, spp: u32) -> f32 {
         (num >> k, num & (d - 1) != 0)
     } else if num <= u64::MAX as u128 {
         let (nu, du) = (num as u64, d as u64);
-        ((nu / du) as u128, nu % du != 0)
+        ((nu / du) as u128, !nu.is_multiple_of(du))
     } else {
-        (num / d, num % d != 0)
+        (num / d, !num.is_multiple_of(d))
     };
     let mut sticky = r;
     let mut e = -(s + FRAC_BITS as i32);

@@ -50,6 +50,12 @@ pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn mask_all(m: Self::Mask) -> bool;
     fn mask_splat(b: bool) -> Self::Mask;
 
+    /// A primitive index per lane (`i32`; −1 is a miss), for the tie rule.
+    type Index: Copy;
+    fn index_splat(i: i32) -> Self::Index;
+    /// `a < b`, per lane.
+    fn index_lt(a: Self::Index, b: Self::Index) -> Self::Mask;
+
     /// `a < b ? a : b` — compare-and-select, identical on every width.
     #[inline(always)]
     fn min_cs(self, o: Self) -> Self {
@@ -128,6 +134,15 @@ impl Real for f32 {
     fn mask_splat(b: bool) -> bool {
         b
     }
+    type Index = i32;
+    #[inline(always)]
+    fn index_splat(i: i32) -> i32 {
+        i
+    }
+    #[inline(always)]
+    fn index_lt(a: i32, b: i32) -> bool {
+        a < b
+    }
 }
 
 impl Real for F8 {
@@ -188,6 +203,16 @@ impl Real for F8 {
     #[inline(always)]
     fn mask_splat(b: bool) -> F8 {
         F8::splat(f32::from_bits(if b { u32::MAX } else { 0 }))
+    }
+    type Index = I8;
+    #[inline(always)]
+    fn index_splat(i: i32) -> I8 {
+        I8::splat(i)
+    }
+    #[inline(always)]
+    fn index_lt(a: I8, b: I8) -> F8 {
+        use wide::CmpLt;
+        bytemuck::cast(a.cmp_lt(b))
     }
     /// `vminps(a, b)` is by definition `a < b ? a : b` (it returns `b` when
     /// either is NaN or both are zero), so it is exactly the

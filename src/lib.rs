@@ -1,6 +1,6 @@
 //! wavetrace: a data-oriented CPU Whitted ray tracer with two engines that
 //! give bit-identical images — a scalar recursive reference
-//! ([`reference`]) and an 8-wide wavefront engine ([`wavefront`]). See
+//! ([`reference`](mod@reference)) and an 8-wide wavefront engine ([`wavefront`]). See
 //! ARCHITECTURE.md for the data flow and for why the two agree.
 
 // `!(x > 0.0)` is deliberate throughout: unlike `x <= 0.0` it is true for NaN.

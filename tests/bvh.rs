@@ -174,7 +174,7 @@ fn check_bvh(scene: &Scene, label: &str) -> (usize, usize) {
         if node.is_leaf() {
             leaves += 1;
             let (f, c) = (node.first as usize, node.count() as usize);
-            assert!(c >= 1 && c <= MAX_LEAF, "{label}: leaf {ni} holds {c}");
+            assert!((1..=MAX_LEAF).contains(&c), "{label}: leaf {ni} holds {c}");
             assert!(f + c <= bvh.prim_ids.len(), "{label}: leaf {ni} range {f}..{} out of bounds", f + c);
             let mut union = Aabb::EMPTY;
             for (k, &pid) in bvh.prim_ids[f..f + c].iter().enumerate() {
@@ -553,7 +553,7 @@ fn traversal_random_scenes_equal_brute_force_exactly() {
 
 #[test]
 fn traversal_large_sets_equal_brute_force_exactly() {
-    let scenes = vec![
+    let scenes = [
         (many_spheres(3_000, 21), 3000),
         (triangle_soup(2_000, 22), 3000),
         (nff(&wavetrace::gen::sphereflake(2), "sf2.nff"), 3000),

@@ -580,7 +580,7 @@ fn closed_meshes_have_no_holes_at_shared_edges_and_vertices() {
         let (c, s) = place(&mut r);
         // Triangles far larger than the ulps of their coordinates, so that a
         // point interpolated on an edge lies, within rounding, on that edge.
-        let s = s.max(1e-2 * c.max_abs());
+        let s = if s > 1e-2 * c.max_abs() { s } else { 1e-2 * c.max_abs() };
         let mesh = icosphere(2 + (mesh_no % 2), c, s, [0.0, 0.005, 0.02][mesh_no as usize % 3], &mut r);
         let tris: Vec<Triangle> =
             mesh.tris.iter().map(|t| Triangle::new(mesh.verts[t[0]], mesh.verts[t[1]], mesh.verts[t[2]], None)).collect();

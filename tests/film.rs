@@ -83,7 +83,7 @@ fn pixelsum_shuffled_deposits_identical_bits() {
 fn pixelsum_float_order_would_differ_but_film_does_not() {
     // A set where f32 summation is order-dependent: 1e8 + 1 + … loses the ones.
     let mut deps = vec![V3::new(1.0e8, 0.0, 0.0)];
-    deps.extend(std::iter::repeat(V3::new(1.0, 0.0, 0.0)).take(100));
+    deps.extend(std::iter::repeat_n(V3::new(1.0, 0.0, 0.0), 100));
     let fwd = sum_of(&deps);
     deps.reverse();
     let rev = sum_of(&deps);

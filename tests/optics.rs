@@ -1,3 +1,5 @@
+// Negated float comparisons are deliberate here: they are true for NaN too.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 //! Textbook optics: the shared formulas of `optics` and `shading::Dielectric`
 //! against values any optics book gives for glass (η = 1.5) in air.
 

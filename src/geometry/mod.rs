@@ -2,7 +2,7 @@
 //! over [`Real`] so that lane `i` of the 8-wide kernel is bit for bit the
 //! scalar result for ray `i`. Every kernel returns `(hit, t, u, v)`: `hit`
 //! is set where `0 < t < t_max`, and `(u, v)` are the primitive's own
-//! surface parameters (barycentrics for triangles), used by [`surface_at`].
+//! surface parameters (barycentrics for triangles), used by [`Shape::surface_at`].
 
 mod cone;
 mod plane;
@@ -207,6 +207,16 @@ impl Shape {
         };
         SurfacePoint { p, ng, ns }
     }
+}
+
+/// The tie rule of docs/MODEL.md §3, the one definition every traversal
+/// calls: a candidate hit `(t, prim)` replaces the best `(best_t, best_prim)`
+/// when `t < best_t`, or `t == best_t` and its index is lower. So exact ties
+/// have one winner whatever order primitives are tested in. (A miss is
+/// index −1 at `t_max`; no accepted hit has `t = t_max`.)
+#[inline(always)]
+pub fn closer<T: Real>(t: T, prim: T::Index, best_t: T, best_prim: T::Index) -> T::Mask {
+    t.lt(best_t) | (t.eq(best_t) & T::index_lt(prim, best_prim))
 }
 
 /// `0 < t < t_max`, the acceptance test of every kernel.

@@ -8,7 +8,7 @@
 
 use crate::accel::bvh::{slab_planes, Bvh};
 use crate::accel::wide::{meta_count, WideNode, SLOT_USED, WIDTH};
-use crate::geometry::Ray;
+use crate::geometry::{closer, Ray};
 use crate::scene::Scene;
 use crate::vec::{Vec3, V3};
 use std::cell::RefCell;
@@ -62,10 +62,7 @@ impl<'a> Traverser<'a> {
     fn test(&self, i: u32, ray: &Ray<f32>, t_max: f32, best: &mut Option<ClosestHit>) {
         let h = self.scene.prims[i as usize].intersect(ray, t_max);
         if h.mask {
-            let better = match best {
-                None => true,
-                Some(b) => h.t < b.t || (h.t == b.t && i < b.prim),
-            };
+            let better = best.is_none_or(|b| closer(h.t, i as i32, b.t, b.prim as i32));
             if better {
                 *best = Some(ClosestHit { prim: i, t: h.t, u: h.u, v: h.v });
             }

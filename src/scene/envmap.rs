@@ -64,13 +64,7 @@ impl EnvMap {
     /// column `⌊(φ/2π + ½)·W⌋ mod W`, row `⌊θ/π·H⌋`.
     pub fn lookup(&self, x: f32, y: f32, z: f32, rotation_deg: f32) -> Vec3 {
         let phi = x.atan2(-z) + rotation_deg.to_radians();
-        let yc = if y > 1.0 {
-            1.0
-        } else if y < -1.0 {
-            -1.0
-        } else {
-            y
-        };
+        let yc = y.clamp(-1.0, 1.0);
         let theta = yc.acos();
         let u = phi / std::f32::consts::TAU + 0.5;
         let u = u - u.floor();

@@ -2,8 +2,8 @@
 //! 32-byte-aligned, `Pod` blocks of [`LANES`] values, so a kernel loads lane
 //! block `b` of a field as one `f32x8` with no gather and no copy. A queue's
 //! length need not be a multiple of the lane width; the last block's extra
-//! lanes are padding, masked off by [`Column::active`]. Queues are declared
-//! once each, by the [`soa_queue!`] macro.
+//! lanes are padding, masked off by [`mask_first`]. Queues are declared
+//! once each, by the `soa_queue!` macro.
 
 use crate::lanes::{mask_first, F8, LANES};
 use bytemuck::{Pod, Zeroable};

@@ -16,11 +16,10 @@
 
 use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
 use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED};
-use crate::geometry::{intersect_sphere_lanes, intersect_triangle_lanes, Hit, Ray};
+use crate::geometry::{closer, intersect_sphere_lanes, intersect_triangle_lanes, Hit, Ray};
 use crate::lanes::{Real, F8, I8};
 use crate::scene::Scene;
 use crate::vec::{Vec3, Vec3x8, V3};
-use wide::CmpLt;
 
 /// Closest hits of eight rays: `prim = −1` (as u32: `u32::MAX`) on a miss.
 #[derive(Clone, Copy, Debug)]
@@ -99,11 +98,6 @@ pub struct Traverser8<'a> {
     bvh: &'a Bvh,
 }
 
-#[inline(always)]
-fn imask(m: I8) -> F8 {
-    bytemuck::cast(m)
-}
-
 impl<'a> Traverser8<'a> {
     pub fn new(scene: &'a Scene) -> Self {
         Traverser8 { scene, bvh: scene.bvh() }
@@ -120,8 +114,7 @@ impl<'a> Traverser8<'a> {
     fn test8(&self, i: u32, ray: &Ray<F8>, t_max: F8, active: F8, best: &mut Hit8) {
         let h = self.scene.prims[i as usize].intersect(ray, t_max);
         let id = I8::splat(i as i32);
-        let closer = h.t.lt(best.t) | (h.t.eq(best.t) & imask(id.cmp_lt(best.prim)));
-        let take = h.mask & active & closer;
+        let take = h.mask & active & closer::<F8>(h.t, id, best.t, best.prim);
         if take.any() {
             best.t = F8::select(take, h.t, best.t);
             best.u = F8::select(take, h.u, best.u);
@@ -294,7 +287,7 @@ impl<'a> Traverser8<'a> {
                     let f = node.first as usize;
                     for &i in &self.bvh.prim_ids[f..f + node.count() as usize] {
                         let h = self.scene.prims[i as usize].intersect(&rl, tm[l]);
-                        if h.mask && (h.t < bt[l] || (h.t == bt[l] && (i as i32) < bp[l])) {
+                        if h.mask && closer(h.t, i as i32, bt[l], bp[l]) {
                             (bt[l], bu[l], bv[l], bp[l]) = (h.t, h.u, h.v, i as i32);
                         }
                     }
@@ -413,7 +406,7 @@ impl<'a> Traverser8<'a> {
         let r1 = Ray::new(o, d);
         let test = |i: u32, best: &mut Hit1| {
             let h = self.scene.prims[i as usize].intersect(&r1, t_max);
-            if h.mask && (h.t < best.t || (h.t == best.t && (i as i32) < best.prim)) {
+            if h.mask && closer(h.t, i as i32, best.t, best.prim) {
                 *best = Hit1 { t: h.t, u: h.u, v: h.v, prim: i as i32 };
             }
         };
@@ -449,7 +442,7 @@ impl<'a> Traverser8<'a> {
                     let l = bits.trailing_zeros() as usize;
                     bits &= bits - 1;
                     let i = ids[l];
-                    if t[l] < best.t || (t[l] == best.t && (i as i32) < best.prim) {
+                    if closer(t[l], i as i32, best.t, best.prim) {
                         best = Hit1 { t: t[l], u: u[l], v: v[l], prim: i as i32 };
                     }
                 }
