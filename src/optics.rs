@@ -1,6 +1,8 @@
 //! The optics of WHITTED.md §5, each formula written once over [`Real`], so
-//! the reference (at `f32`) and the wavefront engine (at `f32` per ray or at
-//! [`F8`](crate::lanes::F8) per eight rays) evaluate it in the same order.
+//! the reference and the wavefront engine evaluate it in the same order. Both
+//! call it at `f32`, one ray at a time (the shade stage is scalar); the
+//! 8-wide instantiations are exercised by the lane tests, ready for an
+//! 8-wide shade stage.
 
 use crate::lanes::Real;
 use crate::vec::{dot, V3};

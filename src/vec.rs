@@ -1,7 +1,8 @@
 //! A three-component vector over any lane width, with every reduction written
 //! out in one fixed order (`x + y + z`, left to right), so the scalar and the
-//! 8-wide engines sum in the same order. glam is used for scene set-up only;
-//! its `dot`/`normalize` are banned in shared formulas (clippy.toml).
+//! 8-wide engines sum in the same order. glam's `dot`/`normalize` are banned
+//! in shared formulas (clippy.toml): glam normalizes by a reciprocal, and its
+//! reductions need not keep this order.
 
 use crate::lanes::{Real, F8};
 use std::ops::{Add, Mul, Sub};

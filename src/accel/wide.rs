@@ -20,7 +20,7 @@ use crate::vec::V3;
 use bytemuck::{Pod, Zeroable};
 
 /// Children per node: one ray against [`crate::lanes::LANES`] boxes.
-pub const WIDTH: usize = 8;
+pub const WIDTH: usize = LANES;
 
 /// `meta` of a used slot has this bit; the low 16 bits are the leaf's
 /// primitive count (0: an interior child).
@@ -61,7 +61,7 @@ impl WideNode {
     /// Primitive count of slot `k` when it is a leaf, 0 for an interior child.
     #[inline(always)]
     pub fn leaf_count(&self, k: usize) -> u32 {
-        self.meta[k] & COUNT
+        meta_count(self.meta[k])
     }
     /// Slot `k` is a leaf of spheres only.
     #[inline(always)]

@@ -44,7 +44,7 @@ pub enum Command {
     Bench(BenchArgs),
     /// Print one pixel's ray tree (a tree of more than 100,000 rays is refused, exit 2).
     #[command(
-        after_help = "Example:\n  wavetrace raytree scenes/glass_and_mirror.toml --pixel 320,240 --engine recursive"
+        after_help = "Example:\n  wavetrace raytree scenes/half_mirror_and_glass.toml --pixel 200,150 --engine recursive"
     )]
     Raytree(RaytreeArgs),
     /// Primitive counts, bounds, lights, materials.

@@ -209,7 +209,7 @@ fn node(ray: &Ray, parent: Option<u32>, prim: Option<u32>, t: f32, c: Vec3) -> T
     TreeNode { parent, kind: ray.kind, depth: ray.depth, light: None, prim, t, weight: ray.weight, contribution: c }
 }
 
-/// Trace every sample of one full-frame pixel; returns its exact film sum.
+/// Trace every sample of one full-frame pixel, depositing into `st`'s exact film.
 pub fn trace_pixel(tracer: &Tracer, cam: &PrimaryRays, x: u32, y: u32, spp: u32, st: &mut PathState) {
     for k in 0..spp {
         let (o, d) = cam.ray(x, y, k);

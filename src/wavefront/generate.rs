@@ -6,7 +6,9 @@ use super::queues::RayQueue;
 use super::Tile;
 use crate::camera::PrimaryRays;
 
-/// Packets cover 4 × 2 pixels: square footprints keep their rays coherent.
+/// Eye rays go out in blocks of 4 × 2 pixels (every sample of a pixel in
+/// turn), so at one sample per pixel a packet of eight covers a compact
+/// footprint and its rays stay coherent.
 const BLOCK_W: u32 = 4;
 const BLOCK_H: u32 = 2;
 

@@ -15,7 +15,7 @@
 //! answer equals the reference's traversal and brute force, bit for bit.
 
 use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
-use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED};
+use crate::accel::wide::{meta_count, WideNode, WIDTH, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED};
 use crate::geometry::{closer, intersect_sphere_lanes, intersect_triangle_lanes, Hit, Ray};
 use crate::lanes::{Real, F8, I8};
 use crate::scene::Scene;
@@ -357,7 +357,7 @@ impl<'a> Traverser8<'a> {
     /// The slots of a wide node that one ray enters no later than `t_best`,
     /// as a bit mask, and the entry distance per slot.
     #[inline(always)]
-    fn enter_children(node: &WideNode, ray: &WideRay, t_best: f32) -> (u32, [f32; 8]) {
+    fn enter_children(node: &WideNode, ray: &WideRay, t_best: f32) -> (u32, [f32; WIDTH]) {
         let plane = |a: usize, near: bool| F8::from(if ray.neg[a] == near { node.max[a] } else { node.min[a] });
         let near = V3::new(plane(0, true), plane(1, true), plane(2, true));
         let far = V3::new(plane(0, false), plane(1, false), plane(2, false));
@@ -452,7 +452,7 @@ impl<'a> Traverser8<'a> {
             ctr.single_nodes += 1;
             let (mut bits, enter) = Self::enter_children(node, &ray, best.t);
             // Collect the entered slots, then insertion-sort them farthest first.
-            let mut k = [(0u32, 0u32, 0.0f32); 8];
+            let mut k = [(0u32, 0u32, 0.0f32); WIDTH];
             let mut m = 0;
             while bits != 0 {
                 let s = bits.trailing_zeros() as usize;
