@@ -21,7 +21,7 @@ use crate::camera::PrimaryRays;
 use crate::geometry::{closer, Ray};
 use crate::output::{self, OutputError};
 use crate::reference::{self, ClosestHit};
-use crate::render::RenderOptions;
+use crate::options::RenderOptions;
 use crate::scene::Scene;
 use crate::vec::Vec3;
 use rayon::prelude::*;

@@ -14,6 +14,7 @@ pub mod gen;
 pub mod geometry;
 pub mod lanes;
 pub mod optics;
+pub mod options;
 pub mod output;
 pub mod plot;
 pub mod randscene;

@@ -46,7 +46,7 @@ fn counted_traversal_hits_equal_the_reference() {
         let scene = random_scene(seed, 16, 12);
         let tr = Traverser::new(&scene);
         let bvh = scene.bvh();
-        let flat = Bvh::flat(&scene);
+        let flat = Bvh::flat(&scene.prims);
         let cam = PrimaryRays::new(scene.camera.frame(), 16, 12, 1, 0);
         let mut r = Rng::new(seed ^ 0xA0F);
         let mut check = |o: Vec3, d: Vec3, t_max: f32| {

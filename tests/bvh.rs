@@ -316,8 +316,8 @@ fn bvh_large_sets_structure_invariants_hold() {
 #[test]
 fn bvh_build_is_deterministic() {
     for s in [many_spheres(9_000, 11), triangle_soup(3_000, 12)] {
-        let a = Bvh::build(&s);
-        let b = Bvh::build(&s);
+        let a = Bvh::build(&s.prims);
+        let b = Bvh::build(&s.prims);
         assert_eq!(a.nodes, b.nodes);
         assert_eq!(a.prim_ids, b.prim_ids);
     }

@@ -11,7 +11,7 @@
 
 use super::wide::WideBvh;
 use crate::geometry::Aabb;
-use crate::scene::Scene;
+use crate::geometry::Shape;
 use crate::vec::Vec3;
 use bytemuck::{Pod, Zeroable};
 
@@ -83,12 +83,14 @@ fn comp(v: Vec3, a: usize) -> f32 {
 }
 
 impl Bvh {
-    /// Build over every bounded primitive of `scene`.
-    pub fn build(scene: &Scene) -> Bvh {
+    /// Build over every bounded primitive of `prims` (a scene's primitives,
+    /// whose indices are their identities). The tree knows nothing of scenes
+    /// or options: only the primitives' bounds and clip boxes.
+    pub fn build(prims: &[Shape]) -> Bvh {
         let t0 = std::time::Instant::now();
         let mut items = Vec::new();
         let mut unbounded = Vec::new();
-        for (i, p) in scene.prims.iter().enumerate() {
+        for (i, p) in prims.iter().enumerate() {
             match p.bounds() {
                 Some(b) if !b.is_empty() && b.min.is_finite() && b.max.is_finite() => {
                     // The primitive's own clip box (its padded bounds), so a
@@ -104,7 +106,7 @@ impl Bvh {
             let (nodes, ids) = build_subtree(&mut items, 0);
             bvh.nodes = nodes;
             bvh.prim_ids = ids;
-            bvh.wide = WideBvh::collapse(&bvh, scene);
+            bvh.wide = WideBvh::collapse(&bvh, prims);
         }
         bvh.build_seconds = t0.elapsed().as_secs_f64();
         bvh
@@ -112,8 +114,8 @@ impl Bvh {
 
     /// No hierarchy: every primitive in the unbounded list, tested by every
     /// ray in index order. Brute force, for measuring what the BVH buys.
-    pub fn flat(scene: &Scene) -> Bvh {
-        Bvh { unbounded: (0..scene.prims.len() as u32).collect(), ..Default::default() }
+    pub fn flat(prims: &[Shape]) -> Bvh {
+        Bvh { unbounded: (0..prims.len() as u32).collect(), ..Default::default() }
     }
 
     pub fn leaf_count(&self) -> usize {

@@ -15,7 +15,6 @@
 use super::bvh::{Bvh, Node};
 use crate::geometry::Shape;
 use crate::lanes::{F8, LANES};
-use crate::scene::Scene;
 use crate::vec::V3;
 use bytemuck::{Pod, Zeroable};
 
@@ -107,11 +106,11 @@ pub struct LeafLanes {
 }
 
 impl LeafLanes {
-    fn new(scene: &Scene, prim_ids: &[u32]) -> Self {
+    fn new(prims: &[Shape], prim_ids: &[u32]) -> Self {
         let n = prim_ids.len() + LANES - 1;
         let mut s = LeafLanes { cols: std::array::from_fn(|_| vec![0.0; n]) };
         for (k, &i) in prim_ids.iter().enumerate() {
-            let (v, clip): (Vec<f32>, _) = match &scene.prims[i as usize] {
+            let (v, clip): (Vec<f32>, _) = match &prims[i as usize] {
                 Shape::Sphere(sp) => (vec![sp.center.x, sp.center.y, sp.center.z, sp.radius2], sp.clip),
                 Shape::Triangle(t) => (t.v.iter().flat_map(|p| p.to_array()).collect(), t.clip),
                 _ => continue,
@@ -168,13 +167,13 @@ pub struct WideBvh {
 }
 
 impl WideBvh {
-    /// Collapse `bvh`, built over `scene`, into 8-wide nodes.
-    pub fn collapse(bvh: &Bvh, scene: &Scene) -> WideBvh {
+    /// Collapse `bvh`, built over `prims`, into 8-wide nodes.
+    pub fn collapse(bvh: &Bvh, prims: &[Shape]) -> WideBvh {
         let mut w = WideBvh::default();
         if !bvh.nodes.is_empty() {
-            let kinds: Vec<LaneKind> = bvh.prim_ids.iter().map(|&i| lane_kind(&scene.prims[i as usize])).collect();
+            let kinds: Vec<LaneKind> = bvh.prim_ids.iter().map(|&i| lane_kind(&prims[i as usize])).collect();
             w.depth = collapse_node(bvh, &Leaves::new(bvh, &kinds), 0, &mut w.nodes);
-            w.lanes = LeafLanes::new(scene, &bvh.prim_ids);
+            w.lanes = LeafLanes::new(prims, &bvh.prim_ids);
         }
         w
     }

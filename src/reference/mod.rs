@@ -14,7 +14,7 @@ use crate::camera::PrimaryRays;
 use crate::film::{Image, PixelSum};
 use crate::optics::reflect;
 use crate::raytree::{RayTree, TreeNode};
-use crate::render::RenderOptions;
+use crate::options::RenderOptions;
 use crate::scene::{Material, Scene};
 use crate::shading::{self, Dielectric, Oriented};
 use crate::stats::{RayCounts, RayKind};

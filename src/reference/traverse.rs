@@ -54,7 +54,7 @@ impl<'a> Traverser<'a> {
     }
 
     /// Traverse the structure `accel` selects (the BVH, or brute force).
-    pub fn with_accel(scene: &'a Scene, accel: crate::render::Accel) -> Self {
+    pub fn with_accel(scene: &'a Scene, accel: crate::options::Accel) -> Self {
         Traverser { scene, bvh: scene.accel(accel) }
     }
 

@@ -237,14 +237,14 @@ pub struct Scene {
 impl Scene {
     /// The scene's BVH (built on the first call).
     pub fn bvh(&self) -> &crate::accel::Bvh {
-        self.bvh.get_or_init(|| crate::accel::Bvh::build(self))
+        self.bvh.get_or_init(|| crate::accel::Bvh::build(&self.prims))
     }
 
     /// The acceleration structure for `accel`.
-    pub fn accel(&self, accel: crate::render::Accel) -> &crate::accel::Bvh {
+    pub fn accel(&self, accel: crate::options::Accel) -> &crate::accel::Bvh {
         match accel {
-            crate::render::Accel::Bvh => self.bvh(),
-            crate::render::Accel::None => self.flat.get_or_init(|| crate::accel::Bvh::flat(self)),
+            crate::options::Accel::Bvh => self.bvh(),
+            crate::options::Accel::None => self.flat.get_or_init(|| crate::accel::Bvh::flat(&self.prims)),
         }
     }
 
@@ -362,5 +362,12 @@ impl SceneBuilder {
             flat: std::sync::OnceLock::new(),
             sources: self.sources,
         }
+    }
+}
+
+impl crate::options::RenderOptions {
+    /// The defaults ([`RenderOptions::at_size`](crate::options::RenderOptions::at_size)) at the scene's own resolution.
+    pub fn for_scene(scene: &Scene) -> Self {
+        Self::at_size(scene.width, scene.height)
     }
 }

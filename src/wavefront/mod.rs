@@ -45,7 +45,7 @@ pub mod traverse;
 use crate::camera::PrimaryRays;
 use crate::film::{Image, PixelSum};
 use crate::raytree::{RayTree, TreeNode};
-use crate::render::{Crop, RenderOptions, Traversal};
+use crate::options::{Crop, RenderOptions, Traversal};
 use crate::scene::Scene;
 use crate::stats::{RayCounts, RayKind};
 use crate::vec::Vec3;

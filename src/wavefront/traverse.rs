@@ -8,7 +8,7 @@
 //! - Single rays (the 8-wide tree, [`crate::accel::wide`]): one ray is
 //!   tested against a node's eight child boxes, and against a leaf's spheres
 //!   or triangles, eight at a time. This suits incoherent rays in large
-//!   trees, where packets keep few lanes busy (see [`crate::render::Traversal`]).
+//!   trees, where packets keep few lanes busy (see [`crate::options::Traversal`]).
 //!
 //! The tie rule of WHITTED.md §3 is applied per ray, and the box test only
 //! ever skips boxes entered strictly beyond the best `t`, so each form's
@@ -104,7 +104,7 @@ impl<'a> Traverser8<'a> {
     }
 
     /// Traverse the structure `accel` selects (the BVH, or brute force).
-    pub fn with_accel(scene: &'a Scene, accel: crate::render::Accel) -> Self {
+    pub fn with_accel(scene: &'a Scene, accel: crate::options::Accel) -> Self {
         Traverser8 { scene, bvh: scene.accel(accel) }
     }
 

@@ -1,0 +1,65 @@
+#!/usr/bin/env python3
+"""The import graph between wavetrace's top-level modules, from `crate::X`
+paths in src/ (comments and doc links excluded). Prints the edges, then the
+import cycles (strongly connected components of more than one module), and
+exits 1 if there is a cycle or an engine imports the dispatcher or the other
+engine. Usage: scripts/module_graph.py [--dot]"""
+import pathlib, re, sys
+
+src = pathlib.Path(__file__).resolve().parent.parent / "src"
+edges = {}
+for f in sorted(src.rglob("*.rs")):
+    rel = f.relative_to(src).parts
+    if rel[0] in ("main.rs", "lib.rs", "bin"):
+        continue
+    mod = rel[0].removesuffix(".rs")
+    if mod == "cli":
+        continue  # the binary's own module tree, above the library
+    code = "\n".join(l.split("//")[0] for l in f.read_text().splitlines())
+    uses = set(re.findall(r"\bcrate::(\w+)", code))
+    # `use crate::{a, b::c}` groups
+    for grp in re.findall(r"use crate::\{([^}]*)\}", code):
+        uses |= {g.strip().split("::")[0] for g in grp.split(",") if g.strip()}
+    edges.setdefault(mod, set()).update(u for u in uses if u != mod and (src / f"{u}.rs").exists() or (src / u).is_dir())
+    edges[mod].discard(mod)
+
+if "--dot" in sys.argv:
+    print("digraph modules {")
+    for m, us in sorted(edges.items()):
+        for u in sorted(us):
+            print(f"  {m} -> {u};")
+    print("}")
+    sys.exit(0)
+
+for m, us in sorted(edges.items()):
+    print(f"{m:10} -> {', '.join(sorted(us))}")
+
+# Tarjan's strongly connected components.
+index, low, stack, on, sccs, n = {}, {}, [], set(), [], [0]
+def visit(v):
+    index[v] = low[v] = n[0]; n[0] += 1; stack.append(v); on.add(v)
+    for w in edges.get(v, ()):
+        if w not in index:
+            visit(w); low[v] = min(low[v], low[w])
+        elif w in on:
+            low[v] = min(low[v], index[w])
+    if low[v] == index[v]:
+        c = []
+        while True:
+            w = stack.pop(); on.discard(w); c.append(w)
+            if w == v:
+                break
+        sccs.append(c)
+for v in list(edges):
+    if v not in index:
+        visit(v)
+bad = [sorted(c) for c in sccs if len(c) > 1]
+for c in bad:
+    print("cycle:", " <-> ".join(c))
+for e, other in (("reference", "wavefront"), ("wavefront", "reference")):
+    for forbidden in (other, "render"):
+        if forbidden in edges.get(e, ()):
+            print(f"layering: {e} imports {forbidden}")
+            bad.append([e, forbidden])
+print("no cycles" if not bad else f"{len(bad)} problems")
+sys.exit(1 if bad else 0)

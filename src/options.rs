@@ -1,0 +1,139 @@
+//! What changes an image beyond the scene: the render options and the
+//! choices among engines, acceleration structures and traversals. They live
+//! in this low layer so that the engines, the scene and the dispatcher
+//! ([`render`](mod@crate::render)) all import them from here, and no engine imports the
+//! dispatcher.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+
+/// Which engine renders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Engine {
+    #[default]
+    Wavefront,
+    Recursive,
+}
+
+impl Engine {
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Wavefront => "wavefront",
+            Engine::Recursive => "recursive",
+        }
+    }
+}
+
+/// How rays find their hits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Accel {
+    /// The binned-SAH BVH.
+    #[default]
+    Bvh,
+    /// Brute force over every primitive (to measure what the BVH buys).
+    None,
+}
+
+/// How the wavefront engine traverses the BVH with the rays of a queue.
+/// The image and ray counts are the same whichever is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Traversal {
+    /// Packets for primary rays; for secondary and shadow rays packets in
+    /// small trees and one ray at a time through the 8-wide BVH in large
+    /// ones (from [`crate::wavefront::BY_RAY_MIN_NODES`] binary nodes on).
+    #[default]
+    Auto,
+    /// Every queue in 8-ray packets over the binary BVH (hybrid: sparse
+    /// packets finish ray by ray).
+    Packet,
+    /// Every queue one ray at a time, each visit testing eight child boxes.
+    Ray,
+}
+
+/// A window of the full frame, in pixels, `x1`, `y1` exclusive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Crop {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+/// Everything that changes an image, beyond the scene.
+#[derive(Clone, Debug)]
+pub struct RenderOptions {
+    /// Full-frame resolution.
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    /// Ray tree depth cap, eye ray = 1 (WHITTED.md §2).
+    pub max_depth: u32,
+    /// Worker threads; 0 = all cores.
+    pub threads: usize,
+    pub seed: u64,
+    pub crop: Option<Crop>,
+    /// Wavefront tile edge in pixels (≥ 32 in normal use).
+    pub tile: u32,
+    /// Progress and cancellation shared with the caller (the CLI's progress
+    /// bar and Ctrl-C handler); touched once per row or tile, never per ray.
+    pub control: Option<Arc<Control>>,
+    /// The acceleration structure both engines traverse.
+    pub accel: Accel,
+    /// Record a timeline of the wavefront engine's stages (Chrome trace).
+    pub trace: bool,
+    /// Sort secondary and shadow queues for coherent packets (wavefront).
+    pub reorder: bool,
+    /// Packets or single rays (wavefront).
+    pub traversal: Traversal,
+    /// Rays per wave chunk of the wavefront engine, 0 for
+    /// [`crate::wavefront::WAVE_CAPACITY`]: it bounds the rays in flight
+    /// (the image and ray counts are the same whatever it is).
+    pub wave_capacity: usize,
+}
+
+/// Progress counter and cancel flag of a running render.
+#[derive(Debug, Default)]
+pub struct Control {
+    pub pixels_done: AtomicU64,
+    pub rays_done: AtomicU64,
+    pub cancel: AtomicBool,
+}
+
+impl RenderOptions {
+    /// The defaults at a `width × height` frame: one sample, depth 5, all
+    /// cores, the BVH, automatic traversal. ([`crate::Scene`] gives its own
+    /// resolution through `RenderOptions::for_scene`.)
+    pub fn at_size(width: u32, height: u32) -> Self {
+        RenderOptions {
+            width,
+            height,
+            spp: 1,
+            max_depth: 5,
+            threads: 0,
+            seed: 0,
+            crop: None,
+            tile: 32,
+            control: None,
+            accel: Accel::Bvh,
+            trace: false,
+            reorder: true,
+            traversal: Traversal::Auto,
+            wave_capacity: 0,
+        }
+    }
+    #[inline]
+    pub fn is_cancelled(&self) -> bool {
+        self.control.as_ref().is_some_and(|c| c.cancel.load(Ordering::Relaxed))
+    }
+    #[inline]
+    pub fn report_progress(&self, pixels: u64, rays: u64) {
+        if let Some(c) = &self.control {
+            c.pixels_done.fetch_add(pixels, Ordering::Relaxed);
+            c.rays_done.fetch_add(rays, Ordering::Relaxed);
+        }
+    }
+    /// The rendered window (the crop, or the full frame).
+    pub fn window(&self) -> Crop {
+        self.crop.unwrap_or(Crop { x0: 0, y0: 0, x1: self.width, y1: self.height })
+    }
+}
