@@ -9,14 +9,7 @@
 use crate::scene::CameraFrame;
 use crate::vec::{normalize, Vec3};
 
-/// SplitMix64's finaliser: a good 64-bit mix of a counter.
-#[inline]
-pub fn mix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub use crate::rng::mix64;
 
 /// The sample offset `(sx, sy) ∈ [0,1)²` of sample `k` of pixel `(x, y)`;
 /// pixel coordinates are those of the full frame, never of a crop.

@@ -18,32 +18,7 @@ use std::fmt::Write;
 
 type V = [f64; 3];
 
-/// SplitMix64 (Steele, Lea, Flood 2014): small, fast, and enough for scene
-/// layout.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1), 53 bits.
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Uniform in [lo, hi).
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    /// Uniform in 0..n (n > 0), by 128-bit multiply (no modulo bias worth
-    /// caring about here).
-    fn below(&mut self, n: u64) -> u64 {
-        ((self.next_u64() as u128 * n as u128) >> 64) as u64
-    }
-}
+use crate::rng::SplitMix64;
 
 /// A number as C's `%g` prints it: 6 significant digits, trailing zeros
 /// dropped, exponent form below 1e-4 and from 1e6.

@@ -21,6 +21,7 @@ pub mod randscene;
 pub mod raytree;
 pub mod reference;
 pub mod render;
+pub mod rng;
 pub mod scene;
 pub mod shading;
 pub mod stats;

@@ -2,7 +2,7 @@
 //! every primitive kind, every material kind, glass inside glass, duplicated
 //! primitives (exact-t ties), cameras inside objects, several lights.
 
-use crate::camera::mix64;
+use crate::rng::mix64;
 use crate::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
 use crate::optics::FresnelModel;
 use crate::scene::{Background, Camera, Checker, Falloff, Light, Material, ProceduralSky, Scene, SceneBuilder, UpAxis};
