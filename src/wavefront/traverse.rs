@@ -124,138 +124,100 @@ impl<'a> Traverser8<'a> {
     }
 
     /// Closest hit per active lane, `0 < t < t_max`.
-    #[inline]
+    #[inline(always)]
     pub fn closest8(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, out: &mut TraversalCounters) -> Hit8 {
+        let mut q = Closest8 { best: Hit8 { t: t_max, u: F8::ZERO, v: F8::ZERO, prim: I8::splat(-1) }, t_max, active };
+        let ray = Ray::new(o, d);
+        self.packet(&mut q, &ray, out);
+        q.best
+    }
+
+    /// Per active lane: is anything hit at `0 < t < t_max`? Lanes drop out
+    /// of the packet as soon as they are blocked.
+    #[inline(always)]
+    pub fn occluded8(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, out: &mut TraversalCounters) -> F8 {
+        let mut q = Occluded8 { blocked: F8::ZERO, live: active, t_max };
+        let ray = Ray::new(o, d);
+        self.packet(&mut q, &ray, out);
+        q.blocked
+    }
+
+    /// The one packet traversal of the binary tree, for either query: the
+    /// unbounded primitives first, then a stack from the root; a node is
+    /// visited when a live lane enters its box no later than that lane's
+    /// limit; a subtree that at most [`HYBRID_LANES`] lanes enter is finished
+    /// ray by ray; at a leaf each primitive is tested against the entering
+    /// lanes; the query says the order of children and when to stop.
+    #[inline(always)]
+    fn packet<Q: PacketQuery>(&self, q: &mut Q, ray: &Ray<F8>, out: &mut TraversalCounters) {
         // Counted in a local copy so the hot loop keeps it in registers.
-        let mut c = TraversalCounters::default();
-        let best = self.closest8_counted(o, d, t_max, active, &mut c);
-        out.add(&c);
-        best
+        let mut ctr = TraversalCounters::default();
+        self.packet_counted(q, ray, &mut ctr);
+        out.add(&ctr);
     }
 
     #[inline(always)]
-    fn closest8_counted(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, ctr: &mut TraversalCounters) -> Hit8 {
-        let mut best = Hit8 { t: t_max, u: F8::ZERO, v: F8::ZERO, prim: I8::splat(-1) };
-        let ray = Ray::new(o, d);
+    fn packet_counted<Q: PacketQuery>(&self, q: &mut Q, ray: &Ray<F8>, ctr: &mut TraversalCounters) {
         for &i in &self.bvh.unbounded {
-            self.test8(i, &ray, t_max, active, &mut best);
+            q.test(self, i, ray, q.live());
+            ctr.prims += 1;
+            if q.done() {
+                return;
+            }
         }
-        ctr.prims += self.bvh.unbounded.len() as u64;
         if self.bvh.nodes.is_empty() {
-            return best;
+            return;
         }
-        let inv = ray.inv;
+        let (o, inv) = (ray.o, ray.inv);
         let mut stack = [0u32; STACK];
         let mut sp = 1;
         while sp > 0 {
             sp -= 1;
             let node = &self.bvh.nodes[stack[sp] as usize];
             ctr.nodes += 1;
-            let (hit, _) = slab::<F8>(node.min, node.max, o, inv, best.t);
-            let hit = hit & active;
+            let (hit, _) = slab::<F8>(node.min, node.max, o, inv, q.t_limit());
+            let hit = hit & q.live();
             let bits = hit.move_mask();
             ctr.active_lanes += bits.count_ones() as u64;
             if bits == 0 {
                 continue;
             }
             if !node.is_leaf() && bits.count_ones() <= HYBRID_LANES {
-                ctr.single_nodes += self.finish_closest_by_ray(stack[sp], bits, &ray, t_max, &mut best);
+                ctr.single_nodes += q.finish_by_ray(self, stack[sp], bits, ray);
+                if q.done() {
+                    return;
+                }
                 continue;
             }
             if node.is_leaf() {
                 let f = node.first as usize;
                 let n = node.count() as usize;
                 for &i in &self.bvh.prim_ids[f..f + n] {
-                    self.test8(i, &ray, t_max, hit, &mut best);
+                    q.test(self, i, ray, hit);
                 }
                 ctr.prims += n as u64;
+                if q.done() {
+                    return;
+                }
             } else {
-                // Order by the direction sign of the packet's first entering lane.
-                let lane = bits.trailing_zeros() as usize;
-                let dir = match node.axis() {
-                    0 => d.x,
-                    1 => d.y,
-                    _ => d.z,
-                };
-                let neg = dir.to_array()[lane] < 0.0;
-                let (near, far) = if neg { (node.first + 1, node.first) } else { (node.first, node.first + 1) };
+                let (mut near, mut far) = (node.first, node.first + 1);
+                if Q::ORDERED {
+                    // Near child first, by the direction sign of the packet's first entering lane.
+                    let lane = bits.trailing_zeros() as usize;
+                    let dir = match node.axis() {
+                        0 => ray.d.x,
+                        1 => ray.d.y,
+                        _ => ray.d.z,
+                    };
+                    if dir.to_array()[lane] < 0.0 {
+                        (near, far) = (far, near);
+                    }
+                }
                 stack[sp] = far;
                 stack[sp + 1] = near;
                 sp += 2;
             }
         }
-        best
-    }
-
-    /// Per active lane: is anything hit at `0 < t < t_max`? Lanes drop out
-    /// of the packet as soon as they are blocked.
-    #[inline]
-    pub fn occluded8(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, out: &mut TraversalCounters) -> F8 {
-        let mut c = TraversalCounters::default();
-        let blocked = self.occluded8_counted(o, d, t_max, active, &mut c);
-        out.add(&c);
-        blocked
-    }
-
-    #[inline(always)]
-    fn occluded8_counted(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, ctr: &mut TraversalCounters) -> F8 {
-        let mut blocked = F8::ZERO;
-        let mut live = active;
-        let ray = Ray::new(o, d);
-        for &i in &self.bvh.unbounded {
-            let h = self.scene.prims[i as usize].intersect(&ray, t_max);
-            blocked |= h.mask & live;
-            live &= !blocked;
-            ctr.prims += 1;
-            if live.none() {
-                return blocked;
-            }
-        }
-        if self.bvh.nodes.is_empty() || live.none() {
-            return blocked;
-        }
-        let inv = ray.inv;
-        let mut stack = [0u32; STACK];
-        let mut sp = 1;
-        while sp > 0 {
-            sp -= 1;
-            let node = &self.bvh.nodes[stack[sp] as usize];
-            ctr.nodes += 1;
-            let hit = slab::<F8>(node.min, node.max, o, inv, t_max).0 & live;
-            let bits = hit.move_mask();
-            ctr.active_lanes += bits.count_ones() as u64;
-            if bits == 0 {
-                continue;
-            }
-            if !node.is_leaf() && bits.count_ones() <= HYBRID_LANES {
-                let (b, n) = self.finish_occluded_by_ray(stack[sp], bits, &ray, t_max);
-                ctr.single_nodes += n;
-                blocked |= b;
-                live &= !blocked;
-                if live.none() {
-                    break;
-                }
-                continue;
-            }
-            if node.is_leaf() {
-                let f = node.first as usize;
-                let n = node.count() as usize;
-                for &i in &self.bvh.prim_ids[f..f + n] {
-                    let h = self.scene.prims[i as usize].intersect(&ray, t_max);
-                    blocked |= h.mask & hit;
-                }
-                ctr.prims += n as u64;
-                live &= !blocked;
-                if live.none() {
-                    break;
-                }
-            } else {
-                stack[sp] = node.first;
-                stack[sp + 1] = node.first + 1;
-                sp += 2;
-            }
-        }
-        blocked
     }
 
     /// Hybrid traversal: when few lanes of a packet enter a subtree, finish
@@ -541,3 +503,88 @@ impl<'a> Traverser8<'a> {
         (p >= 0).then(|| (p as u32, h.t.to_array()[0]))
     }
 }
+
+/// What the packet traversal ([`Traverser8::closest8`], [`Traverser8::occluded8`]) looks for.
+trait PacketQuery {
+    /// Visit children near first (closest hit) or in tree order (any hit).
+    const ORDERED: bool;
+    /// The lanes still searching.
+    fn live(&self) -> F8;
+    /// Per lane, the farthest entry of a box that can still matter.
+    fn t_limit(&self) -> F8;
+    /// Test primitive `i` against the lanes `lanes`.
+    fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<F8>, lanes: F8);
+    /// Finish the subtree at `root` one ray at a time for the lanes in
+    /// `bits`; returns the nodes visited.
+    fn finish_by_ray(&mut self, tr: &Traverser8, root: u32, bits: i32, ray: &Ray<F8>) -> u64;
+    /// Nothing is left to find (called after each unbounded primitive, leaf
+    /// and finished subtree; it may update which lanes are live).
+    fn done(&mut self) -> bool;
+}
+
+/// The closest hit per active lane.
+struct Closest8 {
+    best: Hit8,
+    t_max: F8,
+    active: F8,
+}
+
+impl PacketQuery for Closest8 {
+    const ORDERED: bool = true;
+    #[inline(always)]
+    fn live(&self) -> F8 {
+        self.active
+    }
+    #[inline(always)]
+    fn t_limit(&self) -> F8 {
+        self.best.t
+    }
+    #[inline(always)]
+    fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<F8>, lanes: F8) {
+        tr.test8(i, ray, self.t_max, lanes, &mut self.best);
+    }
+    #[inline(always)]
+    fn finish_by_ray(&mut self, tr: &Traverser8, root: u32, bits: i32, ray: &Ray<F8>) -> u64 {
+        tr.finish_closest_by_ray(root, bits, ray, self.t_max, &mut self.best)
+    }
+    #[inline(always)]
+    fn done(&mut self) -> bool {
+        false
+    }
+}
+
+/// Any hit per active lane; blocked lanes stop searching.
+struct Occluded8 {
+    blocked: F8,
+    live: F8,
+    t_max: F8,
+}
+
+impl PacketQuery for Occluded8 {
+    const ORDERED: bool = false;
+    #[inline(always)]
+    fn live(&self) -> F8 {
+        self.live
+    }
+    #[inline(always)]
+    fn t_limit(&self) -> F8 {
+        self.t_max
+    }
+    #[inline(always)]
+    fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<F8>, lanes: F8) {
+        let h = tr.scene.prims[i as usize].intersect(ray, self.t_max);
+        self.blocked |= h.mask & lanes;
+    }
+    #[inline(always)]
+    fn finish_by_ray(&mut self, tr: &Traverser8, root: u32, bits: i32, ray: &Ray<F8>) -> u64 {
+        let (b, n) = tr.finish_occluded_by_ray(root, bits, ray, self.t_max);
+        self.blocked |= b;
+        n
+    }
+    #[inline(always)]
+    fn done(&mut self) -> bool {
+        self.live &= !self.blocked;
+        self.live.none()
+    }
+}
+
