@@ -19,9 +19,9 @@
 use crate::accel::bvh::{slab, Bvh, STACK};
 use crate::camera::PrimaryRays;
 use crate::geometry::{closer, Ray};
+use crate::options::RenderOptions;
 use crate::output::{self, OutputError};
 use crate::reference::{self, ClosestHit};
-use crate::options::RenderOptions;
 use crate::scene::Scene;
 use crate::vec::Vec3;
 use rayon::prelude::*;

@@ -2,9 +2,9 @@
 //! every primitive kind, every material kind, glass inside glass, duplicated
 //! primitives (exact-t ties), cameras inside objects, several lights.
 
-use crate::rng::mix64;
 use crate::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
 use crate::optics::FresnelModel;
+use crate::rng::mix64;
 use crate::scene::{Background, Camera, Checker, Falloff, Light, Material, ProceduralSky, Scene, SceneBuilder, UpAxis};
 use crate::vec::{normalize, Vec3, V3};
 

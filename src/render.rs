@@ -3,9 +3,9 @@
 //! (re-exported here).
 
 use crate::film::Image;
+pub use crate::options::{Accel, Control, Crop, Engine, RenderOptions, Traversal};
 use crate::scene::Scene;
 use crate::stats::RayCounts;
-pub use crate::options::{Accel, Control, Crop, Engine, RenderOptions, Traversal};
 
 /// An image and what it took.
 #[derive(Clone, Debug)]

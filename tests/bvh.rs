@@ -3,9 +3,9 @@
 //! finds exactly the brute-force answer, ties included.
 
 use std::path::Path;
-use wavetrace::geometry::Ray;
 use wavetrace::accel::bvh::{Bvh, MAX_LEAF, STACK};
 use wavetrace::accel::wide::{WideBvh, WIDTH};
+use wavetrace::geometry::Ray;
 use wavetrace::geometry::{Aabb, Cone, Plane, Polygon, Shape, Sphere, Triangle};
 use wavetrace::lanes::{mask_first, mask_lane, F8, LANES};
 use wavetrace::randscene::{random_scene, Rng};

@@ -2,8 +2,8 @@
 //! bit for bit (`to_bits` of every channel), with the same ray counts.
 
 use std::collections::BTreeSet;
-use wavetrace::geometry::Ray;
 use wavetrace::geometry::Kind;
+use wavetrace::geometry::Ray;
 use wavetrace::randscene::random_scene;
 use wavetrace::render::Traversal;
 use wavetrace::stats::RayKind;
@@ -234,7 +234,9 @@ fn targeted_scene(seed: u64, cov: &mut TargetedCoverage) -> Scene {
             }
         };
         from = c + t.scale(r.range(-3.0, 3.0) * s) + bt.scale(r.range(-3.0, 3.0) * s) + n.scale(off);
-        at = c + t.scale(r.range(-0.3, 0.3) * s) + bt.scale(r.range(-0.3, 0.3) * s)
+        at = c
+            + t.scale(r.range(-0.3, 0.3) * s)
+            + bt.scale(r.range(-0.3, 0.3) * s)
             + n.scale(if r.below(2) == 0 { 0.0 } else { r.range(-0.2, 0.2) });
     } else {
         // Cones, the camera on the extension of a generator line of the first.

@@ -84,7 +84,6 @@ struct Exact {
 
 const COS_MIN: f64 = 1e-3;
 
-
 fn exact_triangle(tri: &Triangle, o: D3, d: D3, m: f64) -> Option<Exact> {
     let [a, b, c] = tri.v.map(d3);
     let n = cross(sub(b, a), sub(c, a));
@@ -118,7 +117,13 @@ fn exact_sphere(s: &Sphere, o: D3, d: D3, m: f64) -> Option<Exact> {
     let q = if b < 0.0 { disc.sqrt() - b } else { -(b + disc.sqrt()) };
     let (t0, t1) = ((dot(f, f) - r * r) / q, q / a);
     let (lo, hi) = (t0.min(t1), t0.max(t1));
-    let t = if lo > 0.0 { lo } else if hi > 0.0 { hi } else { return None };
+    let t = if lo > 0.0 {
+        lo
+    } else if hi > 0.0 {
+        hi
+    } else {
+        return None;
+    };
     let n = sub(add(o, mul(d, t)), c);
     let cos = dot(n, d).abs() / (len(n) * len(d));
     let clear = lo.abs() >= m && hi.abs() >= m;
@@ -155,9 +160,8 @@ fn exact_cone(cn: &Cone, o: D3, d: D3, m: f64) -> Option<Exact> {
     let nrm = sub(pr, mul(a, k * (r0 + k * s)));
     let cos = dot(nrm, d).abs() / (len(nrm) * len(d));
     // Every other root that comes first, or close, is clearly not a hit.
-    let clear = roots.iter().all(|&u| {
-        u == t || u < -m || u > t + m || s_of(u) < -m || s_of(u) > h + m
-    }) && roots.iter().all(|&u| u.abs() >= m);
+    let clear = roots.iter().all(|&u| u == t || u < -m || u > t + m || s_of(u) < -m || s_of(u) > h + m)
+        && roots.iter().all(|&u| u.abs() >= m);
     Some(Exact { t, robust: clear && s >= m && s <= h - m && cos >= COS_MIN && t >= m, cos, m })
 }
 
@@ -287,7 +291,11 @@ fn random_triangle(r: &mut Rng) -> Triangle {
 
 fn random_polygon(r: &mut Rng) -> Polygon {
     let (c, s) = place(r);
-    let n = if r.below(3) == 0 { [V3::new(0.0, 0.0, 1.0), V3::new(0.0, 1.0, 0.0), V3::new(1.0, 0.0, 0.0)][r.below(3) as usize] } else { unit(r) };
+    let n = if r.below(3) == 0 {
+        [V3::new(0.0, 0.0, 1.0), V3::new(0.0, 1.0, 0.0), V3::new(1.0, 0.0, 0.0)][r.below(3) as usize]
+    } else {
+        unit(r)
+    };
     let t = normalize(wavetrace::vec::cross(n, unit(r)));
     let b = wavetrace::vec::cross(n, t);
     let k = 4 + r.below(8) as usize;
@@ -304,7 +312,11 @@ fn random_polygon(r: &mut Rng) -> Polygon {
 
 fn random_cone(r: &mut Rng) -> Cone {
     let (c, s) = place(r);
-    let axis = if r.below(3) == 0 { [V3::new(0.0, 1.0, 0.0), V3::new(1.0, 0.0, 0.0), V3::new(0.0, 0.0, 1.0)][r.below(3) as usize] } else { unit(r) };
+    let axis = if r.below(3) == 0 {
+        [V3::new(0.0, 1.0, 0.0), V3::new(1.0, 0.0, 0.0), V3::new(0.0, 0.0, 1.0)][r.below(3) as usize]
+    } else {
+        unit(r)
+    };
     let h = s * r.range(0.5, 3.0);
     let (r0, r1) = match r.below(3) {
         0 => (0.0, s * r.range(0.2, 1.0)),
@@ -527,17 +539,43 @@ struct Mesh {
 fn icosphere(level: u32, c: Vec3, s: f32, jitter: f32, r: &mut Rng) -> Mesh {
     let t = (1.0 + 5f32.sqrt()) / 2.0;
     let mut verts: Vec<Vec3> = [
-        (-1.0, t, 0.0), (1.0, t, 0.0), (-1.0, -t, 0.0), (1.0, -t, 0.0),
-        (0.0, -1.0, t), (0.0, 1.0, t), (0.0, -1.0, -t), (0.0, 1.0, -t),
-        (t, 0.0, -1.0), (t, 0.0, 1.0), (-t, 0.0, -1.0), (-t, 0.0, 1.0),
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
     ]
     .iter()
     .map(|&(x, y, z)| normalize(V3::new(x, y, z)))
     .collect();
     let mut tris: Vec<[usize; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2],
-        [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5],
-        [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..level {
         let mut mid = std::collections::HashMap::new();
@@ -582,8 +620,11 @@ fn closed_meshes_have_no_holes_at_shared_edges_and_vertices() {
         // point interpolated on an edge lies, within rounding, on that edge.
         let s = if s > 1e-2 * c.max_abs() { s } else { 1e-2 * c.max_abs() };
         let mesh = icosphere(2 + (mesh_no % 2), c, s, [0.0, 0.005, 0.02][mesh_no as usize % 3], &mut r);
-        let tris: Vec<Triangle> =
-            mesh.tris.iter().map(|t| Triangle::new(mesh.verts[t[0]], mesh.verts[t[1]], mesh.verts[t[2]], None)).collect();
+        let tris: Vec<Triangle> = mesh
+            .tris
+            .iter()
+            .map(|t| Triangle::new(mesh.verts[t[0]], mesh.verts[t[1]], mesh.verts[t[2]], None))
+            .collect();
         let scene = scene_of(tris.iter().cloned().map(Shape::Triangle).collect());
         let tr = Traverser::new(&scene);
         let mut around_vertex = vec![Vec::new(); mesh.verts.len()];
@@ -652,7 +693,10 @@ fn closed_meshes_have_no_holes_at_shared_edges_and_vertices() {
         }
     }
     eprintln!("(c): {checked} rays through edges and vertices, {by_vertex} through vertices, {local} checked locally, {mesh_no} meshes");
-    assert!(by_vertex > PER_KIND / 4 && local > PER_KIND / 4, "coverage: {by_vertex} vertex rays, {local} local checks");
+    assert!(
+        by_vertex > PER_KIND / 4 && local > PER_KIND / 4,
+        "coverage: {by_vertex} vertex rays, {local} local checks"
+    );
 }
 
 // -------------------------------------------------------------- traversals
@@ -669,7 +713,8 @@ fn scene_of(shapes: Vec<Shape>) -> Scene {
 /// A grid of `n × n` quads (two triangles each, or one polygon) in the plane
 /// through `c` spanned by `t` and `b`, cell size `s`.
 fn grid(c: Vec3, t: Vec3, b: Vec3, n: usize, s: f32, polygons: bool) -> Vec<Shape> {
-    let at = |i: usize, j: usize| c + t.scale((i as f32 - n as f32 / 2.0) * s) + b.scale((j as f32 - n as f32 / 2.0) * s);
+    let at =
+        |i: usize, j: usize| c + t.scale((i as f32 - n as f32 / 2.0) * s) + b.scale((j as f32 - n as f32 / 2.0) * s);
     let mut out = Vec::new();
     for i in 0..n {
         for j in 0..n {
@@ -718,7 +763,10 @@ fn targeted_scene(kind: usize, r: &mut Rng) -> (Scene, Vec<(Vec3, Vec3)>) {
             (0 | 3, 0) => {
                 let off = if r.below(2) == 0 { 0.0 } else { sign(r) * 1e-5 * sdiag * r.f() };
                 let o = c + t.scale(r.range(-30.0, 30.0)) + b.scale(r.range(-30.0, 30.0)) + n.scale(off);
-                let target = c + t.scale(r.range(-4.0, 4.0)) + b.scale(r.range(-4.0, 4.0)) + n.scale(sign(r) * log_uniform(r, -7.0, 0.0));
+                let target = c
+                    + t.scale(r.range(-4.0, 4.0))
+                    + b.scale(r.range(-4.0, 4.0))
+                    + n.scale(sign(r) * log_uniform(r, -7.0, 0.0));
                 towards(o, target)
             }
             _ => targeted_ray(shape, s, r),
@@ -731,7 +779,12 @@ fn targeted_scene(kind: usize, r: &mut Rng) -> (Scene, Vec<(Vec3, Vec3)>) {
 fn random_cone_near(c: Vec3, r: &mut Rng) -> Cone {
     let base = c + r.v3(-4.0, 4.0);
     let axis = if r.below(2) == 0 { V3::new(0.0, 1.0, 0.0) } else { unit(r) };
-    Cone::new(base, [0.0, r.range(0.2, 1.0)][r.below(2) as usize], base + axis.scale(r.range(0.5, 3.0)), r.range(0.2, 1.0))
+    Cone::new(
+        base,
+        [0.0, r.range(0.2, 1.0)][r.below(2) as usize],
+        base + axis.scale(r.range(0.5, 3.0)),
+        r.range(0.2, 1.0),
+    )
 }
 
 fn bits(h: Option<ClosestHit>) -> Option<(u32, u32, u32, u32)> {
@@ -763,7 +816,12 @@ fn check_traversals_kind(kind: usize, seed: u64) -> usize {
                 let what = || format!("{} o={o:?} d={d:?} t_max={t_max}", KINDS[kind]);
                 let brute = bits(tr.closest_hit_brute(o, d, t_max));
                 hits += brute.is_some() as usize;
-                assert_eq!(bits(tr.closest_hit(o, d, t_max)), brute, "(d) reference wide tree vs brute force: {}", what());
+                assert_eq!(
+                    bits(tr.closest_hit(o, d, t_max)),
+                    brute,
+                    "(d) reference wide tree vs brute force: {}",
+                    what()
+                );
                 let binary = wavetrace::aov::counted_closest_hit(&scene, bvh, o, d, t_max).hit;
                 assert_eq!(bits(binary), brute, "(d) binary tree vs brute force: {}", what());
                 let h = t8.closest_by_ray(o, d, t_max, &mut stack, &mut ctr);
@@ -864,7 +922,10 @@ fn issue_10_minimal_cases_compare_identical_in_every_mode() {
             opts.traversal = traversal;
             for engine in [Engine::Wavefront, Engine::Recursive] {
                 let got = render(&scene, &opts, engine);
-                assert!(got.image.diff_pixels(&reference.image).is_empty(), "{name} {accel:?} {traversal:?} {engine:?}");
+                assert!(
+                    got.image.diff_pixels(&reference.image).is_empty(),
+                    "{name} {accel:?} {traversal:?} {engine:?}"
+                );
                 assert_eq!(got.counts, reference.counts, "{name} {accel:?} {traversal:?} {engine:?}");
             }
         }
@@ -888,10 +949,8 @@ fn rays_exactly_in_the_plane_miss() {
         let k = [0.0, 1.0, -3.5, 1e3][r.below(4) as usize];
         let p = |r: &mut Rng| V3::new(r.range(-2.0, 2.0), r.range(-2.0, 2.0), k);
         let (a, b, c) = (p(&mut r), p(&mut r), p(&mut r));
-        let shapes = [
-            Shape::Triangle(Triangle::new(a, b, c, None)),
-            Shape::Polygon(Polygon::new(vec![a, b, c, p(&mut r)])),
-        ];
+        let shapes =
+            [Shape::Triangle(Triangle::new(a, b, c, None)), Shape::Polygon(Polygon::new(vec![a, b, c, p(&mut r)]))];
         for shape in &shapes {
             for _ in 0..50 {
                 let o = V3::new(r.range(-5.0, 5.0), r.range(-5.0, 5.0), k);

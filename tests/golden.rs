@@ -117,8 +117,11 @@ fn images_equal_their_golden_hashes() {
         eprintln!("skipped: golden hashes were made on {made_on}, this is {here}");
         return;
     }
-    let want: BTreeMap<&str, &str> =
-        text.lines().filter(|l| !l.starts_with('#') && !l.starts_with("platform ")).filter_map(|l| l.split_once(' ')).collect();
+    let want: BTreeMap<&str, &str> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("platform "))
+        .filter_map(|l| l.split_once(' '))
+        .collect();
     let mut bad = Vec::new();
     for (name, f) in &got {
         match want.get(name.as_str()) {

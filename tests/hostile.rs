@@ -251,12 +251,33 @@ fn estimate_with_many_lights_huge_tile_and_spp_does_not_wrap() {
     let mut estimates = Vec::new();
     for threads in ["3", "4"] {
         let r = run(&[
-            "render", p(&scene), "-o", p(&out), "--width", "2", "--height", "2", "--tile", "4096", "--spp", "65536",
-            "--threads", threads, "--max-memory", "17", "--quiet",
+            "render",
+            p(&scene),
+            "-o",
+            p(&out),
+            "--width",
+            "2",
+            "--height",
+            "2",
+            "--tile",
+            "4096",
+            "--spp",
+            "65536",
+            "--threads",
+            threads,
+            "--max-memory",
+            "17",
+            "--quiet",
         ]);
         assert_refused(&r, &["needs about", "MiB"]);
         assert!(r.peak_mib < 200.0, "threads {threads}: peak {} MiB", r.peak_mib);
-        let mib: u64 = r.stderr.split("needs about ").nth(1).and_then(|x| x.split(' ').next()).and_then(|n| n.parse().ok()).unwrap();
+        let mib: u64 = r
+            .stderr
+            .split("needs about ")
+            .nth(1)
+            .and_then(|x| x.split(' ').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap();
         estimates.push(mib);
     }
     assert_eq!(estimates[0], estimates[1], "the estimate depends on threads beyond the one band of tiles");

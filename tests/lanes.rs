@@ -4,8 +4,8 @@
 //! parallel, zero direction components, origins on surfaces, edges,
 //! vertices, total internal reflection, NaN).
 
-use wavetrace::geometry::Ray as GRay;
 use wavetrace::accel::slab;
+use wavetrace::geometry::Ray as GRay;
 use wavetrace::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
 use wavetrace::lanes::{mask_lane, F8, LANES};
 use wavetrace::optics::{fresnel_exact, fresnel_exact_parts, fresnel_schlick, reflect, refract, refract_discriminant};

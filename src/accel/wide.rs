@@ -153,7 +153,10 @@ impl LeafLanes {
     #[inline(always)]
     pub fn clip8(&self, k: usize, neg: [bool; 3]) -> (V3<F8>, V3<F8>) {
         let plane = |a: usize, near: bool| self.col8(if neg[a] == near { CLIP + 3 + a } else { CLIP + a }, k);
-        (V3::new(plane(0, true), plane(1, true), plane(2, true)), V3::new(plane(0, false), plane(1, false), plane(2, false)))
+        (
+            V3::new(plane(0, true), plane(1, true), plane(2, true)),
+            V3::new(plane(0, false), plane(1, false), plane(2, false)),
+        )
     }
 }
 

@@ -44,8 +44,8 @@ pub mod traverse;
 
 use crate::camera::PrimaryRays;
 use crate::film::{Image, PixelSum};
-use crate::raytree::{RayTree, TreeNode};
 use crate::options::{Crop, RenderOptions, Traversal};
+use crate::raytree::{RayTree, TreeNode};
 use crate::scene::Scene;
 use crate::stats::{RayCounts, RayKind};
 use crate::vec::Vec3;

@@ -15,7 +15,7 @@
 //! answer equals the reference's traversal and brute force, bit for bit.
 
 use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
-use crate::accel::wide::{meta_count, WideNode, WIDTH, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED};
+use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
 use crate::geometry::{closer, intersect_sphere_lanes, intersect_triangle_lanes, Hit, Ray};
 use crate::lanes::{Real, F8, I8};
 use crate::scene::Scene;
@@ -587,4 +587,3 @@ impl PacketQuery for Occluded8 {
         self.live.none()
     }
 }
-
