@@ -1,26 +1,23 @@
 //! Whole frames per engine, at one thread and at all threads, on scenes from
-//! `scenes/` and Haines' SPD files (`../shared/spd`, skipped when absent).
+//! `scenes/` and Haines' SPD files (`data/spd/`).
 //! Each scene is first rendered by both engines and checked bit for bit
 //! before anything is timed. Sizes are small (128×96) so `cargo bench`
 //! stays within minutes; `wavetrace bench` measures full-size frames.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use wavetrace::{render, Engine, RenderOptions, Scene};
 
 fn scenes() -> Vec<(String, Scene)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let shared = std::env::var_os("WAVETRACE_SHARED").map(PathBuf::from).unwrap_or_else(|| root.join("../shared"));
     let mut v = Vec::new();
     for name in ["whitted1980.toml", "spheres_mirror.toml", "cornell.toml"] {
         let p = root.join("scenes").join(name);
         v.push((name.to_string(), Scene::load(&p).expect("scene")));
     }
     for name in ["balls_s3.nff", "teapot_s3.nff", "gears_s2.nff"] {
-        let p = shared.join("spd").join(name);
-        if p.is_file() {
-            v.push((name.to_string(), Scene::load(&p).expect("spd scene")));
-        }
+        let p = root.join("data/spd").join(name);
+        v.push((name.to_string(), Scene::load(&p).expect("spd scene")));
     }
     v
 }

@@ -1,7 +1,8 @@
 //! How render time per ray grows with scene size, for both engines: the
 //! sphereflake at levels 1–5 (10 to 66,430 spheres, made by `wavetrace::gen`,
 //! identical to SPD's balls_s1–s5) and the Stanford dragon ladder (11k to
-//! 871k triangles, from ../shared/assets/mesh). One thread, SIZE×SIZE (513 by
+//! 871k triangles, from data/mesh; the 203k and 871k ones are skipped until
+//! `scripts/fetch_data.sh` has fetched them). One thread, SIZE×SIZE (513 by
 //! default, Haines' rule), depth 5;
 //! each point is the median of interleaved runs after a warm-up that checks
 //! the engines agree bit for bit. Prints a Markdown table and writes the plot
@@ -9,7 +10,7 @@
 //!
 //! Run: `cargo run --release --example scaling [-- RUNS [SIZE]]`
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use wavetrace::plot::{write_plot, Series};
 use wavetrace::{render, Engine, RenderOptions, Scene};
 
@@ -77,7 +78,6 @@ fn main() {
     let runs: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(3);
     let size: u32 = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(513);
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let shared = std::env::var_os("WAVETRACE_SHARED").map(PathBuf::from).unwrap_or_else(|| root.join("../shared"));
     let mut flake =
         (Series::new("sphereflake, wavefront", Vec::new()), Series::new("sphereflake, recursive", Vec::new()));
     let mut drag = (Series::new("dragon, wavefront", Vec::new()), Series::new("dragon, recursive", Vec::new()));
@@ -97,9 +97,9 @@ fn main() {
         flake.1.points.push((m.0 as f64, m.2));
     }
     for k in ["11k", "48k", "203k", "871k"] {
-        let f = shared.join("assets/mesh").join(format!("dragon_{k}.obj"));
+        let f = root.join("data/mesh").join(format!("dragon_{k}.obj"));
         if !f.is_file() {
-            eprintln!("skipping {} (not found)", f.display());
+            eprintln!("skipping {} (not found; scripts/fetch_data.sh fetches it)", f.display());
             continue;
         }
         let m = measure(&dragon(&f), runs, size);

@@ -3,21 +3,20 @@
 # the seeds:
 #   - the hand-written ones committed in fuzz/seeds/TARGET/;
 #   - every scenes/*.toml, into toml_parse;
-#   - the SPD files of size 1 and 2 (../shared/spd/*_s1.nff, *_s2.nff, or
-#     $WAVETRACE_SHARED/spd) of at most 64 KiB, into nff_parse and
+#   - the SPD files of size 1 and 2 (data/spd/*_s1.nff, *_s2.nff) of at
+#     most 64 KiB, into nff_parse and
 #     render_compare, as spd_NAME.nff.
 # Run from anywhere, as often as you like (it only adds or overwrites).
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(dirname "$here")
-shared=${WAVETRACE_SHARED:-$root/../shared}
 for t in nff_parse toml_parse obj_load render_compare; do
     mkdir -p "$here/corpus/$t"
     cp "$here/seeds/$t"/* "$here/corpus/$t/"
 done
 cp "$root"/scenes/*.toml "$here/corpus/toml_parse/"
 n=0
-for f in "$shared"/spd/*_s1.nff "$shared"/spd/*_s2.nff; do
+for f in "$root"/data/spd/*_s1.nff "$root"/data/spd/*_s2.nff; do
     [ -f "$f" ] || continue
     # Larger files slow every execution down and raise libFuzzer's max_len.
     [ "$(wc -c < "$f")" -le 65536 ] || continue

@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 D=${1:-/tmp/wavetrace-perf}
 mkdir -p "$D"
-SPD=${WAVETRACE_SHARED:-../shared}/spd
+SPD=data/spd
 cargo build --release --examples
 W=target/release/wavetrace
 cargo bench --bench kernels -- --output-format bencher 2>/dev/null | grep '^test' > "$D/kernels.txt"

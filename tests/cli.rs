@@ -18,8 +18,7 @@ fn scene(name: &str) -> PathBuf {
 }
 
 fn spd(name: &str) -> PathBuf {
-    let shared = std::env::var_os("WAVETRACE_SHARED").map(PathBuf::from).unwrap_or_else(|| root().join("../shared"));
-    shared.join("spd").join(name)
+    root().join("data/spd").join(name)
 }
 
 fn run(args: &[&str]) -> Output {

@@ -1,6 +1,6 @@
 //! Procedural scene generators: primitive counts, NFF well-formedness (by
 //! token counts, WHITTED.md §9), determinism, and the sphereflake against
-//! Haines' SPD `balls` files when they are at hand.
+//! Haines' SPD `balls` files (in `data/spd`).
 
 use std::path::PathBuf;
 use wavetrace::gen::{random_spheres, sphereflake, terrain};
@@ -89,14 +89,10 @@ fn count_lines(text: &str, prefix: &str) -> usize {
     text.lines().filter(|l| l.starts_with(prefix)).count()
 }
 
-/// Haines' SPD files: `shared/spd` in the checkout or beside it.
-fn spd(name: &str) -> Option<String> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    [root.join("shared/spd"), root.join("../shared/spd")]
-        .iter()
-        .map(|d| d.join(name))
-        .find(|p| p.exists())
-        .map(|p| std::fs::read_to_string(p).unwrap())
+/// Haines' SPD files, in `data/spd`.
+fn spd(name: &str) -> String {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/spd").join(name);
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 fn spheres_of(text: &str) -> Vec<[f64; 4]> {
@@ -124,10 +120,7 @@ fn sphereflake_has_sum_of_powers_of_nine_spheres() {
 fn sphereflake_matches_the_spd_balls_files() {
     for level in 1..=5 {
         let name = format!("balls_s{level}.nff");
-        let Some(spd_text) = spd(&name) else {
-            eprintln!("skipped: {name} not found");
-            continue;
-        };
+        let spd_text = spd(&name);
         let ours = sphereflake(level);
         assert_eq!(count_lines(&ours, "s "), count_lines(&spd_text, "s "), "{name}: sphere count");
         // The very same text: header, lights, materials, ground, and every

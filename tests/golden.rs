@@ -1,6 +1,6 @@
 //! Golden images: the equivalence tests compare the engines with each other,
 //! so they cannot see a change to a formula both engines share. This test
-//! renders every scene in `scenes/` and every SPD file of size 1 and 2 at a
+//! renders every scene in `scenes/` and every SPD file of size 1 and 2 (`data/spd/`) at a
 //! fixed small size with both engines and compares a hash of the f32 image
 //! (every channel's bits, FNV-1a 64) and the ray counts with
 //! `tests/golden/hashes.txt`, which records the platform it was made on
@@ -19,10 +19,6 @@ const FILE: &str = "tests/golden/hashes.txt";
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn shared() -> PathBuf {
-    std::env::var_os("WAVETRACE_SHARED").map(PathBuf::from).unwrap_or_else(|| root().join("../shared"))
 }
 
 /// The platform the hashes hold for: target, C library (std's `powf` and
@@ -61,7 +57,7 @@ fn scenes() -> Vec<(String, PathBuf)> {
         }
     };
     add_dir(&root().join("scenes"), &|n| n.ends_with(".toml"));
-    add_dir(&shared().join("spd"), &|n| n.ends_with("_s1.nff") || n.ends_with("_s2.nff"));
+    add_dir(&root().join("data/spd"), &|n| n.ends_with("_s1.nff") || n.ends_with("_s2.nff"));
     v
 }
 
@@ -127,6 +123,11 @@ fn images_equal_their_golden_hashes() {
             None => bad.push(format!("{name}: not in {FILE}")),
         }
     }
+    // Every scene the file names is in the repository (scenes/, data/spd/), so each must render.
+    for name in want.keys() {
+        if !got.contains_key(*name) {
+            bad.push(format!("{name}: in {FILE} but not rendered (missing or failed to load)"));
+        }
+    }
     assert!(bad.is_empty(), "images changed (rerun with WAVETRACE_UPDATE_GOLDEN=1 if on purpose):\n{}", bad.join("\n"));
-    assert!(got.len() >= want.len() / 2, "only {} of {} golden scenes could be rendered", got.len(), want.len());
 }

@@ -11,6 +11,11 @@ use wavetrace::scene::obj::{self, MeshMaterial, MeshTransform};
 use wavetrace::scene::{format, nff, Background, Falloff, Material, Scene, SceneBuilder, UpAxis};
 use wavetrace::vec::{Vec3, V3};
 
+/// The repository's data folder (`data/`): Haines' SPD files, skies, meshes.
+fn data(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("data").join(rel)
+}
+
 fn v(x: f32, y: f32, z: f32) -> Vec3 {
     V3::new(x, y, z)
 }
@@ -203,15 +208,12 @@ fn naive_counts(text: &str) -> (BTreeMap<Kind, usize>, usize) {
 
 #[test]
 fn every_spd_file_loads_with_the_primitives_it_lists() {
-    let dir = Path::new("/work/shared/spd");
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        eprintln!("skipped: {} not found", dir.display());
-        return;
-    };
-    let mut files: Vec<PathBuf> =
-        entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "nff")).collect();
+    let dir = data("spd");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "nff")).collect();
     files.sort();
-    assert!(!files.is_empty());
+    assert!(files.len() >= 30, "expected the SPD files in {}, found {}", dir.display(), files.len());
     for f in &files {
         let scene = Scene::load(f).unwrap_or_else(|e| panic!("{e}"));
         let text = std::fs::read_to_string(f).unwrap();
@@ -235,11 +237,8 @@ fn every_spd_file_loads_with_the_primitives_it_lists() {
 
 #[test]
 fn spd_balls_s1_exact_contents() {
-    let p = Path::new("/work/shared/spd/balls_s1.nff");
-    if !p.exists() {
-        eprintln!("skipped: {} not found", p.display());
-        return;
-    }
+    let p = data("spd/balls_s1.nff");
+    let p = p.as_path();
     let s = Scene::load(p).unwrap();
     assert_eq!(s.name, p.display().to_string());
     assert_eq!(counts(&s), BTreeMap::from([(Kind::Sphere, 10), (Kind::Polygon, 1)]));
@@ -857,12 +856,21 @@ fn broken_obj_and_mtl_files_give_clear_errors() {
 }
 
 #[test]
-fn shared_asset_meshes_load_with_their_documented_counts() {
-    let dir = Path::new("/work/shared/assets/mesh");
-    for (name, tris) in [("bunny.obj", 3674), ("teapot.obj", 992), ("dragon_11k.obj", 11102)] {
+fn data_meshes_load_with_their_documented_counts() {
+    let dir = data("mesh");
+    // The last two are not committed: scripts/fetch_data.sh fetches them.
+    let fetched = ["dragon_203k.obj", "dragon_871k.obj"];
+    for (name, tris) in [
+        ("bunny.obj", 3674),
+        ("teapot.obj", 992),
+        ("dragon_11k.obj", 11102),
+        ("dragon_48k.obj", 47794),
+        ("dragon_203k.obj", 202520),
+        ("dragon_871k.obj", 871414),
+    ] {
         let p = dir.join(name);
-        if !p.exists() {
-            eprintln!("skipped: {} not found", p.display());
+        if fetched.contains(&name) && !p.exists() {
+            eprintln!("skipped: {} not found (run scripts/fetch_data.sh)", p.display());
             continue;
         }
         let mut b = SceneBuilder::new(name);

@@ -8,17 +8,13 @@
 //! Offset to the side it travels into, it moves away from the triangle's
 //! plane and can never hit that triangle again.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use wavetrace::geometry::Shape;
 use wavetrace::{render, Engine, RenderOptions, Scene};
 
 fn teapot_s2() -> Scene {
-    let shared = std::env::var_os("WAVETRACE_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"));
-    let path = shared.join("spd/teapot_s2.nff");
-    assert!(path.is_file(), "{} not found (set WAVETRACE_SHARED)", path.display());
-    Scene::load(&path).unwrap()
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/spd/teapot_s2.nff");
+    Scene::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn opts(scene: &Scene) -> RenderOptions {

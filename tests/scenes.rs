@@ -6,12 +6,8 @@ use std::path::{Path, PathBuf};
 use wavetrace::render::Traversal;
 use wavetrace::{render, Engine, RenderOptions, Scene};
 
-fn shared() -> PathBuf {
-    let p = std::env::var_os("WAVETRACE_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"));
-    assert!(p.join("spd").is_dir(), "../shared/spd not found at {} (set WAVETRACE_SHARED)", p.display());
-    p
+fn spd_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("data/spd")
 }
 
 fn check(scene: &Scene, w: u32, h: u32, label: &str) {
@@ -71,7 +67,7 @@ fn every_scene_in_scenes_dir_is_bit_identical_in_both_engines() {
 
 #[test]
 fn small_spd_files_are_bit_identical_in_both_engines() {
-    let spd = shared().join("spd");
+    let spd = spd_dir();
     let mut n = 0;
     let mut files: Vec<_> = std::fs::read_dir(&spd).unwrap().map(|e| e.unwrap().path()).collect();
     files.sort();

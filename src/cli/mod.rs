@@ -34,7 +34,7 @@ pub enum Command {
     Render(RenderArgs),
     /// Render with both engines and compare the f32 framebuffers bit for bit.
     #[command(
-        after_help = "Example:\n  wavetrace compare ../shared/spd/balls_s2.nff --width 128 --height 128\nExit status 1 when any pixel or ray count differs."
+        after_help = "Example:\n  wavetrace compare data/spd/balls_s2.nff --width 128 --height 128\nExit status 1 when any pixel or ray count differs."
     )]
     Compare(RenderArgs),
     /// Rays per second, by ray kind, over repeated renders.
@@ -48,7 +48,7 @@ pub enum Command {
     )]
     Raytree(RaytreeArgs),
     /// Primitive counts, bounds, lights, materials.
-    #[command(after_help = "Example:\n  wavetrace info ../shared/spd/gears_s1.nff")]
+    #[command(after_help = "Example:\n  wavetrace info data/spd/gears_s1.nff")]
     Info(InfoArgs),
     /// Write a procedural benchmark scene as NFF.
     #[command(
