@@ -211,7 +211,9 @@ fn every_spd_file_loads_with_the_primitives_it_lists() {
     let dir = data("spd");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "nff")).collect();
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "nff"))
+        .collect();
     files.sort();
     assert!(files.len() >= 30, "expected the SPD files in {}, found {}", dir.display(), files.len());
     for f in &files {

@@ -34,8 +34,12 @@ fn tracked() -> Option<Vec<String>> {
     if !out.status.success() {
         return None;
     }
-    let names: Vec<String> =
-        out.stdout.split(|&b| b == 0).filter(|n| !n.is_empty()).map(|n| String::from_utf8_lossy(n).into_owned()).collect();
+    let names: Vec<String> = out
+        .stdout
+        .split(|&b| b == 0)
+        .filter(|n| !n.is_empty())
+        .map(|n| String::from_utf8_lossy(n).into_owned())
+        .collect();
     (!names.is_empty()).then_some(names)
 }
 
@@ -60,7 +64,7 @@ fn outside_refs(path: &str, text: &str) -> Vec<String> {
 fn the_outside_reference_check_sees_what_it_should() {
     let old = concat!("../sha", "red/spd/balls_s1.nff");
     assert_eq!(outside_refs("tests/x.rs", &format!("ok\nlet p = \"{old}\";\n")).len(), 1);
-    assert_eq!(outside_refs("README.md", &concat!("`/wo", "rk/spd`")).len(), 1);
+    assert_eq!(outside_refs("README.md", concat!("`/wo", "rk/spd`")).len(), 1);
     assert_eq!(outside_refs("scripts/x.sh", concat!("SPD=${WAVETRACE_", "SHARED}/spd")).len(), 1);
     // A credit line is allowed only under data/.
     let credit = format!("Credit: first published in {old}");
@@ -118,8 +122,7 @@ fn every_file_a_scene_reads_is_tracked_inside_the_repository() {
     let root = root().canonicalize().unwrap();
     let mut n = 0;
     let mut bad = Vec::new();
-    let mut scenes: Vec<PathBuf> =
-        std::fs::read_dir(root.join("scenes")).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut scenes: Vec<PathBuf> = std::fs::read_dir(root.join("scenes")).unwrap().map(|e| e.unwrap().path()).collect();
     scenes.sort();
     for scene in scenes.iter().filter(|p| p.extension().is_some_and(|e| e == "toml")) {
         let doc: toml::Value = toml::from_str(&std::fs::read_to_string(scene).unwrap()).unwrap();
