@@ -17,7 +17,7 @@
 use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
 use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
 use crate::geometry::{closer, intersect_sphere_lanes, intersect_triangle_lanes, Hit, Ray};
-use crate::lanes::{Real, F8, I8};
+use crate::lanes::{Real, F8, I8, LANES};
 use crate::scene::Scene;
 use crate::vec::{Vec3, Vec3x8, V3};
 
@@ -222,66 +222,16 @@ impl<'a> Traverser8<'a> {
 
     /// Hybrid traversal: when few lanes of a packet enter a subtree, finish
     /// the subtree one ray at a time (as Embree's hybrid mode does), with the
-    /// same box test, primitive tests and tie rule at `f32`.
+    /// same box test, primitive tests and tie rule at `f32`, for either
+    /// query; returns the nodes visited.
     #[inline(never)]
-    fn finish_closest_by_ray(&self, root: u32, bits: i32, ray: &Ray<F8>, t_max: F8, best: &mut Hit8) -> u64 {
+    fn finish_by_ray<Q: LaneQuery>(&self, root: u32, bits: i32, ray: &Ray<F8>, q: &mut Q) -> u64 {
         let mut visits = 0u64;
-        let (mut bt, mut bu, mut bv, mut bp) =
-            (best.t.to_array(), best.u.to_array(), best.v.to_array(), best.prim.to_array());
-        let tm = t_max.to_array();
         let mut m = bits;
         while m != 0 {
             let l = m.trailing_zeros() as usize;
             m &= m - 1;
             let rl = ray.lane(l);
-            let (ol, dl, il) = (rl.o, rl.d, rl.inv);
-            let mut stack = [0u32; STACK];
-            stack[0] = root;
-            let mut sp = 1;
-            while sp > 0 {
-                sp -= 1;
-                let node = &self.bvh.nodes[stack[sp] as usize];
-                visits += 1;
-                if !slab::<f32>(node.min, node.max, ol, il, bt[l]).0 {
-                    continue;
-                }
-                if node.is_leaf() {
-                    let f = node.first as usize;
-                    for &i in &self.bvh.prim_ids[f..f + node.count() as usize] {
-                        let h = self.scene.prims[i as usize].intersect(&rl, tm[l]);
-                        if h.mask && closer(h.t, i as i32, bt[l], bp[l]) {
-                            (bt[l], bu[l], bv[l], bp[l]) = (h.t, h.u, h.v, i as i32);
-                        }
-                    }
-                } else {
-                    let neg = match node.axis() {
-                        0 => dl.x < 0.0,
-                        1 => dl.y < 0.0,
-                        _ => dl.z < 0.0,
-                    };
-                    let (near, far) = if neg { (node.first + 1, node.first) } else { (node.first, node.first + 1) };
-                    stack[sp] = far;
-                    stack[sp + 1] = near;
-                    sp += 2;
-                }
-            }
-        }
-        *best = Hit8 { t: F8::from(bt), u: F8::from(bu), v: F8::from(bv), prim: I8::from(bp) };
-        visits
-    }
-
-    /// The any-hit form of [`Self::finish_closest_by_ray`]; returns the lanes found blocked.
-    #[inline(never)]
-    fn finish_occluded_by_ray(&self, root: u32, bits: i32, ray: &Ray<F8>, t_max: F8) -> (F8, u64) {
-        let mut visits = 0u64;
-        let tm = t_max.to_array();
-        let mut out = [0.0f32; crate::lanes::LANES];
-        let mut m = bits;
-        while m != 0 {
-            let l = m.trailing_zeros() as usize;
-            m &= m - 1;
-            let rl = ray.lane(l);
-            let (ol, il) = (rl.o, rl.inv);
             let mut stack = [0u32; STACK];
             stack[0] = root;
             let mut sp = 1;
@@ -289,25 +239,33 @@ impl<'a> Traverser8<'a> {
                 sp -= 1;
                 let node = &self.bvh.nodes[stack[sp] as usize];
                 visits += 1;
-                if !slab::<f32>(node.min, node.max, ol, il, tm[l]).0 {
+                if !slab::<f32>(node.min, node.max, rl.o, rl.inv, q.limit(l)).0 {
                     continue;
                 }
                 if node.is_leaf() {
                     let f = node.first as usize;
                     for &i in &self.bvh.prim_ids[f..f + node.count() as usize] {
-                        if self.scene.prims[i as usize].intersect(&rl, tm[l]).mask {
-                            out[l] = f32::from_bits(u32::MAX);
+                        if q.test(self, l, i, &rl) {
                             break 'ray;
                         }
                     }
                 } else {
-                    stack[sp] = node.first;
-                    stack[sp + 1] = node.first + 1;
+                    let (mut near, mut far) = (node.first, node.first + 1);
+                    let neg = match node.axis() {
+                        0 => rl.d.x < 0.0,
+                        1 => rl.d.y < 0.0,
+                        _ => rl.d.z < 0.0,
+                    };
+                    if Q::ORDERED && neg {
+                        (near, far) = (far, near);
+                    }
+                    stack[sp] = far;
+                    stack[sp + 1] = near;
                     sp += 2;
                 }
             }
         }
-        (F8::from(out), visits)
+        visits
     }
 
     /// A traversal stack for [`Self::closest_by_ray`] and
@@ -545,7 +503,17 @@ impl PacketQuery for Closest8 {
     }
     #[inline(always)]
     fn finish_by_ray(&mut self, tr: &Traverser8, root: u32, bits: i32, ray: &Ray<F8>) -> u64 {
-        tr.finish_closest_by_ray(root, bits, ray, self.t_max, &mut self.best)
+        let b = &self.best;
+        let mut q = ClosestLanes {
+            t: b.t.to_array(),
+            u: b.u.to_array(),
+            v: b.v.to_array(),
+            prim: b.prim.to_array(),
+            t_max: self.t_max.to_array(),
+        };
+        let n = tr.finish_by_ray(root, bits, ray, &mut q);
+        self.best = Hit8 { t: F8::from(q.t), u: F8::from(q.u), v: F8::from(q.v), prim: I8::from(q.prim) };
+        n
     }
     #[inline(always)]
     fn done(&mut self) -> bool {
@@ -577,13 +545,71 @@ impl PacketQuery for Occluded8 {
     }
     #[inline(always)]
     fn finish_by_ray(&mut self, tr: &Traverser8, root: u32, bits: i32, ray: &Ray<F8>) -> u64 {
-        let (b, n) = tr.finish_occluded_by_ray(root, bits, ray, self.t_max);
-        self.blocked |= b;
+        let mut q = OccludedLanes { blocked: [0.0; LANES], t_max: self.t_max.to_array() };
+        let n = tr.finish_by_ray(root, bits, ray, &mut q);
+        self.blocked |= F8::from(q.blocked);
         n
     }
     #[inline(always)]
     fn done(&mut self) -> bool {
         self.live &= !self.blocked;
         self.live.none()
+    }
+}
+
+/// What the hybrid traversal ([`Traverser8::finish_by_ray`]) looks for, lane by lane.
+trait LaneQuery {
+    /// Visit children near first (closest hit) or in tree order (any hit).
+    const ORDERED: bool;
+    /// Lane `l`'s farthest box entry that can still matter.
+    fn limit(&self, l: usize) -> f32;
+    /// Test primitive `i` against lane `l`'s ray; `true` when the lane is done.
+    fn test(&mut self, tr: &Traverser8, l: usize, i: u32, ray: &Ray<f32>) -> bool;
+}
+
+/// Closest hits per lane, as arrays.
+struct ClosestLanes {
+    t: [f32; LANES],
+    u: [f32; LANES],
+    v: [f32; LANES],
+    prim: [i32; LANES],
+    t_max: [f32; LANES],
+}
+
+impl LaneQuery for ClosestLanes {
+    const ORDERED: bool = true;
+    #[inline(always)]
+    fn limit(&self, l: usize) -> f32 {
+        self.t[l]
+    }
+    #[inline(always)]
+    fn test(&mut self, tr: &Traverser8, l: usize, i: u32, ray: &Ray<f32>) -> bool {
+        let h = tr.scene.prims[i as usize].intersect(ray, self.t_max[l]);
+        if h.mask && closer(h.t, i as i32, self.t[l], self.prim[l]) {
+            (self.t[l], self.u[l], self.v[l], self.prim[l]) = (h.t, h.u, h.v, i as i32);
+        }
+        false
+    }
+}
+
+/// Blocked lanes, as a mask's bits.
+struct OccludedLanes {
+    blocked: [f32; LANES],
+    t_max: [f32; LANES],
+}
+
+impl LaneQuery for OccludedLanes {
+    const ORDERED: bool = false;
+    #[inline(always)]
+    fn limit(&self, l: usize) -> f32 {
+        self.t_max[l]
+    }
+    #[inline(always)]
+    fn test(&mut self, tr: &Traverser8, l: usize, i: u32, ray: &Ray<f32>) -> bool {
+        let hit = tr.scene.prims[i as usize].intersect(ray, self.t_max[l]).mask;
+        if hit {
+            self.blocked[l] = f32::from_bits(u32::MAX);
+        }
+        hit
     }
 }
