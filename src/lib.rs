@@ -9,6 +9,7 @@
 pub mod accel;
 pub mod aov;
 pub mod camera;
+pub mod cpu;
 pub mod film;
 pub mod gen;
 pub mod geometry;

@@ -443,3 +443,27 @@ fn traversal_modes_write_identical_images_and_report_the_mode() {
     let o = run(&["render", s(&scene("cornell.toml")), "--traversal", "sideways", "--quiet"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+#[test]
+fn a_cpu_without_the_compiled_instruction_set_gets_one_error_line_and_exit_2() {
+    // WAVETRACE_PRETEND_NO_AVX2=1 (src/cpu.rs) makes the start-up check act
+    // as if this CPU lacked AVX2; only a binary compiled to use AVX2 (the
+    // default build, .cargo/config.toml) refuses. The check runs before
+    // `main`, so even `--version` is refused.
+    let o = bin().args(["--version"]).env("WAVETRACE_PRETEND_NO_AVX2", "1").output().unwrap();
+    if cfg!(target_feature = "avx2") {
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        let err = stderr(&o);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("error: this CPU lacks avx2,"), "{err}");
+        assert!(err.contains("RUSTFLAGS=\"-C target-cpu=x86-64\" cargo build --release"), "{err}");
+        assert!(stdout(&o).is_empty());
+    } else {
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    // Only "1" pretends; the real CPU has what the binary was compiled for.
+    for v in ["0", "", "yes"] {
+        let o = bin().args(["--version"]).env("WAVETRACE_PRETEND_NO_AVX2", v).output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{v:?}: {}", stderr(&o));
+    }
+}
