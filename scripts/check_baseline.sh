@@ -18,13 +18,23 @@
 #    without AVX2 (it must refuse with exit 2 and one error line) and the
 #    baseline build on one (it must render the same image).
 #
-# Usage: scripts/check_baseline.sh [--native]   (.ci/run runs it without
-# --native; the baseline build from scratch takes ~5-7 minutes on 2 cores,
+# With --aarch64 (needs `rustup target add aarch64-unknown-linux-gnu`,
+# gcc-aarch64-linux-gnu, libc6-dev-arm64-cross and qemu-user) it also
+# cross-builds for aarch64 and compares its images, run under qemu-aarch64.
+#
+# Usage: scripts/check_baseline.sh [--native] [--aarch64]   (.ci/run runs it
+# with neither; the baseline build from scratch takes ~5-7 minutes on 2 cores,
 # the renders about a minute)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-native=0
-[[ "${1:-}" == "--native" ]] && native=1
+native=0 arm=0
+for a in "$@"; do
+    case $a in
+    --native) native=1 ;;
+    --aarch64) arm=1 ;;
+    *) echo "usage: scripts/check_baseline.sh [--native] [--aarch64]" >&2; exit 2 ;;
+    esac
+done
 
 t0=$SECONDS
 cargo build --release --locked
@@ -36,6 +46,16 @@ if ((native)); then
     echo "== native build (target/native)"
     CARGO_TARGET_DIR=target/native RUSTFLAGS="-C target-cpu=native" cargo build --release --locked
     variants+=(native:target/native/release/wavetrace)
+fi
+if ((arm)); then
+    echo "== aarch64 cross build (target/aarch64-unknown-linux-gnu), run under qemu-aarch64"
+    CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc \
+        cargo build --release --locked --target aarch64-unknown-linux-gnu
+    wrap=target/aarch64-unknown-linux-gnu/release/wavetrace-qemu
+    printf '#!/bin/sh\nexec qemu-aarch64 -L /usr/aarch64-linux-gnu "%s" "$@"\n' \
+        "$PWD/target/aarch64-unknown-linux-gnu/release/wavetrace" >"$wrap"
+    chmod +x "$wrap"
+    variants+=(aarch64:$wrap)
 fi
 echo "check_baseline: builds done in $((SECONDS - t0)) s"
 
