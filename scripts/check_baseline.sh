@@ -5,8 +5,8 @@
 #    which replaces .cargo/config.toml's pinned AVX2 flags) into
 #    target/baseline, and with --native also a -C target-cpu=native one
 #    into target/native (FMA, AVX-512 where the machine has them).
-# 2. Renders every scene in scenes/ and every SPD file of size 1 (where
-#    ../shared or $WAVETRACE_SHARED has them) at 64x48 with each binary:
+# 2. Renders every scene in scenes/ and every SPD file of size 1 (in
+#    data/spd) at 64x48 with each binary:
 #    the wavefront engine with --traversal auto, packet and ray, and the
 #    recursive engine, to .pfm (the f32 framebuffer), and compares the
 #    files with the default (AVX2) build's bit for bit. A scene that the
@@ -67,9 +67,7 @@ if WAVETRACE_PRETEND_NO_AVX2=1 "$avx2" --version >/dev/null 2>&1; then
     echo "error: the default build runs although told the CPU lacks AVX2" >&2; exit 1
 fi
 
-shared=${WAVETRACE_SHARED:-../shared}
-scenes=(scenes/*.toml)
-for f in "$shared"/spd/*_s1.nff; do [[ -e "$f" ]] && scenes+=("$f"); done
+scenes=(scenes/*.toml data/spd/*_s1.nff)
 
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
