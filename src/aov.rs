@@ -117,10 +117,11 @@ fn test(scene: &Scene, i: u32, ray: &Ray<f32>, t_max: f32, best: &mut Option<Clo
 /// `scene`'s primitives through `bvh` (the scene's own BVH, or
 /// [`Bvh::flat`]), counting node visits and primitive tests.
 ///
-/// The reference's `closest_hit`, step for step: the unbounded primitives
-/// first, then a stack traversal from the root, near child first (by the
-/// sign of `d` on the node's split axis), a node pruned when the shared
-/// [`slab`] test against the best `t` so far fails, ties to the lower index.
+/// A plain scalar walk of the *binary* tree (the reference walks the 8-wide
+/// one): the unbounded primitives first, then a stack traversal from the
+/// root, near child first (by the sign of `d` on the node's split axis), a
+/// node pruned when the shared [`slab`] test against the best `t` so far
+/// fails, ties by [`closer`]. Its hit is the same as every other traversal's.
 pub fn counted_closest_hit(scene: &Scene, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f32) -> CountedHit {
     let mut best = None;
     let mut nodes = 0u32;
