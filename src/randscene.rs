@@ -32,6 +32,16 @@ impl Rng {
     pub fn v3(&mut self, a: f32, b: f32) -> Vec3 {
         V3::new(self.range(a, b), self.range(a, b), self.range(a, b))
     }
+    /// A uniformly distributed unit vector (rejection sampling in the cube).
+    pub fn unit(&mut self) -> Vec3 {
+        loop {
+            let v = self.v3(-1.0, 1.0);
+            let l = crate::vec::dot(v, v);
+            if l > 1e-4 && l <= 1.0 {
+                return normalize(v);
+            }
+        }
+    }
     pub fn color(&mut self) -> Vec3 {
         self.v3(0.05, 1.0)
     }

@@ -161,7 +161,7 @@ use wavetrace::geometry::{Cone, Polygon, Shape, Sphere, Triangle};
 use wavetrace::randscene::{random_material, Rng};
 use wavetrace::render::Accel;
 use wavetrace::scene::{Light, SceneBuilder};
-use wavetrace::vec::{cross, normalize, Vec3, V3};
+use wavetrace::vec::{cross, normalize, V3};
 
 #[derive(Default, Debug)]
 struct TargetedCoverage {
@@ -169,16 +169,6 @@ struct TargetedCoverage {
     camera_near_plane: u32,
     camera_on_generator: u32,
     grazing_primary_hits: u32,
-}
-
-fn unit(r: &mut Rng) -> Vec3 {
-    loop {
-        let v = r.v3(-1.0, 1.0);
-        let l = wavetrace::vec::dot(v, v);
-        if l > 1e-4 && l <= 1.0 {
-            return normalize(v);
-        }
-    }
 }
 
 /// Scene `seed` of the targeted generator, and what it aims at.
@@ -202,8 +192,8 @@ fn targeted_scene(seed: u64, cov: &mut TargetedCoverage) -> Scene {
         let (n, t, bt) = if axis_aligned {
             (V3::new(0.0, 1.0, 0.0), V3::new(1.0, 0.0, 0.0), V3::new(0.0, 0.0, 1.0))
         } else {
-            let n = unit(&mut r);
-            let t = normalize(cross(n, unit(&mut r)));
+            let n = r.unit();
+            let t = normalize(cross(n, r.unit()));
             (n, t, cross(n, t))
         };
         let c = if axis_aligned { V3::new(0.0, r.range(-2.0, 2.0).round(), 0.0) } else { r.v3(-2.0, 2.0) };
@@ -243,7 +233,7 @@ fn targeted_scene(seed: u64, cov: &mut TargetedCoverage) -> Scene {
         let mut first = None;
         for _ in 0..1 + r.below(4) {
             let base = r.v3(-2.0, 2.0);
-            let axis = if r.below(2) == 0 { V3::new(0.0, 1.0, 0.0) } else { unit(&mut r) };
+            let axis = if r.below(2) == 0 { V3::new(0.0, 1.0, 0.0) } else { r.unit() };
             let r0 = if r.below(2) == 0 { 0.0 } else { r.range(0.2, 1.0) };
             let cone = Cone::new(base, r0, base + axis.scale(r.range(0.5, 2.5)), r.range(0.2, 1.0));
             first.get_or_insert(cone.clone());
@@ -251,7 +241,7 @@ fn targeted_scene(seed: u64, cov: &mut TargetedCoverage) -> Scene {
             b.push(Shape::Cone(cone), m);
         }
         let cone = first.expect("a cone");
-        let u = normalize(cross(cone.axis, unit(&mut r)));
+        let u = normalize(cross(cone.axis, r.unit()));
         let g0 = cone.base + u.scale(cone.r0);
         let g1 = cone.apex + u.scale(cone.r1);
         let g = normalize(g1 - g0);
@@ -265,7 +255,7 @@ fn targeted_scene(seed: u64, cov: &mut TargetedCoverage) -> Scene {
     }
     b.camera.from = from;
     b.camera.at = at;
-    b.camera.up = unit(&mut r);
+    b.camera.up = r.unit();
     b.camera.fov_deg = r.range(10.0, 60.0);
     b.build()
 }

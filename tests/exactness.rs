@@ -232,16 +232,6 @@ fn exact(shape: &Shape, o: Vec3, d: Vec3, s: f32) -> Option<Exact> {
 
 // ---------------------------------------------------------- targeted rays
 
-fn unit(r: &mut Rng) -> Vec3 {
-    loop {
-        let v = r.v3(-1.0, 1.0);
-        let l = wavetrace::vec::dot(v, v);
-        if l > 1e-4 && l <= 1.0 {
-            return normalize(v);
-        }
-    }
-}
-
 /// `10^U(a, b)`.
 fn log_uniform(r: &mut Rng, a: f32, b: f32) -> f32 {
     10f32.powf(r.range(a, b))
@@ -294,9 +284,9 @@ fn random_polygon(r: &mut Rng) -> Polygon {
     let n = if r.below(3) == 0 {
         [V3::new(0.0, 0.0, 1.0), V3::new(0.0, 1.0, 0.0), V3::new(1.0, 0.0, 0.0)][r.below(3) as usize]
     } else {
-        unit(r)
+        r.unit()
     };
-    let t = normalize(wavetrace::vec::cross(n, unit(r)));
+    let t = normalize(wavetrace::vec::cross(n, r.unit()));
     let b = wavetrace::vec::cross(n, t);
     let k = 4 + r.below(8) as usize;
     let star = r.below(2) == 0;
@@ -315,7 +305,7 @@ fn random_cone(r: &mut Rng) -> Cone {
     let axis = if r.below(3) == 0 {
         [V3::new(0.0, 1.0, 0.0), V3::new(1.0, 0.0, 0.0), V3::new(0.0, 0.0, 1.0)][r.below(3) as usize]
     } else {
-        unit(r)
+        r.unit()
     };
     let h = s * r.range(0.5, 3.0);
     let (r0, r1) = match r.below(3) {
@@ -353,13 +343,13 @@ fn surface_sample(shape: &Shape, r: &mut Rng) -> (Vec3, Vec3, Vec3) {
             let i = r.below(pg.vertices.len() as u32) as usize;
             let c = pg.vertices.iter().fold(Vec3::ZERO, |s, &p| s + p).scale(1.0 / pg.vertices.len() as f32);
             let p = c + (pg.vertices[i] - c).scale(r.range(0.0, 1.2));
-            let tan = normalize(wavetrace::vec::cross(pg.ng, unit(r)));
+            let tan = normalize(wavetrace::vec::cross(pg.ng, r.unit()));
             (p, tan, pg.ng)
         }
         Shape::Sphere(s) => {
-            let n = unit(r);
+            let n = r.unit();
             let p = s.center + n.scale(s.radius);
-            (p, normalize(wavetrace::vec::cross(n, unit(r))), n)
+            (p, normalize(wavetrace::vec::cross(n, r.unit())), n)
         }
         Shape::Cone(c) => {
             let (g0, g1) = generator(c, r);
@@ -373,7 +363,7 @@ fn surface_sample(shape: &Shape, r: &mut Rng) -> (Vec3, Vec3, Vec3) {
 
 /// A generator line of the cone: its points on the base and apex rims.
 fn generator(c: &Cone, r: &mut Rng) -> (Vec3, Vec3) {
-    let u = normalize(wavetrace::vec::cross(c.axis, unit(r)));
+    let u = normalize(wavetrace::vec::cross(c.axis, r.unit()));
     let v = wavetrace::vec::cross(c.axis, u);
     let a = r.range(0.0, std::f32::consts::TAU);
     let radial = u.scale(a.cos()) + v.scale(a.sin());
@@ -406,11 +396,11 @@ fn targeted_ray(shape: &Shape, s: f32, r: &mut Rng) -> (Vec3, Vec3) {
                 let i = r.below(3) as usize;
                 let (a, b) = (t.v[i], t.v[(i + 1) % 3]);
                 let d = normalize(b - a);
-                (a - d.scale(far(r)) + unit(r).scale(s * log_uniform(r, -8.0, -3.0)), d)
+                (a - d.scale(far(r)) + r.unit().scale(s * log_uniform(r, -8.0, -3.0)), d)
             }
             Shape::Polygon(pg) => {
                 let i = r.below(pg.vertices.len() as u32) as usize;
-                towards(pg.vertices[i] + unit(r).scale(far(r)), pg.vertices[i])
+                towards(pg.vertices[i] + r.unit().scale(far(r)), pg.vertices[i])
             }
             Shape::Cone(c) => {
                 // Parallel to a generator, exactly (as f32 allows) or nearly,
@@ -418,12 +408,12 @@ fn targeted_ray(shape: &Shape, s: f32, r: &mut Rng) -> (Vec3, Vec3) {
                 let (g0, g1) = generator(c, r);
                 let mut d = normalize(g1 - g0);
                 if r.below(2) == 0 {
-                    d = normalize(d + unit(r).scale(log_uniform(r, -7.0, -2.0)));
+                    d = normalize(d + r.unit().scale(log_uniform(r, -7.0, -2.0)));
                 }
                 let across = c.mid + (c.mid - (g0 + g1).scale(0.5)).scale(r.range(0.0, 1.5));
                 (across - d.scale(far(r)), d)
             }
-            Shape::Sphere(sp) => towards(sp.center + unit(r).scale(far(r) + sp.radius), p),
+            Shape::Sphere(sp) => towards(sp.center + r.unit().scale(far(r) + sp.radius), p),
             Shape::Plane(_) => unreachable!(),
         },
         // Parallel to a cone's axis; for others, along an axis direction.
@@ -433,13 +423,13 @@ fn targeted_ray(shape: &Shape, s: f32, r: &mut Rng) -> (Vec3, Vec3) {
                 _ => [V3::new(1.0, 0.0, 0.0), V3::new(0.0, 1.0, 0.0), V3::new(0.0, 0.0, 1.0)][r.below(3) as usize]
                     .scale(sign(r)),
             };
-            (p - d.scale(far(r)) + unit(r).scale(s * r.range(0.0, 0.3)), d)
+            (p - d.scale(far(r)) + r.unit().scale(s * r.range(0.0, 0.3)), d)
         }
         // From far away.
-        5 => towards(p + unit(r).scale(s * log_uniform(r, 3.0, 5.0)), p + unit(r).scale(s * 0.1 * r.f())),
+        5 => towards(p + r.unit().scale(s * log_uniform(r, 3.0, 5.0)), p + r.unit().scale(s * 0.1 * r.f())),
         // From the surface itself (secondary rays start near it).
-        6 => (p + n.scale(sign(r) * s * log_uniform(r, -6.0, -3.0)), unit(r)),
-        _ => towards(p + unit(r).scale(s * r.range(0.5, 5.0)), p + unit(r).scale(s * 0.3 * r.f())),
+        6 => (p + n.scale(sign(r) * s * log_uniform(r, -6.0, -3.0)), r.unit()),
+        _ => towards(p + r.unit().scale(s * r.range(0.5, 5.0)), p + r.unit().scale(s * 0.3 * r.f())),
     }
 }
 
@@ -655,7 +645,7 @@ fn closed_meshes_have_no_holes_at_shared_edges_and_vertices() {
                 (pa + (pb - pa).scale(r.range(0.01, 0.99)), ts)
             };
             let dist = s * log_uniform(&mut r, 0.3, 4.0);
-            let (o, d) = towards(target + unit(&mut r).scale(dist), target);
+            let (o, d) = towards(target + r.unit().scale(dist), target);
             if wavetrace::vec::length(o - c) < 1.5 * s {
                 continue;
             }
@@ -738,8 +728,8 @@ fn targeted_scene(kind: usize, r: &mut Rng) -> (Scene, Vec<(Vec3, Vec3)>) {
     let (n, t, b) = if axis_aligned {
         (V3::new(0.0, 0.0, 1.0), V3::new(1.0, 0.0, 0.0), V3::new(0.0, 1.0, 0.0))
     } else {
-        let n = unit(r);
-        let t = normalize(wavetrace::vec::cross(n, unit(r)));
+        let n = r.unit();
+        let t = normalize(wavetrace::vec::cross(n, r.unit()));
         (n, t, wavetrace::vec::cross(n, t))
     };
     let c = r.v3(-5.0, 5.0);
@@ -778,7 +768,7 @@ fn targeted_scene(kind: usize, r: &mut Rng) -> (Scene, Vec<(Vec3, Vec3)>) {
 
 fn random_cone_near(c: Vec3, r: &mut Rng) -> Cone {
     let base = c + r.v3(-4.0, 4.0);
-    let axis = if r.below(2) == 0 { V3::new(0.0, 1.0, 0.0) } else { unit(r) };
+    let axis = if r.below(2) == 0 { V3::new(0.0, 1.0, 0.0) } else { r.unit() };
     Cone::new(
         base,
         [0.0, r.range(0.2, 1.0)][r.below(2) as usize],

@@ -53,6 +53,19 @@ fn bin() -> Command {
     c
 }
 
+/// A render of `scene` to `out` long enough (2000², 64 spp, one thread) to be
+/// interrupted by `sig` 0.7 s after it starts.
+fn interrupted_long_render(scene: &Path, out: &Path, extra: &[&str], sig: i32) -> Run {
+    let mut c = bin();
+    c.args(["render", p(scene), "-o", p(out), "--width", "2000", "--height", "2000", "--spp", "64"])
+        .args(["--threads", "1", "--quiet"])
+        .args(extra);
+    run_cmd(c, |pid| {
+        std::thread::sleep(Duration::from_millis(700));
+        signal(pid, sig);
+    })
+}
+
 /// Spawns `cmd`, runs `during(pid)` while it runs (to send signals), then
 /// reaps it with `wait4` for its own peak RSS.
 fn run_cmd(mut cmd: Command, during: impl FnOnce(u32)) -> Run {
@@ -464,26 +477,7 @@ fn sigterm_during_the_render_exits_143_and_leaves_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path().to_path_buf();
     let scene = toml_scene(&d, "s.toml", "");
-    let mut c = bin();
-    c.args([
-        "render",
-        p(&scene),
-        "-o",
-        p(&d.join("o.pfm")),
-        "--width",
-        "2000",
-        "--height",
-        "2000",
-        "--spp",
-        "64",
-        "--threads",
-        "1",
-        "--quiet",
-    ]);
-    let r = run_cmd(c, |pid| {
-        std::thread::sleep(Duration::from_millis(700));
-        signal(pid, libc::SIGTERM);
-    });
+    let r = interrupted_long_render(&scene, &d.join("o.pfm"), &[], libc::SIGTERM);
     assert_eq!(r.code, Some(143), "{r:?}");
     assert!(r.stderr.contains("interrupted"), "{r:?}");
     assert_eq!(listing(&d), vec!["s.toml"]);
@@ -739,27 +733,7 @@ fn save_partial_onto_a_directory_still_exits_130() {
     let d = dir.path().to_path_buf();
     let scene = toml_scene(&d, "s.toml", "");
     std::fs::create_dir(d.join("o.partial.png")).unwrap();
-    let mut c = bin();
-    c.args([
-        "render",
-        p(&scene),
-        "-o",
-        p(&d.join("o.png")),
-        "--width",
-        "2000",
-        "--height",
-        "2000",
-        "--spp",
-        "64",
-        "--threads",
-        "1",
-        "--save-partial",
-        "--quiet",
-    ]);
-    let r = run_cmd(c, |pid| {
-        std::thread::sleep(Duration::from_millis(700));
-        signal(pid, libc::SIGINT);
-    });
+    let r = interrupted_long_render(&scene, &d.join("o.png"), &["--save-partial"], libc::SIGINT);
     assert_eq!(r.code, Some(130), "{r:?}");
     assert!(r.stderr.contains("interrupted") && r.stderr.contains("o.partial.png"), "{r:?}");
     assert_eq!(listing(&d), vec!["o.partial.png", "s.toml"]);
