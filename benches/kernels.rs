@@ -7,7 +7,7 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughpu
 use wavetrace::geometry::Ray;
 use wavetrace::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
 use wavetrace::lanes::{F8, LANES};
-use wavetrace::randscene::Rng;
+use wavetrace::rng::Rng;
 use wavetrace::vec::{normalize, Vec3, Vec3x8, V3};
 
 const N: usize = 4096;

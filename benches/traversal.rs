@@ -1,8 +1,9 @@
 //! BVH traversal, rays per second: the reference's single-ray traversal vs
-//! the wavefront engine's 8-ray packets and its single rays through the
+//! the wavefront engine's 8-ray packets, its 64-ray packets (`packet64`)
+//! and its single rays through the
 //! 8-wide BVH (eight child boxes, or eight leaf primitives, per test), on
-//! coherent primary rays (4 × 2
-//! pixel packets) and on incoherent rays (random directions from random
+//! coherent primary rays (4 × 2 pixel packets, eight of them making the 8 × 8
+//! pixel tile of a 64-ray packet) and on incoherent rays (random directions from random
 //! points), closest hit and any hit, on a level-4 sphereflake (7,381 spheres)
 //! and a terrain of 8192 triangles. Each group checks that both traversals
 //! give the same hits before it is timed.
@@ -10,11 +11,13 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
 use wavetrace::camera::PrimaryRays;
+use wavetrace::geometry::{Ray, RayHit8};
 use wavetrace::lanes::{mask_first, F8, LANES};
-use wavetrace::randscene::Rng;
 use wavetrace::reference::Traverser;
+use wavetrace::rng::Rng;
 use wavetrace::scene::nff;
 use wavetrace::vec::{normalize, Vec3, Vec3x8, V3};
+use wavetrace::wavefront::packet64::{Traverser64, GROUPS};
 use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
 use wavetrace::Scene;
 
@@ -26,13 +29,17 @@ struct Rays {
 fn primary(scene: &Scene, w: u32, h: u32) -> Rays {
     let cam = PrimaryRays::new(scene.camera.frame(), w, h, 1, 0);
     let (mut o, mut d) = (Vec::new(), Vec::new());
-    for by in (0..h).step_by(2) {
-        for bx in (0..w).step_by(4) {
-            for y in by..by + 2 {
-                for x in bx..bx + 4 {
-                    let (ro, rd) = cam.ray(x, y, 0);
-                    o.push(ro);
-                    d.push(rd);
+    for ty in (0..h).step_by(8) {
+        for tx in (0..w).step_by(8) {
+            for by in (ty..ty + 8).step_by(2) {
+                for bx in (tx..tx + 8).step_by(4) {
+                    for y in by..by + 2 {
+                        for x in bx..bx + 4 {
+                            let (ro, rd) = cam.ray(x, y, 0);
+                            o.push(ro);
+                            d.push(rd);
+                        }
+                    }
                 }
             }
         }
@@ -59,6 +66,7 @@ fn pack(v: &[Vec3], b: usize) -> Vec3x8 {
 fn bench_scene(c: &mut Criterion, name: &str, scene: &Scene) {
     let t1 = Traverser::new(scene);
     let t8 = Traverser8::new(scene);
+    let t64 = Traverser64::with_accel(scene, wavetrace::render::Accel::Bvh);
     for (kind, rays) in [("coherent", primary(scene, 128, 128)), ("incoherent", incoherent(scene, 16384))] {
         let n = rays.o.len() / LANES * LANES;
         let o8: Vec<_> = (0..n / LANES).map(|b| pack(&rays.o, b)).collect();
@@ -66,81 +74,123 @@ fn bench_scene(c: &mut Criterion, name: &str, scene: &Scene) {
         // Validate: the packet's lanes equal single rays.
         let mut ctr = TraversalCounters::default();
         for b in 0..n / LANES {
-            let h = t8.closest8(o8[b], d8[b], F8::splat(f32::INFINITY), mask_first(LANES), &mut ctr);
+            let h = t8.intersect8(o8[b], d8[b], F8::splat(f32::INFINITY), mask_first(LANES), &mut ctr);
             for l in 0..LANES {
                 let i = b * LANES + l;
-                let r = t1.closest_hit(rays.o[i], rays.d[i], f32::INFINITY);
-                assert_eq!(r.map(|h| (h.prim as i32, h.t.to_bits())), {
-                    let p = h.prim.to_array()[l];
-                    (p >= 0).then(|| (p, h.t.to_array()[l].to_bits()))
-                });
+                let r = t1.intersect1(rays.o[i], rays.d[i], f32::INFINITY);
+                assert_eq!(r.to_bits(), h.lane(l).to_bits());
+            }
+        }
+        let r8: Vec<Ray<F8>> = (0..n / LANES).map(|b| Ray::new(o8[b], d8[b])).collect();
+        let all = [mask_first(LANES); GROUPS];
+        let (inf, ten) = ([F8::splat(f32::INFINITY); GROUPS], [F8::splat(10.0); GROUPS]);
+        let miss = RayHit8::miss(F8::ZERO);
+        let mut best = [miss; GROUPS];
+        let mut blocked = [F8::ZERO; GROUPS];
+        for (c, rs) in r8.chunks(GROUPS).enumerate() {
+            let m = rs.len();
+            t64.intersect64(rs, &inf[..m], &all[..m], &mut best[..m], &mut ctr);
+            t64.occluded64(rs, &ten[..m], &all[..m], &mut blocked[..m], &mut ctr);
+            for g in 0..m {
+                for l in 0..LANES {
+                    let i = (c * GROUPS + g) * LANES + l;
+                    let r = t1.intersect1(rays.o[i], rays.d[i], f32::INFINITY);
+                    assert_eq!(r.to_bits(), best[g].lane(l).to_bits());
+                    assert_eq!(t1.occluded1(rays.o[i], rays.d[i], 10.0), wavetrace::lanes::mask_lane(blocked[g], l));
+                }
             }
         }
         let mut stack = t8.wide_stack();
         for i in 0..n {
-            let w = t8.closest_by_ray(rays.o[i], rays.d[i], f32::INFINITY, &mut stack, &mut ctr);
-            let r = t1.closest_hit(rays.o[i], rays.d[i], f32::INFINITY);
-            assert_eq!(r.map(|h| (h.prim as i32, h.t.to_bits())), (w.prim >= 0).then(|| (w.prim, w.t.to_bits())));
+            let w = t8.intersect1(rays.o[i], rays.d[i], f32::INFINITY, &mut stack, &mut ctr);
+            let r = t1.intersect1(rays.o[i], rays.d[i], f32::INFINITY);
+            assert_eq!(r.to_bits(), w.to_bits());
         }
         let mut g = c.benchmark_group(format!("traversal/{name}/{kind}"));
         g.throughput(Throughput::Elements(n as u64));
-        g.bench_function("closest/single-ray", |b| {
+        g.bench_function("intersect1/reference", |b| {
             b.iter(|| {
-                let mut s = 0u32;
+                let mut s = 0i32;
                 for i in 0..n {
-                    s += t1.closest_hit(rays.o[i], rays.d[i], f32::INFINITY).map_or(0, |h| h.prim);
+                    s += t1.intersect1(rays.o[i], rays.d[i], f32::INFINITY).prim;
                 }
                 black_box(s)
             })
         });
-        g.bench_function("closest/packet8", |b| {
+        g.bench_function("intersect8/packet", |b| {
             b.iter(|| {
                 let mut ctr = TraversalCounters::default();
                 let mut s = 0i32;
                 for k in 0..n / LANES {
                     s += t8
-                        .closest8(o8[k], d8[k], F8::splat(f32::INFINITY), mask_first(LANES), &mut ctr)
+                        .intersect8(o8[k], d8[k], F8::splat(f32::INFINITY), mask_first(LANES), &mut ctr)
                         .prim
                         .to_array()[0];
                 }
                 black_box(s)
             })
         });
-        g.bench_function("closest/wide-single-ray", |b| {
+        g.bench_function("intersect64/wide", |b| {
+            b.iter(|| {
+                let mut ctr = TraversalCounters::default();
+                let mut s = 0i32;
+                let mut best = [miss; GROUPS];
+                for rs in r8.chunks(GROUPS) {
+                    let m = rs.len();
+                    t64.intersect64(rs, &inf[..m], &all[..m], &mut best[..m], &mut ctr);
+                    s += best[0].prim.to_array()[0];
+                }
+                black_box(s)
+            })
+        });
+        g.bench_function("intersect1/wide", |b| {
             b.iter(|| {
                 let mut ctr = TraversalCounters::default();
                 let mut s = 0i32;
                 for i in 0..n {
-                    s += t8.closest_by_ray(rays.o[i], rays.d[i], f32::INFINITY, &mut stack, &mut ctr).prim;
+                    s += t8.intersect1(rays.o[i], rays.d[i], f32::INFINITY, &mut stack, &mut ctr).prim;
                 }
                 black_box(s)
             })
         });
-        g.bench_function("any/single-ray", |b| {
+        g.bench_function("occluded1/reference", |b| {
             b.iter(|| {
                 let mut s = 0u32;
                 for i in 0..n {
-                    s += t1.any_hit(rays.o[i], rays.d[i], 10.0).is_some() as u32;
+                    s += t1.occluded1(rays.o[i], rays.d[i], 10.0) as u32;
                 }
                 black_box(s)
             })
         });
-        g.bench_function("any/wide-single-ray", |b| {
+        g.bench_function("occluded1/wide", |b| {
             b.iter(|| {
                 let mut ctr = TraversalCounters::default();
                 let mut s = 0u32;
                 for i in 0..n {
-                    s += t8.occluded_by_ray(rays.o[i], rays.d[i], 10.0, &mut stack, &mut ctr) as u32;
+                    s += t8.occluded1(rays.o[i], rays.d[i], 10.0, &mut stack, &mut ctr) as u32;
                 }
                 black_box(s)
             })
         });
-        g.bench_function("any/packet8", |b| {
+        g.bench_function("occluded8/packet", |b| {
             b.iter(|| {
                 let mut ctr = TraversalCounters::default();
                 let mut s = 0i32;
                 for k in 0..n / LANES {
                     s += t8.occluded8(o8[k], d8[k], F8::splat(10.0), mask_first(LANES), &mut ctr).move_mask();
+                }
+                black_box(s)
+            })
+        });
+        g.bench_function("occluded64/wide", |b| {
+            b.iter(|| {
+                let mut ctr = TraversalCounters::default();
+                let mut s = 0i32;
+                let mut blocked = [F8::ZERO; GROUPS];
+                for rs in r8.chunks(GROUPS) {
+                    let m = rs.len();
+                    t64.occluded64(rs, &ten[..m], &all[..m], &mut blocked[..m], &mut ctr);
+                    s += blocked[0].move_mask();
                 }
                 black_box(s)
             })

@@ -79,26 +79,25 @@ fn main() {
                 if shadow {
                     let m = t8.occluded8(p.0, p.1, p.2, p.3, &mut ctr).move_mask();
                     for (l, r) in rays[b * LANES..].iter().take(LANES).enumerate() {
-                        assert_eq!(m >> l & 1 == 1, t1.any_hit(r.o, r.d, r.t_max).is_some(), "{name} shadow ray");
+                        assert_eq!(m >> l & 1 == 1, t1.occluded1(r.o, r.d, r.t_max), "{name} shadow ray");
                     }
                 } else {
-                    let h = t8.closest8(p.0, p.1, p.2, p.3, &mut ctr);
+                    let h = t8.intersect8(p.0, p.1, p.2, p.3, &mut ctr);
                     for (l, r) in rays[b * LANES..].iter().take(LANES).enumerate() {
-                        let s = t1.closest_hit(r.o, r.d, r.t_max).map(|h| (h.prim as i32, h.t.to_bits()));
-                        let p = h.prim.to_array()[l];
-                        assert_eq!(s, (p >= 0).then(|| (p, h.t.to_array()[l].to_bits())), "{name} {kind:?} ray");
+                        let s = t1.intersect1(r.o, r.d, r.t_max);
+                        assert_eq!(s.to_bits(), h.lane(l).to_bits(), "{name} {kind:?} ray");
                     }
                 }
             }
             let mut stack = t8.wide_stack();
             for r in &rays {
                 if shadow {
-                    let b = t8.occluded_by_ray(r.o, r.d, r.t_max, &mut stack, &mut ctr);
-                    assert_eq!(b, t1.any_hit(r.o, r.d, r.t_max).is_some(), "{name} shadow ray, single");
+                    let b = t8.occluded1(r.o, r.d, r.t_max, &mut stack, &mut ctr);
+                    assert_eq!(b, t1.occluded1(r.o, r.d, r.t_max), "{name} shadow ray, single");
                 } else {
-                    let h = t8.closest_by_ray(r.o, r.d, r.t_max, &mut stack, &mut ctr);
-                    let s = t1.closest_hit(r.o, r.d, r.t_max).map(|h| (h.prim as i32, h.t.to_bits()));
-                    assert_eq!(s, (h.prim >= 0).then(|| (h.prim, h.t.to_bits())), "{name} {kind:?} ray, single");
+                    let h = t8.intersect1(r.o, r.d, r.t_max, &mut stack, &mut ctr);
+                    let s = t1.intersect1(r.o, r.d, r.t_max);
+                    assert_eq!(s.to_bits(), h.to_bits(), "{name} {kind:?} ray, single");
                 }
             }
             let occupancy = ctr.active_lanes as f64 / (ctr.nodes.max(1) as f64 * LANES as f64);
@@ -108,9 +107,9 @@ fn main() {
                 let mut n = 0u32;
                 for r in &rays {
                     n += if shadow {
-                        t1.any_hit(r.o, r.d, r.t_max).is_some() as u32
+                        t1.occluded1(r.o, r.d, r.t_max) as u32
                     } else {
-                        t1.closest_hit(r.o, r.d, r.t_max).is_some() as u32
+                        t1.intersect1(r.o, r.d, r.t_max).hit().is_some() as u32
                     };
                 }
                 std::hint::black_box(n);
@@ -122,7 +121,7 @@ fn main() {
                     n += if shadow {
                         t8.occluded8(p.0, p.1, p.2, p.3, &mut ctr).move_mask()
                     } else {
-                        t8.closest8(p.0, p.1, p.2, p.3, &mut ctr).prim.to_array()[0]
+                        t8.intersect8(p.0, p.1, p.2, p.3, &mut ctr).prim.to_array()[0]
                     };
                 }
                 std::hint::black_box(n);
@@ -131,9 +130,9 @@ fn main() {
                 let mut n = 0i32;
                 for r in &rays {
                     n += if shadow {
-                        t8.occluded_by_ray(r.o, r.d, r.t_max, &mut stack, &mut ctr) as i32
+                        t8.occluded1(r.o, r.d, r.t_max, &mut stack, &mut ctr) as i32
                     } else {
-                        t8.closest_by_ray(r.o, r.d, r.t_max, &mut stack, &mut ctr).prim
+                        t8.intersect1(r.o, r.d, r.t_max, &mut stack, &mut ctr).prim
                     };
                 }
                 std::hint::black_box(n);

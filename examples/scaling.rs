@@ -6,13 +6,52 @@
 //! default, Haines' rule), depth 5;
 //! each point is the median of interleaved runs after a warm-up that checks
 //! the engines agree bit for bit. Prints a Markdown table and writes the plot
-//! `docs/perf/scaling.png` (Mrays/s against primitive count).
+//! (Mrays/s against primitive count, `.png` or `.svg` by the name) to
+//! `target/perf/scaling.png`, to `--out PATH`, or, with `--update-docs`, over
+//! the committed `docs/perf/scaling.png` (only then).
 //!
-//! Run: `cargo run --release --example scaling [-- RUNS [SIZE]]`
+//! Run: `cargo run --release --example scaling [-- RUNS [SIZE]] [--out PATH | --update-docs]`
 
-use std::path::Path;
-use wavetrace::plot::{write_plot, Series};
+use std::path::{Path, PathBuf};
+use wavetrace::io::plot::{Axis, Chart, LineChart, Series};
 use wavetrace::{render, Engine, RenderOptions, Scene};
+
+/// The command line: `[RUNS [SIZE]] [--out PATH | --update-docs]`.
+#[derive(Debug, PartialEq)]
+struct Args {
+    runs: usize,
+    size: u32,
+    out: PathBuf,
+}
+
+/// Parses the arguments after the program name; `root` is the repository.
+fn parse_args(args: &[String], root: &Path) -> Result<Args, String> {
+    let (mut runs, mut size, mut out, mut docs) = (None, None, None, false);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--update-docs" => docs = true,
+            "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a path")?)),
+            _ if runs.is_none() => {
+                runs = Some(a.parse().map_err(|_| format!("RUNS must be a whole number, not {a:?}"))?)
+            }
+            _ if size.is_none() => {
+                size = Some(a.parse().map_err(|_| format!("SIZE must be a whole number, not {a:?}"))?)
+            }
+            _ => return Err(format!("unexpected argument {a:?}")),
+        }
+    }
+    let out = match (out, docs) {
+        (Some(_), true) => return Err("--out and --update-docs exclude each other".into()),
+        (Some(p), false) => p,
+        (None, true) => root.join("docs/perf/scaling.png"),
+        (None, false) => {
+            let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"));
+            target.join("perf/scaling.png")
+        }
+    };
+    Ok(Args { runs: runs.unwrap_or(3), size: size.unwrap_or(513), out })
+}
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -75,9 +114,12 @@ translate = [0.0, -2.6, 0.0]
 }
 
 fn main() {
-    let runs: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(3);
-    let size: u32 = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(513);
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let Args { runs, size, out } = parse_args(&argv, root).unwrap_or_else(|e| {
+        eprintln!("error: {e}\nusage: scaling [RUNS [SIZE]] [--out PATH | --update-docs]");
+        std::process::exit(2)
+    });
     let mut flake =
         (Series::new("sphereflake, wavefront", Vec::new()), Series::new("sphereflake, recursive", Vec::new()));
     let mut drag = (Series::new("dragon, wavefront", Vec::new()), Series::new("dragon, recursive", Vec::new()));
@@ -107,17 +149,46 @@ fn main() {
         drag.0.points.push((m.0 as f64, m.1));
         drag.1.points.push((m.0 as f64, m.2));
     }
-    let out = root.join("docs/perf/scaling.png");
-    let _ = std::fs::create_dir_all(out.parent().unwrap());
-    write_plot(
-        &[flake.0, flake.1, drag.0, drag.1],
-        "primitives",
-        &format!("Mrays/s (1 thread, {size}x{size})"),
-        true,
-        720,
-        420,
-        &out,
-    )
-    .expect("plot");
+    if let Some(dir) = out.parent() {
+        let _ = std::fs::create_dir_all(dir);
+    }
+    let chart = LineChart {
+        title: String::new(),
+        x: Axis::log("primitives"),
+        y: Axis::linear(format!("Mrays/s (1 thread, {size}x{size})")),
+        series: vec![flake.0, flake.1, drag.0, drag.1],
+        size: (720, 420),
+    };
+    chart.write(&out).unwrap_or_else(|e| {
+        eprintln!("{e}");
+        std::process::exit(2)
+    });
     eprintln!("wrote {}", out.display());
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(a: &[&str]) -> Result<Args, String> {
+        parse_args(&a.iter().map(|s| s.to_string()).collect::<Vec<_>>(), Path::new("/repo"))
+    }
+
+    #[test]
+    fn the_committed_plot_is_written_only_when_asked() {
+        let docs = Path::new("/repo/docs/perf/scaling.png");
+        let a = args(&[]).unwrap();
+        assert_ne!(a.out, docs);
+        assert!(a.out.ends_with("perf/scaling.png"), "{a:?}");
+        assert_eq!((a.runs, a.size), (3, 513));
+        let a = args(&["5", "129"]).unwrap();
+        assert_ne!(a.out, docs);
+        assert_eq!((a.runs, a.size), (5, 129));
+        assert_eq!(args(&["--out", "/tmp/x.svg", "1"]).unwrap().out, Path::new("/tmp/x.svg"));
+        assert_eq!(args(&["--update-docs"]).unwrap().out, docs);
+        assert!(args(&["--update-docs", "--out", "x.png"]).is_err());
+        assert!(args(&["--out"]).is_err());
+        assert!(args(&["x"]).is_err());
+        assert!(args(&["1", "2", "3"]).is_err());
+    }
 }

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Deliberately broken builds for tests/exactness.rs: each edit below breaks
+# Deliberately broken builds for tests/exactness.rs and tests/frustum.rs: each edit below breaks
 # one invariant of docs/MODEL.md §3, and the assertion that guards it must
 # fail. The script restores src/ after each (it refuses to run on a dirty src/).
 # Usage: scripts/broken_builds.sh   (about 4 minutes: four rebuilds)
@@ -25,7 +25,7 @@ run "(b) cone roots with cancellation" cone_hits
 python3 - <<'EOF'
 p='src/geometry/triangle.rs'; s=open(p).read()
 a=s.index("    /* vertices relative to the origin, sheared and projected */")
-b=s.index("    Hit { mask, t, u: v * inv_det, v: w * inv_det }")
+b=s.index("    Candidate { mask, t, u: v * inv_det, v: w * inv_det }")
 s=s[:a]+"""    let (e1, e2) = (b - a, c - a);
     let p = crate::vec::cross(ray.d, e2);
     let det = crate::vec::dot(e1, p);
@@ -45,8 +45,8 @@ run "(c) Moller-Trumbore" closed_meshes
 # (d) the wavefront's 8-wide leaves without the clip
 python3 - <<'EOF'
 p='src/wavefront/traverse.rs'; s=open(p).read()
-s=s.replace("""            let (a, b, c) = lanes.triangles8(k);
-            let (near, far) = lanes.clip8(k, ray.neg);""","""            let (a, b, c) = lanes.triangles8(k);
+s=s.replace("""            let (a, b, c) = block.triangles8();
+            let (near, far) = block.clip8(&ray.clip);""","""            let (a, b, c) = block.triangles8();
             let (near, far) = wavetrace_everything(&ray.r);""")
 s+="""
 fn wavetrace_everything(r: &Ray<F8>) -> (V3<F8>, V3<F8>) {
@@ -64,3 +64,14 @@ s=s.replace("let inside = !(neg & pos) & !det.eq(zero);","let inside = !(neg & p
 open(p,'w').write(s)
 EOF
 run "in-plane rays hit" in_the_plane
+# The large packets' interval cull shrunk by one ulp per plane (tests/frustum.rs)
+python3 - <<'PY'
+p='src/wavefront/packet64.rs'; s=open(p).read()
+a="""            let (near, far) = if self.neg[a] { (max[a], min[a]) } else { (min[a], max[a]) };"""
+assert a in s
+s=s.replace(a, a+"""
+            let step = |v: F8, up: bool| F8::from(v.to_array().map(|x| if up { x.next_up() } else { x.next_down() }));
+            let (near, far) = (step(near, !self.neg[a]), step(far, self.neg[a]));""")
+open(p,'w').write(s)
+PY
+cargo test --release --test frustum 2>&1 | grep -E "panicked at|culled box|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== packet64 cull shrunk by 1 ulp done"

@@ -103,6 +103,27 @@ def mesh(d, b, obj, mtl=None, extra='material = "white"\n'):
     sphere(d, b, f'[[object]]\ntype = "mesh"\nfile = "m.obj"\n{extra}')
 
 
+PLY_HEAD = ("ply\nformat {fmt} 1.0\nelement vertex {nv}\nproperty float x\nproperty float y\nproperty float z\n"
+            "element face {nf}\nproperty list uchar int vertex_indices\nend_header\n")
+
+
+def ply_mesh(d, b, name, data):
+    (d / name).write_bytes(data)
+    sphere(d, b, f'[[object]]\ntype = "mesh"\nfile = "{name}"\nmaterial = "white"\n')
+
+
+def ply_bomb(d, b):
+    # 128 MiB of ASCII zeros after a valid header, gzipped to about 130 KiB:
+    # refused once it passes 128 times its size, not decompressed to the end.
+    import gzip
+    with gzip.open(d / "m.ply.gz", "wb", compresslevel=9) as f:
+        f.write(PLY_HEAD.format(fmt="ascii", nv=3, nf=1).encode())
+        zeros = b"0" * (1 << 20)
+        for _ in range(128):
+            f.write(zeros)
+    sphere(d, b, '[[object]]\ntype = "mesh"\nfile = "m.ply.gz"\nmaterial = "white"\n')
+
+
 def toml_with(replace_from, replace_to):
     return lambda d, b: write(d, "s.toml", SPHERE_TOML.replace(replace_from, replace_to))
 
@@ -208,6 +229,17 @@ CASES = [
     Case("obj-overflow-names-line", ["info", "{d}/s.toml"], 2, "m.obj:2:", left={"s.toml", "m.obj"},
          setup=lambda d, b: mesh(d, b, "v 0 0 0\nv 1e10 0 0\nv 0 1 0\nf 1 2 3\n",
                                  extra='material = "white"\nscale = 1e30\n')),
+    # 11b. PLY: counts that would allocate terabytes, a gzip bomb, a cut binary file
+    Case("ply-huge-vertex-count", ["info", "{d}/s.toml"], 2, "m.ply:3: element 'vertex' declares",
+         left={"s.toml", "m.ply"}, max_rss_mib=64,
+         setup=lambda d, b: ply_mesh(d, b, "m.ply", (PLY_HEAD.format(fmt="binary_little_endian", nv=1 << 60, nf=1)
+                                                      + "x" * 64).encode())),
+    Case("ply-huge-face-list", ["info", "{d}/s.toml"], 2, "m.ply: byte offset", left={"s.toml", "m.ply"},
+         max_rss_mib=64,
+         setup=lambda d, b: ply_mesh(d, b, "m.ply", PLY_HEAD.format(fmt="binary_little_endian", nv=3, nf=1)
+                                     .replace("uchar int", "uint int").encode() + bytes(36) + b"\xff\xff\xff\xff")),
+    Case("ply-gzip-bomb", ["info", "{d}/s.toml"], 2, "refused as a gzip bomb", left={"s.toml", "m.ply.gz"},
+         max_rss_mib=256, setup=ply_bomb),
     # 12. the smaller ones
     Case("nff-bom", ["info", "{d}/b.nff"], 0, "", left={"b.nff"},
          setup=lambda d, b: write(d, "b.nff", "\ufeff" + NFF_HEAD + "s 0 0 0 1\n"), stdout="sphere"),
@@ -219,7 +251,7 @@ CASES = [
          left={"s.toml"}, setup=sphere),
     Case("small-crop-large-tile", R + ["-o", "{d}/o.pfm", "--width", "4096", "--height", "4096", "--crop",
                                        "0,0,8,8", "--tile", "4096", "--spp", "16", "--max-memory", "300"], 0, "",
-         left={"s.toml", "o.pfm"}, setup=sphere, max_rss_mib=300),
+         left={"s.toml", "o.pfm", "o.pfm.json"}, setup=sphere, max_rss_mib=300),  # o.pfm.json: the crop record
     Case("save-partial-onto-dir", R + ["-o", "{d}/o.png", "--save-partial"] + BIG, 130, "o.partial.png",
          left={"s.toml", "o.partial.png"}, setup=lambda d, b: (sphere(d, b), (d / "o.partial.png").mkdir()),
          during=signal_after(signal.SIGINT, 0.7)),

@@ -1,6 +1,6 @@
 //! Arbitrary output variables (AOVs) for profiling studies: per-pixel
 //! counts that say where a render spends its work, written as false-colour
-//! heat maps ([`crate::output::write_heatmap`]).
+//! heat maps ([`crate::io::write_heatmap`]).
 //!
 //! - [`AovKind::Rays`]: every ray of the pixel's ray trees, all `spp`
 //!   samples, shadow rays included — the count the statistics JSON sums.
@@ -11,17 +11,17 @@
 //! The ray-tree AOVs come from the reference engine
 //! ([`crate::reference::tree_size`], which counts a tree's rays and depth
 //! without storing it, so a pixel of 2^24 rays costs no memory), so they
-//! count exactly the rays both engines trace. The node count comes from [`counted_closest_hit`], a copy of
-//! the reference's single-ray traversal (same slab test, same near-first
-//! order, planes first) that also counts; its hits equal
-//! [`crate::reference::Traverser::closest_hit`]'s (`tests/aov.rs`).
+//! count exactly the rays both engines trace. The node count comes from
+//! [`intersect1_counted`], a plain scalar walk of the binary tree that
+//! counts; its hits equal [`crate::reference::Traverser::intersect1`]'s
+//! (`tests/aov.rs`).
 
 use crate::accel::bvh::{slab, Bvh, STACK};
 use crate::camera::PrimaryRays;
-use crate::geometry::{closer, Ray};
+use crate::geometry::{Ray, RayHit1};
+use crate::io::{self, OutputError};
 use crate::options::RenderOptions;
-use crate::output::{self, OutputError};
-use crate::reference::{self, ClosestHit};
+use crate::reference;
 use crate::scene::Scene;
 use crate::vec::Vec3;
 use rayon::prelude::*;
@@ -92,9 +92,9 @@ impl FromStr for AovKind {
 
 /// A closest hit and what it took to find it.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CountedHit {
-    /// The closest hit, as [`reference::Traverser::closest_hit`] returns it.
-    pub hit: Option<ClosestHit>,
+pub struct Counted {
+    /// The closest hit, as [`reference::Traverser::intersect1`] returns it.
+    pub hit: RayHit1,
     /// BVH nodes visited: every node popped and box-tested, whether or not
     /// the ray entered it (the convention of the wavefront's counters).
     pub nodes: u32,
@@ -103,14 +103,8 @@ pub struct CountedHit {
 }
 
 #[inline(always)]
-fn test(scene: &Scene, i: u32, ray: &Ray<f32>, t_max: f32, best: &mut Option<ClosestHit>) {
-    let h = scene.prims[i as usize].intersect(ray, t_max);
-    if h.mask {
-        let better = best.is_none_or(|b| closer(h.t, i as i32, b.t, b.prim as i32));
-        if better {
-            *best = Some(ClosestHit { prim: i, t: h.t, u: h.u, v: h.v });
-        }
-    }
+fn test(scene: &Scene, i: u32, ray: &Ray<f32>, t_max: f32, best: &mut RayHit1) {
+    best.offer(&scene.prims[i as usize].intersect(ray, t_max), i as i32, true);
 }
 
 /// The closest hit with `0 < t < t_max` of the ray `o + t·d` against
@@ -121,9 +115,9 @@ fn test(scene: &Scene, i: u32, ray: &Ray<f32>, t_max: f32, best: &mut Option<Clo
 /// one): the unbounded primitives first, then a stack traversal from the
 /// root, near child first (by the sign of `d` on the node's split axis), a
 /// node pruned when the shared [`slab`] test against the best `t` so far
-/// fails, ties by [`closer`]. Its hit is the same as every other traversal's.
-pub fn counted_closest_hit(scene: &Scene, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f32) -> CountedHit {
-    let mut best = None;
+/// fails, ties by [`crate::geometry::closer`]. Its hit is the same as every other traversal's.
+pub fn intersect1_counted(scene: &Scene, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f32) -> Counted {
+    let mut best = RayHit1::miss(t_max);
     let mut nodes = 0u32;
     let mut prim_tests = 0u32;
     let ray = Ray::new(o, d);
@@ -132,7 +126,7 @@ pub fn counted_closest_hit(scene: &Scene, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f3
         prim_tests += 1;
     }
     if bvh.nodes.is_empty() {
-        return CountedHit { hit: best, nodes, prim_tests };
+        return Counted { hit: best, nodes, prim_tests };
     }
     let inv = ray.inv;
     let neg = [d.x < 0.0, d.y < 0.0, d.z < 0.0];
@@ -142,7 +136,7 @@ pub fn counted_closest_hit(scene: &Scene, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f3
         sp -= 1;
         let node = &bvh.nodes[stack[sp] as usize];
         nodes += 1;
-        let t_best = best.map_or(t_max, |b| b.t);
+        let t_best = best.t;
         let (hit, _) = slab::<f32>(node.min, node.max, o, inv, t_best);
         if !hit {
             continue;
@@ -161,7 +155,7 @@ pub fn counted_closest_hit(scene: &Scene, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f3
             sp += 2;
         }
     }
-    CountedHit { hit: best, nodes, prim_tests }
+    Counted { hit: best, nodes, prim_tests }
 }
 
 /// The AOV of one full-frame pixel `(x, y)`.
@@ -171,7 +165,7 @@ pub fn pixel_value(scene: &Scene, opts: &RenderOptions, cam: &PrimaryRays, kind:
         AovKind::Depth => (0..opts.spp).map(|k| reference::tree_size(scene, opts, x, y, k).1).max().unwrap_or(0) as f32,
         AovKind::Nodes => {
             let (o, d) = cam.ray(x, y, 0);
-            counted_closest_hit(scene, scene.accel(opts.accel), o, d, f32::INFINITY).nodes as f32
+            intersect1_counted(scene, scene.accel(opts.accel), o, d, f32::INFINITY).nodes as f32
         }
     }
 }
@@ -199,8 +193,8 @@ pub fn compute(scene: &Scene, opts: &RenderOptions, kind: AovKind) -> Vec<f32> {
 
 /// Writes `values` (`width`·`height`, row-major, as [`compute`] returns
 /// them) as a heat-map PNG with a legend labelled by [`AovKind::label`],
-/// through [`output::write_heatmap`]. The PNG is
-/// [`output::heatmap_layout`]`(width, height)`'s size: the map plus the legend.
+/// through [`io::write_heatmap`]. The PNG is
+/// [`io::heatmap_layout`]`(width, height)`'s size: the map plus the legend.
 pub fn write(values: &[f32], width: u32, height: u32, kind: AovKind, path: &Path) -> Result<(), OutputError> {
-    output::write_heatmap(values, width, height, path, kind.label())
+    io::write_heatmap(values, width, height, path, kind.label())
 }

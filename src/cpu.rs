@@ -60,34 +60,42 @@ macro_rules! known_features {
     };
 }
 
-known_features!(
-    "sse3",
-    "ssse3",
-    "sse4.1",
-    "sse4.2",
-    "popcnt",
-    "avx",
-    "avx2",
-    "fma",
-    "f16c",
-    "bmi1",
-    "bmi2",
-    "lzcnt",
-    "movbe",
-    "avx512f",
-    "avx512cd",
-    "avx512bw",
-    "avx512dq",
-    "avx512vl",
-    "avx512ifma",
-    "avx512vbmi",
-    "avx512vbmi2",
-    "avx512vnni",
-    "avx512bitalg",
-    "avx512vpopcntdq",
-    "avx512bf16",
-    "avx512fp16",
-);
+/// Calls macro `$m` with the name of every x86 extension the check knows
+/// (one list, for the check and for its test against std's detection).
+macro_rules! with_feature_names {
+    ($m:ident) => {
+        $m!(
+            "sse3",
+            "ssse3",
+            "sse4.1",
+            "sse4.2",
+            "popcnt",
+            "avx",
+            "avx2",
+            "fma",
+            "f16c",
+            "bmi1",
+            "bmi2",
+            "lzcnt",
+            "movbe",
+            "avx512f",
+            "avx512cd",
+            "avx512bw",
+            "avx512dq",
+            "avx512vl",
+            "avx512ifma",
+            "avx512vbmi",
+            "avx512vbmi2",
+            "avx512vnni",
+            "avx512bitalg",
+            "avx512vpopcntdq",
+            "avx512bf16",
+            "avx512fp16"
+        );
+    };
+}
+
+with_feature_names!(known_features);
 
 /// What the CPU and OS report, as far as [`has`] needs it: CPUID leaves 1,
 /// 7.0, 7.1 and 0x8000_0001, and XCR0 (which register states the OS saves).
@@ -376,34 +384,7 @@ mod tests {
                 }
             )*};
         }
-        agree!(
-            "sse3",
-            "ssse3",
-            "sse4.1",
-            "sse4.2",
-            "popcnt",
-            "avx",
-            "avx2",
-            "fma",
-            "f16c",
-            "bmi1",
-            "bmi2",
-            "lzcnt",
-            "movbe",
-            "avx512f",
-            "avx512cd",
-            "avx512bw",
-            "avx512dq",
-            "avx512vl",
-            "avx512ifma",
-            "avx512vbmi",
-            "avx512vbmi2",
-            "avx512vnni",
-            "avx512bitalg",
-            "avx512vpopcntdq",
-            "avx512bf16",
-            "avx512fp16"
-        );
+        with_feature_names!(agree);
         let known: Vec<&str> = KNOWN.iter().map(|k| k.0).collect();
         assert_eq!(known.len(), 26, "keep agree! in step with KNOWN");
     }

@@ -10,12 +10,19 @@
 //!   `2·4^level` triangles with four glass spheres, after SPD `mount`.
 //!
 //! Every generator is deterministic: the same arguments give the same bytes
-//! on every machine (a hand-written SplitMix64; numbers printed like C's
-//! `%g`, 6 significant digits, as the SPD programs print them).
+//! on every machine (the project's SplitMix64, [`crate::rng`]; numbers
+//! printed like C's `%g`, 6 significant digits, as the SPD programs print
+//! them). The set-up geometry (the sphereflake's rotations) is glam's `f64`
+//! types, with the Rodrigues matrix and the normalization written out so
+//! that the arithmetic, and so the bytes, stay those of the SPD-matching
+//! construction (glam's own `from_axis_angle` and `normalize` round
+//! differently).
 
+use glam::{DMat3, DVec3};
 use std::f64::consts::PI;
 use std::fmt::Write;
 
+/// A point or direction as printed.
 type V = [f64; 3];
 
 use crate::rng::SplitMix64;
@@ -87,27 +94,25 @@ fn polygon(out: &mut String, pts: &[V]) {
     }
 }
 
-// --- small f64 vector helpers (generation only; not the renderer's math) ---
+// --- set-up math on glam (generation only; not the renderer's math) ---
 
-fn mat_vec(m: &[[f64; 3]; 3], v: V) -> V {
-    [0, 1, 2].map(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
+/// `v / |v|`, dividing each coordinate (glam's `normalize` multiplies by a
+/// reciprocal, which rounds differently).
+fn normalize(v: DVec3) -> DVec3 {
+    v / v.length()
 }
 
-fn normalize(v: V) -> V {
-    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    [v[0] / l, v[1] / l, v[2] / l]
-}
-
-/// Rotation by `angle` (right-handed) about the unit `axis` (Rodrigues).
-fn axis_rotation(axis: V, angle: f64) -> [[f64; 3]; 3] {
+/// Rotation by `angle` (right-handed) about the unit `axis` (Rodrigues):
+/// `R = c·I + (1 − c)·a·aᵀ + s·[a]×`, each entry as written below.
+fn axis_rotation(axis: DVec3, angle: f64) -> DMat3 {
     let (s, c) = angle.sin_cos();
     let t = 1.0 - c;
-    let [x, y, z] = axis;
-    [
-        [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
-        [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
-        [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
-    ]
+    let DVec3 { x, y, z } = axis;
+    DMat3::from_cols(
+        DVec3::new(t * x * x + c, t * x * y + s * z, t * x * z - s * y),
+        DVec3::new(t * x * y - s * z, t * y * y + c, t * y * z + s * x),
+        DVec3::new(t * x * z + s * y, t * y * z - s * x, t * z * z + c),
+    )
 }
 
 // ---------------------------------------------------------------------------
@@ -117,25 +122,25 @@ fn axis_rotation(axis: V, angle: f64) -> [[f64; 3]; 3] {
 /// The 9 unit child directions of a sphere whose own direction is +Z (SPD
 /// `balls.c`, `create_objset`): a trio tilted by asin(2/√6) about (1,−1,0),
 /// repeated at 120° steps about Z. Six sit on the equator, three above it.
-fn flake_directions() -> [V; 9] {
+fn flake_directions() -> [DVec3; 9] {
     let d = 1.0 / 2f64.sqrt();
-    let trio = [[d, d, 0.0], [d, 0.0, -d], [0.0, d, -d]];
-    let tilt = axis_rotation(normalize([1.0, -1.0, 0.0]), (2.0 / 6f64.sqrt()).asin());
-    let mut set = [[0.0; 3]; 9];
+    let trio = [DVec3::new(d, d, 0.0), DVec3::new(d, 0.0, -d), DVec3::new(0.0, d, -d)];
+    let tilt = axis_rotation(normalize(DVec3::new(1.0, -1.0, 0.0)), (2.0 / 6f64.sqrt()).asin());
+    let mut set = [DVec3::ZERO; 9];
     for (k, t) in trio.iter().enumerate() {
-        set[k] = mat_vec(&tilt, *t);
+        set[k] = tilt * *t;
     }
     for s in 1..3 {
-        let rz = axis_rotation([0.0, 0.0, 1.0], s as f64 * 2.0 * PI / 3.0);
+        let rz = axis_rotation(DVec3::Z, s as f64 * 2.0 * PI / 3.0);
         for k in 0..3 {
-            set[s * 3 + k] = mat_vec(&rz, set[k]);
+            set[s * 3 + k] = rz * set[k];
         }
     }
     set
 }
 
-fn flake(out: &mut String, dirs: &[V; 9], depth: u32, centre: V, radius: f64, dir: V) {
-    sphere(out, centre, radius);
+fn flake(out: &mut String, dirs: &[DVec3; 9], depth: u32, centre: DVec3, radius: f64, dir: DVec3) {
+    sphere(out, centre.to_array(), radius);
     if depth == 0 {
         return;
     }
@@ -143,19 +148,18 @@ fn flake(out: &mut String, dirs: &[V; 9], depth: u32, centre: V, radius: f64, di
     // noise, so those cases are exact (SPD's arithmetic lands on exactly ±1
     // there; ours may be an ulp off).
     const NEAR: f64 = 1e-9;
-    let m = if dir[2] >= 1.0 - NEAR {
-        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-    } else if dir[2] <= -1.0 + NEAR {
-        axis_rotation([0.0, 1.0, 0.0], PI)
+    let m = if dir.z >= 1.0 - NEAR {
+        DMat3::IDENTITY
+    } else if dir.z <= -1.0 + NEAR {
+        axis_rotation(DVec3::Y, PI)
     } else {
-        axis_rotation(normalize([-dir[1], dir[0], 0.0]), dir[2].acos()) // about Z × dir
+        axis_rotation(normalize(DVec3::new(-dir.y, dir.x, 0.0)), dir.z.acos()) // about Z × dir
     };
     let child_r = radius / 3.0;
     let dist = radius + child_r;
     for d in dirs {
-        let cd = mat_vec(&m, *d);
-        let c = [centre[0] + cd[0] * dist, centre[1] + cd[1] * dist, centre[2] + cd[2] * dist];
-        flake(out, dirs, depth - 1, c, child_r, cd);
+        let cd = m * *d;
+        flake(out, dirs, depth - 1, centre + cd * dist, child_r, cd);
     }
 }
 
@@ -179,7 +183,7 @@ pub fn sphereflake(level: u32) -> String {
     polygon(&mut out, &[[12.0, 12.0, -0.5], [-12.0, 12.0, -0.5], [-12.0, -12.0, -0.5], [12.0, -12.0, -0.5]]);
     material(&mut out, [1.0, 0.9, 0.7], 0.5, 0.5, 3.0827, 0.0, 1.0);
     let dirs = flake_directions();
-    flake(&mut out, &dirs, level, [0.0, 0.0, 0.0], 0.5, [0.0, 0.0, 1.0]);
+    flake(&mut out, &dirs, level, DVec3::ZERO, 0.5, DVec3::Z);
     out
 }
 
@@ -199,13 +203,13 @@ pub fn random_spheres(n: u32, seed: u64) -> String {
     let side = ((n as f64).sqrt().ceil() as u64).max(1);
     let gs = side as f64;
     let half = gs / 2.0;
-    let dir = normalize([0.35, -1.0, 0.6]);
+    let dir = normalize(DVec3::new(0.35, -1.0, 0.6));
     let dist = 1.5 * gs + 4.0;
     let mut out = String::new();
     header(
         &mut out,
         [0.078, 0.361, 0.753],
-        dir.map(|c| c * dist),
+        (dir * dist).to_array(),
         [0.0, 0.0, 0.0],
         45.0,
         &[

@@ -28,6 +28,7 @@ pub type I8 = wide::i32x8;
 pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> {
     /// Per-lane boolean.
     type Mask: Copy
+        + std::fmt::Debug
         + BitAnd<Output = Self::Mask>
         + BitOr<Output = Self::Mask>
         + BitXor<Output = Self::Mask>
@@ -39,6 +40,10 @@ pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     /// Correctly rounded square root; NaN for negative input.
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
+    /// `e^x` by [`crate::fmath::exp`] in every lane (the same bits at every width).
+    fn exp(self) -> Self;
+    /// `x^y` by [`crate::fmath::pow`] in every lane (the same bits at every width).
+    fn pow(self, y: Self) -> Self;
     fn lt(self, o: Self) -> Self::Mask;
     fn le(self, o: Self) -> Self::Mask;
     fn gt(self, o: Self) -> Self::Mask;
@@ -50,11 +55,15 @@ pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn mask_all(m: Self::Mask) -> bool;
     fn mask_splat(b: bool) -> Self::Mask;
 
-    /// A primitive index per lane (`i32`; −1 is a miss), for the tie rule.
-    type Index: Copy;
+    /// A primitive index per lane (`i32`; [`crate::geometry::MISS`] is a miss), for the tie rule.
+    type Index: Copy + std::fmt::Debug + PartialEq;
     fn index_splat(i: i32) -> Self::Index;
     /// `a < b`, per lane.
     fn index_lt(a: Self::Index, b: Self::Index) -> Self::Mask;
+    /// `a == b`, per lane.
+    fn index_eq(a: Self::Index, b: Self::Index) -> Self::Mask;
+    /// `m ? a : b`, per lane.
+    fn index_select(m: Self::Mask, a: Self::Index, b: Self::Index) -> Self::Index;
 
     /// `a < b ? a : b` — compare-and-select, identical on every width.
     #[inline(always)]
@@ -93,6 +102,14 @@ impl Real for f32 {
     #[inline(always)]
     fn abs(self) -> Self {
         f32::abs(self)
+    }
+    #[inline(always)]
+    fn exp(self) -> Self {
+        crate::fmath::exp(self)
+    }
+    #[inline(always)]
+    fn pow(self, y: Self) -> Self {
+        crate::fmath::pow(self, y)
     }
     #[inline(always)]
     fn lt(self, o: Self) -> bool {
@@ -143,6 +160,18 @@ impl Real for f32 {
     fn index_lt(a: i32, b: i32) -> bool {
         a < b
     }
+    #[inline(always)]
+    fn index_eq(a: i32, b: i32) -> bool {
+        a == b
+    }
+    #[inline(always)]
+    fn index_select(m: bool, a: i32, b: i32) -> i32 {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
 }
 
 impl Real for F8 {
@@ -162,6 +191,15 @@ impl Real for F8 {
     #[inline(always)]
     fn abs(self) -> Self {
         F8::abs(self)
+    }
+    #[inline(always)]
+    fn exp(self) -> Self {
+        F8::from(self.to_array().map(crate::fmath::exp))
+    }
+    #[inline(always)]
+    fn pow(self, y: Self) -> Self {
+        let (x, y) = (self.to_array(), y.to_array());
+        F8::from(std::array::from_fn::<f32, LANES, _>(|i| crate::fmath::pow(x[i], y[i])))
     }
     #[inline(always)]
     fn lt(self, o: Self) -> F8 {
@@ -213,6 +251,15 @@ impl Real for F8 {
     fn index_lt(a: I8, b: I8) -> F8 {
         use wide::CmpLt;
         bytemuck::cast(a.cmp_lt(b))
+    }
+    #[inline(always)]
+    fn index_eq(a: I8, b: I8) -> F8 {
+        use wide::CmpEq;
+        bytemuck::cast(a.cmp_eq(b))
+    }
+    #[inline(always)]
+    fn index_select(m: F8, a: I8, b: I8) -> I8 {
+        bytemuck::cast::<F8, I8>(m).blend(a, b)
     }
     /// `vminps(a, b)` is by definition `a < b ? a : b` (it returns `b` when
     /// either is NaN or both are zero), so it is exactly the

@@ -1,4 +1,4 @@
-//! The `wavetrace` command line (INTERFACE.md): render, compare, bench,
+//! The `wavetrace` command line (docs/INTERFACE.md): render, compare, bench,
 //! raytree, info, gen.
 
 mod cli;

@@ -1,8 +1,7 @@
 //! The optics of WHITTED.md §5, each formula written once over [`Real`], so
-//! the reference and the wavefront engine evaluate it in the same order. Both
-//! call it at `f32`, one ray at a time (the shade stage is scalar); the
-//! 8-wide instantiations are exercised by the lane tests, ready for an
-//! 8-wide shade stage.
+//! the reference and the wavefront engine evaluate it in the same order
+//! (through [`crate::shading::scatter`]: the reference at `f32`, the
+//! wavefront shade stage at either width).
 
 use crate::lanes::Real;
 use crate::vec::{dot, V3};
@@ -95,17 +94,17 @@ pub fn fresnel<T: Real>(model: FresnelModel, n1: T, n2: T, c1: T, k: T) -> T {
     }
 }
 
-/// Phong's lobe: `0` when `x ≤ 0`, else `x^α` by std's `f32::powf`
-/// (never a SIMD approximation; the 8-wide engine calls this per lane).
+/// Phong's lobe: `0` when `x ≤ 0`, else `x^α` by [`Real::pow`] (std's
+/// `f32::powf` in every lane, never a SIMD approximation).
 /// `x = R·V` of unit vectors is at most 1; rounding can put it a hair above,
 /// where a huge `α` would give `∞`, so `x` is clamped to 1 first (no effect
 /// on any `x` in range).
 #[inline(always)]
-pub fn phong(x: f32, alpha: f32) -> f32 {
-    if x <= 0.0 {
-        0.0
-    } else {
-        let x = if x > 1.0 { 1.0 } else { x };
-        x.powf(alpha)
+pub fn phong<T: Real>(x: T, alpha: T) -> T {
+    let off = x.le(T::zero());
+    if T::mask_all(off) {
+        return T::zero();
     }
+    let x = T::select(x.gt(T::one()), T::one(), x);
+    T::select(off, T::zero(), x.pow(alpha))
 }

@@ -38,7 +38,8 @@ pub enum Accel {
 /// The image and ray counts are the same whichever is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Traversal {
-    /// Packets for primary rays; for secondary and shadow rays packets in
+    /// 64-ray packets for primary rays and their shadow rays; for secondary
+    /// rays and their shadow rays 8-ray packets in
     /// small trees and one ray at a time through the 8-wide BVH in large
     /// ones (from [`crate::wavefront::BY_RAY_MIN_NODES`] binary nodes on).
     #[default]
@@ -48,6 +49,9 @@ pub enum Traversal {
     Packet,
     /// Every queue one ray at a time, each visit testing eight child boxes.
     Ray,
+    /// Every queue in packets of up to 64 rays over the 8-wide BVH, with a
+    /// conservative interval cull per node ([`crate::wavefront::packet64`]).
+    Packet64,
 }
 
 /// A window of the full frame, in pixels, `x1`, `y1` exclusive.
@@ -135,5 +139,89 @@ impl RenderOptions {
     /// The rendered window (the crop, or the full frame).
     pub fn window(&self) -> Crop {
         self.crop.unwrap_or(Crop { x0: 0, y0: 0, x1: self.width, y1: self.height })
+    }
+}
+
+/// Largest accepted image edge, in pixels.
+pub const MAX_EDGE: u32 = 65_536;
+/// Most samples per pixel.
+pub const MAX_SPP: u32 = 1 << 16;
+/// Deepest ray tree (the eye ray is depth 1).
+pub const MAX_DEPTH: u32 = 64;
+/// Most worker threads (0 means one per core).
+pub const MAX_THREADS: usize = 1024;
+/// Largest wavefront tile edge, in pixels.
+pub const MAX_TILE: u32 = 4096;
+
+/// Options that no render can honour, found by [`RenderOptions::validate`]
+/// before anything is traced.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{}{problem}", field.map(|f| format!("{f} ")).unwrap_or_default())]
+pub struct OptionsError {
+    /// The [`RenderOptions`] field at fault (`None` for the frame size, which is two).
+    pub field: Option<&'static str>,
+    /// What is wrong with it, and the accepted range.
+    pub problem: String,
+}
+
+impl OptionsError {
+    fn new(field: Option<&'static str>, problem: String) -> Self {
+        OptionsError { field, problem }
+    }
+}
+
+impl RenderOptions {
+    /// Checks every option against what the engines can honour: edges 1 to
+    /// [`MAX_EDGE`], spp 1 to [`MAX_SPP`], depth 1 to [`MAX_DEPTH`], threads
+    /// up to [`MAX_THREADS`], tile 1 to [`MAX_TILE`], and a non-empty crop
+    /// inside the frame.
+    ///
+    /// ```
+    /// let mut o = wavetrace::RenderOptions::at_size(64, 48);
+    /// assert!(o.validate().is_ok());
+    /// o.spp = 0;
+    /// assert_eq!(o.validate().unwrap_err().to_string(), "spp 0 is out of range: use 1 to 65536");
+    /// ```
+    pub fn validate(&self) -> Result<(), OptionsError> {
+        let (w, h) = (self.width, self.height);
+        if w == 0 || h == 0 || w > MAX_EDGE || h > MAX_EDGE {
+            return Err(OptionsError::new(
+                None,
+                format!("image size {w}x{h} is out of range: each edge must be 1 to {MAX_EDGE}"),
+            ));
+        }
+        if self.spp == 0 || self.spp > MAX_SPP {
+            return Err(OptionsError::new(Some("spp"), format!("{} is out of range: use 1 to {MAX_SPP}", self.spp)));
+        }
+        if self.max_depth == 0 || self.max_depth > MAX_DEPTH {
+            return Err(OptionsError::new(
+                Some("max_depth"),
+                format!("{} is out of range: use 1 to {MAX_DEPTH} (the eye ray is depth 1)", self.max_depth),
+            ));
+        }
+        if self.threads > MAX_THREADS {
+            return Err(OptionsError::new(
+                Some("threads"),
+                format!("{} is out of range: use 1 to {MAX_THREADS}, or 0 for all cores", self.threads),
+            ));
+        }
+        if self.tile == 0 || self.tile > MAX_TILE {
+            return Err(OptionsError::new(
+                Some("tile"),
+                format!("{} is out of range: use 1 to {MAX_TILE} (32 or more is normal)", self.tile),
+            ));
+        }
+        if let Some(c) = self.crop {
+            if c.x0 >= c.x1 || c.y0 >= c.y1 || c.x1 > w || c.y1 > h {
+                return Err(OptionsError::new(
+                    Some("crop"),
+                    format!(
+                        "{},{},{},{}: the window must be non-empty and inside the {w}x{h} frame (X1 and Y1 are exclusive)",
+                        c.x0, c.y0, c.x1, c.y1
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 }

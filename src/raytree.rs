@@ -2,7 +2,10 @@
 //! depth, what it hit, its throughput weight and what it deposited. Both
 //! engines can record one; [`RayTree::render_text`] prints it in a canonical
 //! order (children by kind, shadow rays by light), so the two engines'
-//! trees print identically when they agree.
+//! trees print identically when they agree. [`svg`] draws it as a diagram,
+//! [`crate::overlay`] over the rendered image.
+
+pub mod svg;
 
 use crate::stats::RayKind;
 use crate::vec::Vec3;

@@ -3,9 +3,10 @@
 //! (re-exported here).
 
 use crate::film::Image;
-pub use crate::options::{Accel, Control, Crop, Engine, RenderOptions, Traversal};
+pub use crate::options::{Accel, Control, Crop, Engine, OptionsError, RenderOptions, Traversal};
 use crate::scene::Scene;
 use crate::stats::RayCounts;
+use std::sync::{Arc, Mutex};
 
 /// An image and what it took.
 #[derive(Clone, Debug)]
@@ -22,9 +23,49 @@ pub struct RenderResult {
     pub trace: Vec<crate::wavefront::profile::TraceEvent>,
 }
 
-/// Render with the chosen engine on a rayon pool of `opts.threads` threads.
+/// The rayon pool of `threads` threads (0: rayon's default), built on first
+/// use and kept: later renders start no threads, and the wavefront engine's
+/// workers keep their queues from render to render (no fresh pages per frame).
+pub fn thread_pool(threads: usize) -> Arc<rayon::ThreadPool> {
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
+        return p.clone();
+    }
+    let p = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool"));
+    pools.push((threads, p.clone()));
+    p
+}
+
+/// Render with the chosen engine on a rayon pool of `opts.threads` threads,
+/// after checking the options ([`RenderOptions::validate`]).
+///
+/// ```
+/// use wavetrace::{Engine, RenderOptions, Scene};
+/// let scene = Scene::load("scenes/spheres_mirror.toml".as_ref()).unwrap();
+/// let mut opts = RenderOptions::for_scene(&scene);
+/// opts.spp = 0;
+/// assert!(wavetrace::try_render(&scene, &opts, Engine::Wavefront).is_err());
+/// ```
+pub fn try_render(scene: &Scene, opts: &RenderOptions, engine: Engine) -> Result<RenderResult, OptionsError> {
+    opts.validate()?;
+    Ok(render_checked(scene, opts, engine))
+}
+
+/// [`try_render`] for options known to be valid.
+///
+/// # Panics
+/// When the options are not valid ([`RenderOptions::validate`]): no image
+/// is rendered from options the engines cannot honour.
 pub fn render(scene: &Scene, opts: &RenderOptions, engine: Engine) -> RenderResult {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.threads).build().expect("thread pool");
+    if let Err(e) = opts.validate() {
+        panic!("invalid render options: {e}");
+    }
+    render_checked(scene, opts, engine)
+}
+
+fn render_checked(scene: &Scene, opts: &RenderOptions, engine: Engine) -> RenderResult {
+    let pool = thread_pool(opts.threads);
     let build_start = std::time::Instant::now();
     let built = scene.bvh.get().is_none();
     pool.install(|| scene.accel(opts.accel));

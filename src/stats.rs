@@ -1,4 +1,5 @@
-//! Ray counts and the statistics JSON of INTERFACE.md.
+//! Ray counts by kind, which both engines keep identical. The statistics of
+//! a whole render, as structs and as JSON, are [`crate::report`].
 
 use serde::Serialize;
 use std::ops::AddAssign;

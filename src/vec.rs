@@ -128,4 +128,10 @@ impl Vec3x8 {
     pub fn lane(&self, i: usize) -> Vec3 {
         V3::new(self.x.to_array()[i], self.y.to_array()[i], self.z.to_array()[i])
     }
+    /// Every lane as a scalar vector (one store per component).
+    #[inline(always)]
+    pub fn lanes(&self) -> [Vec3; crate::lanes::LANES] {
+        let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
+        std::array::from_fn(|i| V3::new(x[i], y[i], z[i]))
+    }
 }

@@ -3,13 +3,15 @@
 //! the depth cap, a glass sphere around the camera, Beer–Lambert absorption.
 //! Every image is rendered by both engines, which must agree bit for bit.
 
+mod common;
+
 use wavetrace::film::Image;
 use wavetrace::geometry::{Plane, Shape, Sphere};
 use wavetrace::optics::FresnelModel;
 use wavetrace::scene::{Background, Camera, Falloff, Light, Material, Scene, SceneBuilder};
 use wavetrace::stats::RayCounts;
 use wavetrace::vec::{Vec3, V3};
-use wavetrace::{render, Engine, RenderOptions};
+use wavetrace::RenderOptions;
 
 const RES: u32 = 33;
 const MID: u32 = RES / 2;
@@ -27,20 +29,8 @@ fn opts(scene: &Scene, max_depth: u32) -> RenderOptions {
 /// Render with both engines, demand identical bits and ray counts, return
 /// the (common) image and counts.
 fn render_both(scene: &Scene, o: &RenderOptions) -> (Image, RayCounts) {
-    let a = render(scene, o, Engine::Recursive);
-    let b = render(scene, o, Engine::Wavefront);
-    let diffs = a.image.diff_pixels(&b.image);
-    if let Some(&(x, y)) = diffs.first() {
-        panic!(
-            "{}: engines differ at {} pixels; first ({x}, {y}): reference {:?} wavefront {:?}",
-            scene.name,
-            diffs.len(),
-            a.image.get(x, y),
-            b.image.get(x, y)
-        );
-    }
-    assert_eq!(a.counts, b.counts, "{}: ray counts differ", scene.name);
-    (a.image, a.counts)
+    let r = common::assert_engines_agree(scene, o, &scene.name);
+    (r.image, r.counts)
 }
 
 /// Distance in units in the last place of `want` (an f64 value rounded to f32).

@@ -1,15 +1,17 @@
-//! Profiling AOVs (`wavetrace::aov`) and the PERF.md plot maker
-//! (`wavetrace::plot`): the counting traversal finds the reference's hits,
+//! Profiling AOVs (`wavetrace::aov`) and the chart maker
+//! (`wavetrace::io::plot`): the counting traversal finds the reference's hits,
 //! the ray-tree AOVs count what the reference traces, and both writers give
 //! decodable PNGs of the documented size.
 
+mod common;
+
+use common::randscene::{random_scene, Rng};
 use std::path::Path;
 use wavetrace::accel::bvh::Bvh;
-use wavetrace::aov::{self, counted_closest_hit, AovKind};
+use wavetrace::aov::{self, intersect1_counted, AovKind};
 use wavetrace::camera::PrimaryRays;
-use wavetrace::output::heatmap_layout;
-use wavetrace::plot::{self, Axis, Series, PALETTE};
-use wavetrace::randscene::{random_scene, Rng};
+use wavetrace::io::heatmap_layout;
+use wavetrace::io::plot::{self, Axis, BarChart, Chart, LineChart, Series};
 use wavetrace::reference::{self, Traverser};
 use wavetrace::render::{Accel, Crop, RenderOptions};
 use wavetrace::scene::Scene;
@@ -50,8 +52,8 @@ fn counted_traversal_hits_equal_the_reference() {
         let cam = PrimaryRays::new(scene.camera.frame(), 16, 12, 1, 0);
         let mut r = Rng::new(seed ^ 0xA0F);
         let mut check = |o: Vec3, d: Vec3, t_max: f32| {
-            let want = tr.closest_hit(o, d, t_max);
-            let got = counted_closest_hit(&scene, bvh, o, d, t_max);
+            let want = tr.intersect1(o, d, t_max);
+            let got = intersect1_counted(&scene, bvh, o, d, t_max);
             assert_eq!(got.hit, want, "seed {seed}: o {o:?} d {d:?} t_max {t_max}");
             if bvh.nodes.is_empty() {
                 assert_eq!(got.nodes, 0);
@@ -61,12 +63,12 @@ fn counted_traversal_hits_equal_the_reference() {
             }
             assert!(got.prim_tests as usize >= bvh.unbounded.len());
             // Brute force through the flat structure: same hit, no nodes.
-            let brute = counted_closest_hit(&scene, &flat, o, d, t_max);
+            let brute = intersect1_counted(&scene, &flat, o, d, t_max);
             assert_eq!(brute.hit, want, "seed {seed}: flat");
             assert_eq!(brute.nodes, 0);
             assert_eq!(brute.prim_tests as usize, scene.prims.len());
             rays += 1;
-            hits += want.is_some() as u64;
+            hits += want.hit().is_some() as u64;
             nodes += got.nodes as u64;
         };
         for y in 0..12 {
@@ -151,7 +153,7 @@ fn nodes_aov_counts_the_primary_ray_traversal() {
                     some += 1;
                 }
                 let (ro, rd) = cam.ray(x, y, 0);
-                assert_eq!(v, counted_closest_hit(&scene, bvh, ro, rd, f32::INFINITY).nodes as f32);
+                assert_eq!(v, intersect1_counted(&scene, bvh, ro, rd, f32::INFINITY).nodes as f32);
             }
         }
         // Without a hierarchy no node is visited.
@@ -235,77 +237,99 @@ fn perf_series() -> Vec<Series> {
     ]
 }
 
-#[test]
-fn log_x_puts_decades_evenly_apart() {
-    let s = perf_series();
-    let lay = plot::plot_layout(&s, "rays per packet", "Mrays/s", true, 640, 400);
-    assert_eq!(lay.x.ticks, vec![1.0, 10.0, 100.0, 1000.0]);
-    assert!(lay.x.log && lay.x.minor.len() == 3 * 8);
-    assert_eq!(lay.x_to_px(1.0), lay.left as f64);
-    assert!((lay.x_to_px(1000.0) - lay.right as f64).abs() < 1e-9);
-    let gaps: Vec<f64> = lay.x.ticks.windows(2).map(|w| lay.x_to_px(w[1]) - lay.x_to_px(w[0])).collect();
-    for g in &gaps {
-        assert!((g - gaps[0]).abs() < 1e-9, "decade gaps {gaps:?}");
-        assert!(*g > 50.0);
+fn line_chart(log_x: bool, size: (u32, u32)) -> LineChart {
+    LineChart {
+        title: "rays per second".into(),
+        x: if log_x { Axis::log("rays per packet") } else { Axis::linear("rays per packet") },
+        y: Axis::linear("Mrays/s"),
+        series: perf_series(),
+        size,
     }
-    // √10 sits half-way through a decade.
-    let half = lay.x_to_px(10f64.sqrt());
-    assert!((half - (lay.x_to_px(1.0) + gaps[0] / 2.0)).abs() < 1e-9);
-    // Data not on whole decades still gets whole-decade ends.
-    let a = Axis::log10(3.0, 450.0);
-    assert_eq!((a.lo, a.hi), (1.0, 1000.0));
-    let a = Axis::log10(0.01, 0.01);
-    assert_eq!(a.ticks, vec![0.01, 0.1]);
-    // Linear y: nice ticks covering the data, larger values higher up.
-    assert!(lay.y.lo <= 8.0 && lay.y.hi >= 100.0 && !lay.y.log);
-    assert!(lay.y_to_px(100.0) < lay.y_to_px(8.0));
-    assert_eq!(lay.y_to_px(lay.y.lo), lay.bottom as f64);
 }
 
 #[test]
-fn linear_axis_ticks_are_nice() {
-    let a = Axis::linear(0.13, 0.91, 5);
-    assert_eq!(a.ticks, vec![0.0, 0.2, 0.4, 0.6, 0.8, 1.0]);
-    let a = Axis::linear(-3.0, 7.0, 5);
-    assert_eq!(a.ticks, vec![-4.0, -2.0, 0.0, 2.0, 4.0, 6.0, 8.0]);
-    let a = Axis::linear(5.0, 5.0, 5);
-    assert!(a.lo <= 5.0 && a.hi >= 5.0 && a.lo < a.hi);
-    let a = Axis::linear(f64::INFINITY, f64::NEG_INFINITY, 5);
-    assert_eq!((a.lo, a.hi), (0.0, 1.0));
-    assert_eq!(plot::tick_label(0.30000000000000004), "0.3");
-    assert_eq!(plot::tick_label(1e5), "1e5");
+fn axis_ranges_cover_the_data_in_whole_decades_on_a_log_axis() {
+    assert_eq!(plot::axis_range([3.0, 450.0].into_iter(), true), (1.0, 1000.0));
+    assert_eq!(plot::axis_range([0.01, 0.01].into_iter(), true), (0.01, 0.1));
+    // Non-positive values have no place on a log axis, non-finite ones nowhere.
+    assert_eq!(plot::axis_range([-5.0, 0.0, 20.0, f64::NAN].into_iter(), true), (10.0, 100.0));
+    let (lo, hi) = plot::axis_range([8.0, 100.0, f64::INFINITY].into_iter(), false);
+    assert!(lo < 8.0 && hi > 100.0 && hi < 110.0, "{lo} {hi}");
+    let (lo, hi) = plot::axis_range([5.0].into_iter(), false);
+    assert!(lo < 5.0 && hi > 5.0);
+    assert_eq!(plot::axis_range(std::iter::empty(), false), (0.0, 1.0));
 }
 
 #[test]
-fn write_plot_gives_a_decodable_png() {
+fn line_charts_render_as_svg_naming_every_series_and_axis() {
+    let svg = line_chart(true, (640, 400)).svg().unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{}", &svg[..80.min(svg.len())]);
+    for text in ["wavefront", "recursive", "embree", "rays per packet", "Mrays/s", "rays per second"] {
+        assert!(svg.contains(text), "{text} missing from the SVG");
+    }
+    // Each series' colour is used for its line.
+    for i in 0..3 {
+        let c = plot::series_color(i);
+        let hex = format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2);
+        assert!(svg.contains(&hex), "series {i} colour {hex} missing");
+    }
+    // The log axis labels decades.
+    assert!(svg.contains("\n1000\n") && svg.contains("\n100\n"), "no decade labels");
+    assert_eq!(plot::tick_label(&0.30000000000000004), "0.3");
+    assert_eq!(plot::tick_label(&1e5), "1e5");
+}
+
+#[test]
+fn charts_write_decodable_pngs_and_svgs_of_their_size() {
     let dir = tempfile::tempdir().unwrap();
-    let s = perf_series();
-    for (log_x, w, h) in [(true, 640u32, 400u32), (false, 900, 560), (true, 64, 48)] {
-        let path = dir.path().join(format!("plot-{w}.png"));
-        plot::write_plot(&s, "rays per packet", "Mrays/s", log_x, w, h, &path).unwrap();
-        assert_eq!(png_size(&path), (w, h));
-        let img = plot::line_plot(&s, "rays per packet", "Mrays/s", log_x, w, h);
-        let rgb = image::open(&path).unwrap().to_rgb8();
-        assert_eq!(rgb.as_raw(), &img.data, "the file holds line_plot's raster");
-        if w >= 640 {
-            // Each series' colour is drawn, and a marker sits on its first point.
-            let lay = plot::plot_layout(&s, "rays per packet", "Mrays/s", log_x, w, h);
-            for (i, se) in s.iter().enumerate() {
-                let c = PALETTE[i];
-                let n = img.data.chunks(3).filter(|p| *p == c).count();
-                assert!(n > 50, "series {i}: {n} pixels");
-                let (x, y) = se.points[0];
-                let (px, py) = (lay.x_to_px(x).round() as u32, lay.y_to_px(y).round() as u32);
-                assert_eq!(img.get(px, py), c, "series {i} marker");
+    for (log_x, size) in [(true, (640u32, 400u32)), (false, (900, 560)), (true, (64, 48))] {
+        let chart = line_chart(log_x, size);
+        let path = dir.path().join(format!("plot-{}.png", size.0));
+        chart.write(&path).unwrap();
+        assert_eq!(png_size(&path), size);
+        let img = chart.png().unwrap();
+        assert_eq!(image::open(&path).unwrap().to_rgb8(), img, "the file holds the chart's raster");
+        if size.0 >= 640 {
+            for i in 0..3 {
+                let c = plot::series_color(i);
+                let n = img.pixels().filter(|p| p.0 == [c.0, c.1, c.2]).count();
+                assert!(n > 50, "series {i}: {n} pixels of its colour");
             }
-            assert_eq!(lay.legend.len(), 3);
+            // Text is drawn: dark pixels outside the plot's lines (labels, ticks).
+            assert!(img.pixels().filter(|p| p.0 == [0, 0, 0]).count() > 100);
         }
+        let svg = dir.path().join(format!("plot-{}.svg", size.0));
+        chart.write(&svg).unwrap();
+        assert_eq!(std::fs::read_to_string(&svg).unwrap(), chart.svg().unwrap());
     }
+    let bars = BarChart {
+        title: "frame time".into(),
+        y_label: "ms".into(),
+        categories: vec!["balls".into(), "gears".into(), "tetra".into()],
+        series: vec![
+            Series::new("before", vec![(0.0, 12.0), (1.0, 30.0), (2.0, 7.5)]),
+            Series::new("after", vec![(0.0, 6.0), (1.0, 14.0), (2.0, 4.0)]),
+        ],
+        size: (640, 400),
+    };
+    let svg = bars.svg().unwrap();
+    for text in ["balls", "gears", "tetra", "before", "after", "ms", "frame time"] {
+        assert!(svg.contains(text), "{text} missing from the bar chart");
+    }
+    let path = dir.path().join("bars.png");
+    bars.write(&path).unwrap();
+    assert_eq!(png_size(&path), (640, 400));
+    let img = bars.png().unwrap();
+    let c = plot::series_color(1);
+    assert!(img.pixels().filter(|p| p.0 == [c.0, c.1, c.2]).count() > 500, "the 'after' bars are drawn");
     // Empty input still draws axes.
-    let img = plot::line_plot(&[], "x", "y", true, 200, 150);
-    assert_eq!((img.width, img.height), (200, 150));
-    let path = dir.path().join("tiny.png");
-    let err = plot::write_plot(&s, "x", "y", false, 10, 10, &path).unwrap_err();
-    assert_eq!(err.path(), path.as_path());
-    assert!(!path.exists());
+    let empty = LineChart { series: Vec::new(), ..line_chart(true, (200, 150)) };
+    assert_eq!(empty.png().unwrap().dimensions(), (200, 150));
+    // Too small, or an unknown extension: an error naming the file, no file.
+    for (chart, name) in [(line_chart(false, (10, 10)), "tiny.png"), (line_chart(false, (640, 400)), "plot.pdf")] {
+        let path = dir.path().join(name);
+        let err = chart.write(&path).unwrap_err();
+        assert_eq!(err.path(), path.as_path(), "{err}");
+        assert!(!path.exists());
+    }
 }

@@ -4,19 +4,21 @@
 //! the queues never hold more than the estimate `--max-memory` checks. (The
 //! peak-RSS tests of child processes are in `tests/bounded_rss.rs`.)
 
+mod common;
+
 use std::path::Path;
 use wavetrace::scene::Light;
 use wavetrace::wavefront::QueueBounds;
 use wavetrace::{render, Engine, RenderOptions, Scene};
 
 fn load(name: &str) -> Scene {
-    Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/deep").join(name)).unwrap()
+    common::load_scene(format!("tests/deep/{name}"))
 }
 
 /// Random scenes, with 9 to 12 lights so that a small wave capacity also
 /// splits the shade stage into several shadow stages.
 fn many_light_scene(seed: u64) -> Scene {
-    let mut s = wavetrace::randscene::random_scene(seed, 24, 18);
+    let mut s = common::randscene::random_scene(seed, 24, 18);
     let base = s.lights.clone();
     let mut k = 0;
     while s.lights.len() < 9 + seed as usize % 4 {

@@ -2,14 +2,16 @@
 //! traversal (the reference's single ray, the wavefront's 8-wide packets)
 //! finds exactly the brute-force answer, ties included.
 
+mod common;
+
+use common::randscene::{random_scene, Rng};
 use std::path::Path;
 use wavetrace::accel::bvh::{Bvh, MAX_LEAF, STACK};
-use wavetrace::accel::wide::{WideBvh, WIDTH};
-use wavetrace::geometry::Ray;
+use wavetrace::accel::wide::{LeafBlock, WideBvh, WIDTH};
 use wavetrace::geometry::{Aabb, Cone, Plane, Polygon, Shape, Sphere, Triangle};
+use wavetrace::geometry::{Ray, RayHit1, MISS};
 use wavetrace::lanes::{mask_first, mask_lane, F8, LANES};
-use wavetrace::randscene::{random_scene, Rng};
-use wavetrace::reference::{ClosestHit, Traverser};
+use wavetrace::reference::Traverser;
 use wavetrace::scene::{Material, Scene, SceneBuilder};
 use wavetrace::vec::{normalize, Vec3, Vec3x8, V3};
 use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
@@ -272,6 +274,9 @@ fn check_wide(scene: &Scene, bvh: &Bvh, label: &str, leaves: usize, binary_depth
                 );
                 assert!(first + n <= covered.len(), "{label}: wide leaf {first}+{n} out of range");
                 covered[first..first + n].iter_mut().for_each(|c| *c += 1);
+                if spheres || triangles {
+                    check_leaf_block(scene, bvh, label, first, n);
+                }
             } else {
                 assert!(first > ni && first < w.nodes.len(), "{label}: wide node {ni} child {first}");
                 stack.push((first, Some(b), d + 1));
@@ -283,6 +288,36 @@ fn check_wide(scene: &Scene, bvh: &Bvh, label: &str, leaves: usize, binary_depth
     assert!(wide_leaves <= leaves, "{label}: {wide_leaves} wide leaves, more than the binary tree's {leaves}");
     assert_eq!(w.depth, depth, "{label}: WideBvh::depth");
     assert!(depth <= binary_depth.max(1), "{label}: wide depth {depth} > binary depth {binary_depth}");
+}
+
+/// The leaf's [`LeafBlock`] holds, lane by lane, exactly its primitives'
+/// data as their shapes hold it (a sphere's centre and r², a triangle's
+/// vertices) and their clip boxes, and zeros past the leaf's count.
+fn check_leaf_block(scene: &Scene, bvh: &Bvh, label: &str, first: usize, n: usize) {
+    let b: &LeafBlock = bvh.wide.lanes.block(first as u32);
+    for l in 0..LANES {
+        let lane: Vec<u32> = b.rows[..15].iter().map(|r| r[l].to_bits()).collect();
+        let want: Vec<f32> = if l < n {
+            let shape = &scene.prims[bvh.prim_ids[first + l] as usize];
+            let (mut v, clip) = match shape {
+                Shape::Sphere(sp) => (vec![sp.center.x, sp.center.y, sp.center.z, sp.radius2], sp.clip),
+                Shape::Triangle(t) => (t.v.iter().flat_map(|p| p.to_array()).collect(), t.clip),
+                _ => unreachable!("a lane leaf holds spheres or triangles"),
+            };
+            assert_eq!(Some(clip), shape.clip_box(), "{label}: clip box");
+            v.resize(9, 0.0);
+            v.extend(clip.min.to_array());
+            v.extend(clip.max.to_array());
+            v
+        } else {
+            vec![0.0; 15]
+        };
+        assert_eq!(
+            lane,
+            want.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            "{label}: leaf block of {first}+{n}, lane {l}"
+        );
+    }
 }
 
 #[test]
@@ -378,8 +413,9 @@ fn rays_for(scene: &Scene, r: &mut Rng, n: usize) -> Vec<(Vec3, Vec3, f32)> {
                 // A point on a surface: where some ray hits.
                 let o = b.min + V3::new(ext.x * r.f(), ext.y * r.f(), ext.z * r.f()) + r.v3(-3.0, 3.0);
                 let d = rand_dir(r);
-                match tr.closest_hit_brute(o, d, f32::INFINITY) {
-                    Some(h) => wavetrace::geometry::hit_point(o, d, h.t),
+                let h = tr.intersect1_brute(o, d, f32::INFINITY);
+                match h.hit() {
+                    Some(_) => wavetrace::geometry::hit_point(o, d, h.t),
                     None => o,
                 }
             }
@@ -407,17 +443,8 @@ fn rays_for(scene: &Scene, r: &mut Rng, n: usize) -> Vec<(Vec3, Vec3, f32)> {
     out
 }
 
-fn same_hit(a: Option<ClosestHit>, b: Option<ClosestHit>) -> bool {
-    match (a, b) {
-        (None, None) => true,
-        (Some(a), Some(b)) => {
-            a.prim == b.prim
-                && a.t.to_bits() == b.t.to_bits()
-                && a.u.to_bits() == b.u.to_bits()
-                && a.v.to_bits() == b.v.to_bits()
-        }
-        _ => false,
-    }
+fn same_hit(a: RayHit1, b: RayHit1) -> bool {
+    a.to_bits() == b.to_bits()
 }
 
 fn pack(v: &[Vec3; LANES]) -> Vec3x8 {
@@ -425,7 +452,7 @@ fn pack(v: &[Vec3; LANES]) -> Vec3x8 {
 }
 
 /// Reference traversal == brute force; 8-wide packets == scalar per lane;
-/// any_hit and occluded8 == "brute force finds something below t_max".
+/// occluded1 and occluded8 == "brute force finds something below t_max".
 fn check_traversal(scene: &Scene, label: &str, n: usize, seed: u64) -> (usize, usize) {
     let mut r = Rng::new(seed);
     let tr = Traverser::new(scene);
@@ -442,30 +469,22 @@ fn check_traversal(scene: &Scene, label: &str, n: usize, seed: u64) -> (usize, u
         let mut brute = Vec::new();
         for i in 0..LANES {
             let (o, d, t) = (os[i], ds[i], ts[i]);
-            let want = tr.closest_hit_brute(o, d, t);
-            let got = tr.closest_hit(o, d, t);
+            let want = tr.intersect1_brute(o, d, t);
+            let got = tr.intersect1(o, d, t);
             assert!(
                 same_hit(got, want),
-                "{label} ray {}: o={o:?} d={d:?} t_max={t}: closest_hit {got:?} != brute {want:?}",
+                "{label} ray {}: o={o:?} d={d:?} t_max={t}: intersect1 {got:?} != brute {want:?}",
                 bi * LANES + i
             );
-            // any_hit: blocked iff brute force finds a hit below t_max; the
-            // blocker it names is a real hit.
-            let any = tr.any_hit(o, d, t);
+            // occluded1: blocked iff brute force finds a hit below t_max.
+            let any = tr.occluded1(o, d, t);
             assert_eq!(
-                any.is_some(),
-                want.is_some(),
-                "{label} ray {}: o={o:?} d={d:?} t_max={t}: any_hit {any:?} vs brute {want:?}",
+                any,
+                want.hit().is_some(),
+                "{label} ray {}: o={o:?} d={d:?} t_max={t}: occluded1 {any:?} vs brute {want:?}",
                 bi * LANES + i
             );
-            if let Some((p, at)) = any {
-                let h = scene.prims[p as usize].intersect(&Ray::<f32>::new(o, d), t);
-                assert!(
-                    h.mask && h.t.to_bits() == at.to_bits(),
-                    "{label}: any_hit names primitive {p} at {at} but it is not hit there"
-                );
-            }
-            hits += want.is_some() as usize;
+            hits += want.hit().is_some() as usize;
             brute.push(want);
         }
         // Random active subsets, sometimes all, sometimes a prefix.
@@ -482,47 +501,42 @@ fn check_traversal(scene: &Scene, label: &str, n: usize, seed: u64) -> (usize, u
         let mut stack = t8.wide_stack();
         for i in 0..LANES {
             let what = format!("{label} ray {}: o={:?} d={:?} t_max={}", bi * LANES + i, os[i], ds[i], ts[i]);
-            let h = t8.closest_by_ray(os[i], ds[i], ts[i], &mut stack, &mut ctr);
-            match brute[i] {
-                None => {
-                    assert_eq!(h.prim, -1, "{what}: closest_by_ray hit {} at {} where brute force misses", h.prim, h.t)
-                }
-                Some(b) => {
-                    assert_eq!(
-                        (h.prim as u32, h.t.to_bits()),
-                        (b.prim, b.t.to_bits()),
-                        "{what}: closest_by_ray {h:?} vs {b:?}"
-                    );
-                    assert_eq!((h.u.to_bits(), h.v.to_bits()), (b.u.to_bits(), b.v.to_bits()), "{what}: u, v");
-                }
+            let h = t8.intersect1(os[i], ds[i], ts[i], &mut stack, &mut ctr);
+            assert_eq!(h.to_bits(), brute[i].to_bits(), "{what}: intersect1 {h:?} vs brute {:?}", brute[i]);
+            let blocked = t8.occluded1(os[i], ds[i], ts[i], &mut stack, &mut ctr);
+            assert_eq!(blocked, brute[i].hit().is_some(), "{what}: occluded1 vs brute force {:?}", brute[i]);
+            // The shadow-ray form that tests a remembered blocker first: the
+            // same answer whatever it remembers, and it remembers a real blocker.
+            let mut last = if r.below(2) == 0 { MISS } else { r.below(scene.prims.len() as u32) as i32 };
+            let cached = t8.occluded1_cached(os[i], ds[i], ts[i], &mut last, &mut stack, &mut ctr);
+            assert_eq!(cached, brute[i].hit().is_some(), "{what}: occluded1_cached vs brute force {:?}", brute[i]);
+            if cached {
+                assert!(last != MISS, "{what}: blocked, but occluded1_cached remembers no blocker");
+                let h = scene.prims[last as usize].intersect(&Ray::<f32>::new(os[i], ds[i]), ts[i]);
+                assert!(h.mask, "{what}: occluded1_cached remembers {last}, which does not block the ray");
+            } else {
+                assert_eq!(last, MISS, "{what}: unblocked, but occluded1_cached remembers a blocker");
             }
-            let blocked = t8.occluded_by_ray(os[i], ds[i], ts[i], &mut stack, &mut ctr);
-            assert_eq!(blocked, brute[i].is_some(), "{what}: occluded_by_ray vs brute force {:?}", brute[i]);
         }
-        let h8 = t8.closest8(pack(&os), pack(&ds), F8::from(ts), active, &mut ctr);
+        let h8 = t8.intersect8(pack(&os), pack(&ds), F8::from(ts), active, &mut ctr);
         let occ = t8.occluded8(pack(&os), pack(&ds), F8::from(ts), active, &mut ctr);
         let (prim, t, u, v) = (h8.prim.to_array(), h8.t.to_array(), h8.u.to_array(), h8.v.to_array());
         for i in 0..LANES {
             let what = format!("{label} packet {bi} lane {i}: o={:?} d={:?} t_max={}", os[i], ds[i], ts[i]);
             if !mask_lane(active, i) {
-                assert_eq!(prim[i], -1, "{what}: inactive lane got a hit");
+                assert_eq!(prim[i], MISS, "{what}: inactive lane got a hit");
                 assert!(!mask_lane(occ, i), "{what}: inactive lane reported blocked");
                 continue;
             }
-            match brute[i] {
+            let h = brute[i];
+            match h.hit() {
                 None => {
-                    assert_eq!(
-                        prim[i] as u32,
-                        u32::MAX,
-                        "{what}: 8-wide hit {} at {} where brute force misses",
-                        prim[i],
-                        t[i]
-                    );
+                    assert_eq!(prim[i], MISS, "{what}: 8-wide hit {} at {} where brute force misses", prim[i], t[i]);
                     assert_eq!(t[i].to_bits(), ts[i].to_bits(), "{what}: a miss keeps t_max");
                 }
-                Some(h) => {
+                Some(_) => {
                     assert_eq!(
-                        prim[i] as u32, h.prim,
+                        prim[i], h.prim,
                         "{what}: 8-wide prim {} (t {}) vs scalar {} (t {})",
                         prim[i], t[i], h.prim, h.t
                     );
@@ -531,7 +545,7 @@ fn check_traversal(scene: &Scene, label: &str, n: usize, seed: u64) -> (usize, u
                     assert_eq!(v[i].to_bits(), h.v.to_bits(), "{what}: v");
                 }
             }
-            assert_eq!(mask_lane(occ, i), brute[i].is_some(), "{what}: occluded8 vs brute force {:?}", brute[i]);
+            assert_eq!(mask_lane(occ, i), brute[i].hit().is_some(), "{what}: occluded8 vs brute force {:?}", brute[i]);
             blocked_count += mask_lane(occ, i) as usize;
         }
     }
@@ -600,16 +614,16 @@ fn traversal_exact_ties_lowest_index_wins() {
     let mut ctr = TraversalCounters::default();
     let o = V3::new(0.0, 0.0, -10.0);
     let d = V3::new(0.0, 0.0, 1.0);
-    let h = tr.closest_hit(o, d, f32::INFINITY).unwrap();
+    let h = tr.intersect1(o, d, f32::INFINITY);
     assert_eq!(h.prim, 50, "the first duplicate sphere wins");
-    let h8 = t8.closest8(Vec3x8::splat(o), Vec3x8::splat(d), F8::splat(f32::INFINITY), mask_first(LANES), &mut ctr);
+    let h8 = t8.intersect8(Vec3x8::splat(o), Vec3x8::splat(d), F8::splat(f32::INFINITY), mask_first(LANES), &mut ctr);
     assert!(h8.prim.to_array().iter().all(|&p| p == 50));
     // Nine identical spheres fit one 8-wide sphere leaf or two: the lowest index still wins.
     let mut stack = t8.wide_stack();
-    assert_eq!(t8.closest_by_ray(o, d, f32::INFINITY, &mut stack, &mut ctr).prim, 50);
+    assert_eq!(t8.intersect1(o, d, f32::INFINITY, &mut stack, &mut ctr).prim, 50);
     // From inside the duplicate spheres, beyond them: the triangle pair.
     let o2 = V3::new(0.1, 0.1, 2.0);
-    let h = tr.closest_hit(o2, d, f32::INFINITY).unwrap();
+    let h = tr.intersect1(o2, d, f32::INFINITY);
     assert_eq!(h.prim, 59, "first of the duplicate triangles");
     check_traversal(&s, "ties", 4000, 6);
 }
@@ -646,11 +660,11 @@ fn traversal_distant_origin_small_sphere_equals_brute_force() {
             // Aim at a point a few radii to dist/4096 away from the centre.
             let off = r.v3(-1.0, 1.0).scale(radius * 1.0 + dist / 4096.0 * 2.0 * r.f());
             let d = normalize(off - o);
-            let want = tr.closest_hit_brute(o, d, f32::INFINITY);
-            let got = tr.closest_hit(o, d, f32::INFINITY);
+            let want = tr.intersect1_brute(o, d, f32::INFINITY);
+            let got = tr.intersect1(o, d, f32::INFINITY);
             if !same_hit(got, want) {
                 failures
-                    .push(format!("dist {dist} radius {radius}: o={o:?} d={d:?}: closest_hit {got:?} brute {want:?}"));
+                    .push(format!("dist {dist} radius {radius}: o={o:?} d={d:?}: intersect1 {got:?} brute {want:?}"));
             }
         }
     }
@@ -691,7 +705,7 @@ fn traversal_random_spheres_field_primary_rays_equal_brute_force() {
     for y in (0..h).step_by(6) {
         for x0 in (0..w).step_by(6 * LANES) {
             let rs: [(Vec3, Vec3); LANES] = std::array::from_fn(|i| cam.ray((x0 + 6 * i as u32).min(w - 1), y, 0));
-            let h8 = t8.closest8(
+            let h8 = t8.intersect8(
                 pack(&rs.map(|r| r.0)),
                 pack(&rs.map(|r| r.1)),
                 F8::splat(f32::INFINITY),
@@ -700,13 +714,12 @@ fn traversal_random_spheres_field_primary_rays_equal_brute_force() {
             );
             for (i, &(o, d)) in rs.iter().enumerate() {
                 rays += 1;
-                let want = tr.closest_hit_brute(o, d, f32::INFINITY);
-                let got = tr.closest_hit(o, d, f32::INFINITY);
+                let want = tr.intersect1_brute(o, d, f32::INFINITY);
+                let got = tr.intersect1(o, d, f32::INFINITY);
                 let p8 = h8.prim.to_array()[i];
-                let scalar_prim = got.map_or(-1, |g| g.prim as i32);
-                if !same_hit(got, want) || p8 != scalar_prim {
+                if !same_hit(got, want) || p8 != got.prim {
                     // How far the ray really passes from the sphere brute force reports (f64).
-                    let miss = want.and_then(|w| match &s.prims[w.prim as usize] {
+                    let miss = want.hit().and_then(|w| match &s.prims[w as usize] {
                         Shape::Sphere(sp) => {
                             let oc =
                                 [(o.x - sp.center.x) as f64, (o.y - sp.center.y) as f64, (o.z - sp.center.z) as f64];
@@ -718,7 +731,7 @@ fn traversal_random_spheres_field_primary_rays_equal_brute_force() {
                         }
                         _ => None,
                     });
-                    failures.push(format!("o={o:?} d={d:?}: closest_hit {got:?}, closest8 prim {p8}, brute {want:?}; brute's sphere: {miss:?}"));
+                    failures.push(format!("o={o:?} d={d:?}: intersect1 {got:?}, intersect8 prim {p8}, brute {want:?}; brute's sphere: {miss:?}"));
                 }
             }
         }
@@ -735,7 +748,7 @@ fn traversal_random_spheres_field_primary_rays_equal_brute_force() {
 /// found or not depending on the order the boxes are visited, which differs
 /// between the reference's single-ray traversal (near child by the ray's own
 /// direction) and the 8-wide packet (near child by the first active lane).
-/// Lane `i` of `closest8` must equal `closest_hit` of ray `i` (WHITTED.md §3,
+/// Lane `i` of `intersect8` must equal `intersect1` of ray `i` (WHITTED.md §3,
 /// §10) — here with small spheres seen from ~10⁴ radii away, packets of
 /// rays that pass close to them from both directions.
 #[test]
@@ -786,7 +799,7 @@ fn traversal_small_spheres_far_packets_equal_single_ray() {
             let o = if coherent { axis_o } else { target + normalize(r.v3(-1.0, 1.0)).scale(10.0) };
             (o, normalize(target - o))
         });
-        let h8 = t8.closest8(
+        let h8 = t8.intersect8(
             pack(&rs.map(|x| x.0)),
             pack(&rs.map(|x| x.1)),
             F8::splat(f32::INFINITY),
@@ -795,18 +808,14 @@ fn traversal_small_spheres_far_packets_equal_single_ray() {
         );
         for (i, &(o, d)) in rs.iter().enumerate() {
             rays += 1;
-            let one = tr.closest_hit(o, d, f32::INFINITY);
-            let brute = tr.closest_hit_brute(o, d, f32::INFINITY);
-            let p8 = h8.prim.to_array()[i];
-            let t8v = h8.t.to_array()[i];
-            let same8 = match one {
-                None => p8 == -1,
-                Some(h) => p8 as u32 == h.prim && t8v.to_bits() == h.t.to_bits(),
-            };
+            let one = tr.intersect1(o, d, f32::INFINITY);
+            let brute = tr.intersect1_brute(o, d, f32::INFINITY);
+            let (p8, t8v) = (h8.prim.to_array()[i], h8.t.to_array()[i]);
+            let same8 = p8 == one.prim && t8v.to_bits() == one.t.to_bits();
             if !same8 {
                 diff8 += 1;
                 example.get_or_insert(format!(
-                    "o={o:?} d={d:?}: closest_hit {one:?}, closest8 prim {p8} t {t8v}, brute {brute:?}"
+                    "o={o:?} d={d:?}: intersect1 {one:?}, intersect8 prim {p8} t {t8v}, brute {brute:?}"
                 ));
             }
             diff_brute += !same_hit(one, brute) as usize;

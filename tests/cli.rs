@@ -281,8 +281,8 @@ fn crop_renders_the_window_size_and_matches_the_full_frame() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let f = wavetrace::output::read_pfm(&full).unwrap();
-    let p = wavetrace::output::read_pfm(&part).unwrap();
+    let f = wavetrace::io::read_pfm(&full).unwrap();
+    let p = wavetrace::io::read_pfm(&part).unwrap();
     assert_eq!((p.width, p.height), (24, 17));
     for y in 0..17 {
         for x in 0..24 {
@@ -343,7 +343,7 @@ fn aov_and_trace_flags_write_their_files() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     for k in ["rays", "nodes"] {
         let img = image::open(dir.path().join(format!("b.aov-{k}.png"))).unwrap();
-        let l = wavetrace::output::heatmap_layout(40, 30);
+        let l = wavetrace::io::heatmap_layout(40, 30);
         assert_eq!((img.width(), img.height()), (l.width, l.height), "the legend is below the map");
         assert!(img.height() > 30);
     }
@@ -408,7 +408,7 @@ fn reflectances_above_one_are_refused_with_their_line() {
 fn traversal_modes_write_identical_images_and_report_the_mode() {
     let dir = tempfile::tempdir().unwrap();
     let mut images = Vec::new();
-    for mode in ["packet", "ray", "auto"] {
+    for mode in ["packet", "ray", "packet64", "auto"] {
         let (out, js) = (dir.path().join(format!("{mode}.pfm")), dir.path().join(format!("{mode}.json")));
         let o = run(&[
             "render",
@@ -428,8 +428,14 @@ fn traversal_modes_write_identical_images_and_report_the_mode() {
         assert_eq!(o.status.code(), Some(0), "{mode}: {}", stderr(&o));
         let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
         let t = &v["wavefront"]["traversal"];
-        // A handful of spheres: auto keeps packets everywhere.
-        let want = if mode == "ray" { ("ray", "ray") } else { ("packet", "packet") };
+        // A handful of spheres: auto traces primary rays in 64-ray packets
+        // and keeps 8-ray packets for the secondary rays.
+        let want = match mode {
+            "ray" => ("ray", "ray"),
+            "packet64" => ("packet64", "packet64"),
+            "auto" => ("packet64", "packet"),
+            _ => ("packet", "packet"),
+        };
         assert_eq!((t["primary"].as_str().unwrap(), t["secondary"].as_str().unwrap()), want, "{mode}: {t}");
         if mode == "ray" {
             let w = &v["wavefront"];

@@ -1,10 +1,12 @@
 //! Per image: the wavefront engine renders exactly the reference's image,
 //! bit for bit (`to_bits` of every channel), with the same ray counts.
 
+mod common;
+
+use common::randscene::random_scene;
 use std::collections::BTreeSet;
 use wavetrace::geometry::Kind;
 use wavetrace::geometry::Ray;
-use wavetrace::randscene::random_scene;
 use wavetrace::render::Traversal;
 use wavetrace::stats::RayKind;
 use wavetrace::{render, Engine, RenderOptions, Scene};
@@ -12,28 +14,7 @@ use wavetrace::{render, Engine, RenderOptions, Scene};
 /// Render with both engines and demand identical bits and counts; on failure
 /// write a diff image and name the first differing pixel.
 fn assert_identical(scene: &Scene, opts: &RenderOptions, label: &str) {
-    let a = render(scene, opts, Engine::Recursive);
-    let b = render(scene, opts, Engine::Wavefront);
-    let diffs = a.image.diff_pixels(&b.image);
-    if !diffs.is_empty() {
-        let (x, y) = diffs[0];
-        let mut diff = wavetrace::film::Image::new(a.image.width, a.image.height);
-        for &(dx, dy) in &diffs {
-            diff.set(dx, dy, wavetrace::vec::Vec3::ONE);
-        }
-        let path = std::env::temp_dir().join(format!("wavetrace-diff-{}.pfm", label.replace(['/', ' '], "_")));
-        let _ = wavetrace::output::write_image(&diff, &path, &Default::default());
-        panic!(
-            "{label}: {} pixels differ; first at ({x}, {y}): reference {:?} {:x?}, wavefront {:?} {:x?}; diff image {}",
-            diffs.len(),
-            a.image.get(x, y),
-            a.image.get(x, y).map(f32::to_bits),
-            b.image.get(x, y),
-            b.image.get(x, y).map(f32::to_bits),
-            path.display()
-        );
-    }
-    assert_eq!(a.counts, b.counts, "{label}: ray counts differ");
+    common::assert_engines_agree(scene, opts, label);
 }
 
 #[derive(Default, Debug)]
@@ -157,8 +138,8 @@ fn random_scenes_long_sweep_wavefront_equals_reference() {
 // cones. Each scene is rendered by both engines in every traversal mode and
 // by the reference with brute force, and all must agree bit for bit.
 
+use common::randscene::{random_material, Rng};
 use wavetrace::geometry::{Cone, Polygon, Shape, Sphere, Triangle};
-use wavetrace::randscene::{random_material, Rng};
 use wavetrace::render::Accel;
 use wavetrace::scene::{Light, SceneBuilder};
 use wavetrace::vec::{cross, normalize, V3};
@@ -275,14 +256,15 @@ fn targeted_scenes_camera_in_planes_and_on_cone_generators_every_mode_identical(
         for y in 0..opts.height {
             for x in 0..opts.width {
                 let (o, d) = cam.ray(x, y, 0);
-                if let Some(h) = tr.closest_hit(o, d, f32::INFINITY) {
-                    let sp = scene.prims[h.prim as usize].surface_at(o, d, h.t, h.u, h.v);
+                let h = tr.intersect1(o, d, f32::INFINITY);
+                if let Some(prim) = h.hit() {
+                    let sp = scene.prims[prim as usize].surface_at(o, d, h.t, h.u, h.v);
                     cov.grazing_primary_hits += (wavetrace::vec::dot(sp.ng, d).abs() < 1e-2) as u32;
                 }
             }
         }
         let reference = render(&scene, &opts, Engine::Recursive);
-        for traversal in [Traversal::Auto, Traversal::Packet, Traversal::Ray] {
+        for traversal in [Traversal::Auto, Traversal::Packet, Traversal::Ray, Traversal::Packet64] {
             opts.traversal = traversal;
             assert_identical(&scene, &opts, &format!("targeted seed {seed} {traversal:?}"));
         }

@@ -27,12 +27,15 @@
 //! generators and axes, grazing, from far away. Each check runs at least
 //! 10⁶ rays per primitive kind.
 
+mod common;
+
 use wavetrace::accel::bvh::Bvh;
 use wavetrace::geometry::slab::{box_planes, pad, slab_interval};
 use wavetrace::geometry::{Cone, Polygon, Ray, Shape, Sphere, Triangle};
+use wavetrace::geometry::{RayHit1, MISS};
 use wavetrace::lanes::{mask_first, F8, LANES};
-use wavetrace::randscene::Rng;
-use wavetrace::reference::{ClosestHit, Traverser};
+use wavetrace::reference::Traverser;
+use wavetrace::rng::Rng;
 use wavetrace::scene::{Material, Scene, SceneBuilder};
 use wavetrace::vec::{normalize, Vec3, Vec3x8, V3};
 use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
@@ -659,8 +662,8 @@ fn closed_meshes_have_no_holes_at_shared_edges_and_vertices() {
             checked += 1;
             by_vertex += (around.len() > 2) as usize;
             let what = || format!("(c) mesh {mesh_no}: ray o={o:?} d={d:?} through {target:?}");
-            let first = tr.closest_hit(o, d, f32::INFINITY);
-            let Some(h) = first else { panic!("{}: misses the closed mesh", what()) };
+            let h = tr.intersect1(o, d, f32::INFINITY);
+            assert!(h.hit().is_some(), "{}: misses the closed mesh", what());
             assert!(
                 wavetrace::vec::dot(outward[h.prim as usize], d) < 0.0,
                 "{}: the first hit (triangle {}, t = {}) is an exit: the ray got in through a crack",
@@ -777,8 +780,8 @@ fn random_cone_near(c: Vec3, r: &mut Rng) -> Cone {
     )
 }
 
-fn bits(h: Option<ClosestHit>) -> Option<(u32, u32, u32, u32)> {
-    h.map(|h| (h.prim, h.t.to_bits(), h.u.to_bits(), h.v.to_bits()))
+fn bits(h: RayHit1) -> (i32, u32, u32, u32) {
+    h.to_bits()
 }
 
 fn pack(v: &[Vec3]) -> Vec3x8 {
@@ -804,32 +807,37 @@ fn check_traversals_kind(kind: usize, seed: u64) -> usize {
             for &(o, d) in block {
                 done += 1;
                 let what = || format!("{} o={o:?} d={d:?} t_max={t_max}", KINDS[kind]);
-                let brute = bits(tr.closest_hit_brute(o, d, t_max));
-                hits += brute.is_some() as usize;
+                let brute = bits(tr.intersect1_brute(o, d, t_max));
+                let blocked_brute = brute.0 != MISS;
+                hits += blocked_brute as usize;
                 assert_eq!(
-                    bits(tr.closest_hit(o, d, t_max)),
+                    bits(tr.intersect1(o, d, t_max)),
                     brute,
                     "(d) reference wide tree vs brute force: {}",
                     what()
                 );
-                let binary = wavetrace::aov::counted_closest_hit(&scene, bvh, o, d, t_max).hit;
+                let binary = wavetrace::aov::intersect1_counted(&scene, bvh, o, d, t_max).hit;
                 assert_eq!(bits(binary), brute, "(d) binary tree vs brute force: {}", what());
-                let h = t8.closest_by_ray(o, d, t_max, &mut stack, &mut ctr);
-                let wide = (h.prim >= 0).then(|| (h.prim as u32, h.t.to_bits(), h.u.to_bits(), h.v.to_bits()));
+                let wide = bits(t8.intersect1(o, d, t_max, &mut stack, &mut ctr));
                 assert_eq!(wide, brute, "(d) wavefront wide tree vs brute force: {}", what());
-                let blocked = t8.occluded_by_ray(o, d, t_max, &mut stack, &mut ctr);
-                assert_eq!(blocked, brute.is_some(), "(d) occluded_by_ray vs brute force: {}", what());
+                assert_eq!(
+                    tr.occluded1(o, d, t_max),
+                    blocked_brute,
+                    "(d) reference occluded1 vs brute force: {}",
+                    what()
+                );
+                let blocked = t8.occluded1(o, d, t_max, &mut stack, &mut ctr);
+                assert_eq!(blocked, blocked_brute, "(d) wavefront occluded1 vs brute force: {}", what());
                 want.push(brute);
             }
             let os: Vec<Vec3> = block.iter().map(|p| p.0).collect();
             let ds: Vec<Vec3> = block.iter().map(|p| p.1).collect();
-            let h8 = t8.closest8(pack(&os), pack(&ds), F8::splat(t_max), mask_first(LANES), &mut ctr);
+            let h8 = t8.intersect8(pack(&os), pack(&ds), F8::splat(t_max), mask_first(LANES), &mut ctr);
             let occ = t8.occluded8(pack(&os), pack(&ds), F8::splat(t_max), mask_first(LANES), &mut ctr);
-            let (p, t, u, v) = (h8.prim.to_array(), h8.t.to_array(), h8.u.to_array(), h8.v.to_array());
             for i in 0..LANES {
-                let got = (p[i] >= 0).then(|| (p[i] as u32, t[i].to_bits(), u[i].to_bits(), v[i].to_bits()));
+                let got = bits(h8.lane(i));
                 assert_eq!(got, want[i], "(d) packets vs brute force: {} o={:?} d={:?}", KINDS[kind], os[i], ds[i]);
-                assert_eq!(wavetrace::lanes::mask_lane(occ, i), want[i].is_some(), "(d) occluded8 vs brute force");
+                assert_eq!(wavetrace::lanes::mask_lane(occ, i), want[i].0 != MISS, "(d) occluded8 vs brute force");
             }
         }
     }
@@ -863,7 +871,7 @@ fn polygon_grids_every_traversal_equals_brute_force() {
 // ------------------------------------------------- issue 10's minimal cases
 
 fn load(name: &str) -> Scene {
-    Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/regressions").join(name)).unwrap()
+    common::load_scene(format!("tests/regressions/{name}"))
 }
 
 fn primary(scene: &Scene) -> (Vec3, Vec3) {
@@ -906,6 +914,7 @@ fn issue_10_minimal_cases_compare_identical_in_every_mode() {
             (Accel::Bvh, Traversal::Auto),
             (Accel::Bvh, Traversal::Packet),
             (Accel::Bvh, Traversal::Ray),
+            (Accel::Bvh, Traversal::Packet64),
             (Accel::None, Traversal::Auto),
         ] {
             opts.accel = accel;
@@ -923,7 +932,7 @@ fn issue_10_minimal_cases_compare_identical_in_every_mode() {
     // The in-plane case: the camera ray's hit is sphere 1 at t = 50.47.
     let scene = load("in_plane_triangle.toml");
     let (o, d) = primary(&scene);
-    let h = Traverser::new(&scene).closest_hit(o, d, f32::INFINITY).expect("a hit");
+    let h = Traverser::new(&scene).intersect1(o, d, f32::INFINITY);
     assert_eq!(h.prim, 1);
     assert!((h.t - 50.47).abs() < 0.01, "t = {}", h.t);
 }

@@ -3,7 +3,7 @@
 
 use std::cmp::Ordering;
 use wavetrace::film::{fixed_to_f32, to_fixed, PixelSum, FRAC_BITS};
-use wavetrace::randscene::Rng;
+use wavetrace::rng::Rng;
 use wavetrace::vec::{Vec3, V3};
 
 const ONE: i128 = 1i128 << 32;

@@ -159,8 +159,8 @@ fn render_compare_inputs() {
 /// the vertices lifted onto the plane; every traversal equals brute force.
 #[test]
 fn nonplanar_polygon_bvh_equals_brute_force() {
-    use wavetrace::randscene::Rng;
     use wavetrace::reference::Traverser;
+    use wavetrace::rng::Rng;
     use wavetrace::vec::normalize;
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_inputs/render_compare/nonplanar_polygon_bounds.nff");
@@ -171,7 +171,7 @@ fn nonplanar_polygon_bvh_equals_brute_force() {
     for _ in 0..200_000 {
         let o = r.v3(-15.0, 15.0);
         let d = normalize(r.v3(-1.0, 1.0));
-        if tr.closest_hit(o, d, f32::INFINITY) != tr.closest_hit_brute(o, d, f32::INFINITY) {
+        if tr.intersect1(o, d, f32::INFINITY) != tr.intersect1_brute(o, d, f32::INFINITY) {
             bad += 1;
         }
     }
@@ -237,7 +237,7 @@ fn open_render_compare_inputs() {
 #[test]
 fn long_cone_hits_stay_in_its_box() {
     use wavetrace::geometry::Cone;
-    use wavetrace::randscene::Rng;
+    use wavetrace::rng::Rng;
     use wavetrace::vec::{normalize, V3};
     let c = Cone::new(V3::new(1.0, 1.0, 0.24), 0.0625, V3::new(1.0, 18.0, 7625.0), 0.0);
     let b = c.bounds();

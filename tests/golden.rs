@@ -15,31 +15,14 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use wavetrace::{render, Engine, RenderOptions, Scene};
 
+#[path = "support/image_hash.rs"]
+mod image_hash;
+use image_hash::{image_hash, platform};
+
 const FILE: &str = "tests/golden/hashes.txt";
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The platform the hashes hold for: target, C library (std's `powf` and
-/// `exp` come from it) and the instruction set the lanes are built for.
-fn platform() -> String {
-    // SAFETY: gnu_get_libc_version returns a static NUL-terminated string.
-    let libc = unsafe { std::ffi::CStr::from_ptr(libc::gnu_get_libc_version()) }.to_string_lossy().into_owned();
-    format!(
-        "{}-{} glibc-{libc} avx2={} fma={}",
-        std::env::consts::ARCH,
-        std::env::consts::OS,
-        cfg!(target_feature = "avx2"),
-        cfg!(target_feature = "fma")
-    )
-}
-
-fn fnv1a(h: &mut u64, bytes: &[u8]) {
-    for &b in bytes {
-        *h ^= b as u64;
-        *h = h.wrapping_mul(0x100_0000_01b3);
-    }
 }
 
 /// The scenes of the golden set, by name.
@@ -70,14 +53,7 @@ fn fingerprint(path: &Path) -> Result<String, String> {
     let a = render(&scene, &opts, Engine::Wavefront);
     let b = render(&scene, &opts, Engine::Recursive);
     assert!(a.image.bits_equal(&b.image) && a.counts == b.counts, "{}: the engines disagree", path.display());
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for y in 0..opts.height {
-        for x in 0..opts.width {
-            for c in a.image.get(x, y) {
-                fnv1a(&mut h, &c.to_bits().to_le_bytes());
-            }
-        }
-    }
+    let h = image_hash(&a.image);
     let c = a.counts;
     Ok(format!(
         "{h:016x} primary={} hits={} shadow={} reflection={} refraction={}",

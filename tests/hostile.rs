@@ -724,7 +724,7 @@ fn small_crop_with_a_large_tile_is_not_refused_as_if_the_tile_were_full() {
         "--quiet",
     ]);
     assert_eq!(r.code, Some(0), "{r:?}");
-    assert_eq!(wavetrace::output::read_pfm(&out).unwrap().width, 8);
+    assert_eq!(wavetrace::io::read_pfm(&out).unwrap().width, 8);
 }
 
 #[test]
@@ -750,7 +750,7 @@ fn non_finite_pixels_without_check_finite_are_written_with_one_warning() {
     let out = dir.path().join("o.pfm");
     let r = run(&["render", p(&scene), "-o", p(&out), "--quiet"]);
     assert_eq!(r.code, Some(0), "{r:?}");
-    let img = wavetrace::output::read_pfm(&out).unwrap();
+    let img = wavetrace::io::read_pfm(&out).unwrap();
     let bad = img.pixels.iter().filter(|px| px.iter().any(|c| !c.is_finite())).count();
     assert!(bad > 0, "the scene did not overflow");
     let (x, y, _) = img.first_non_finite().unwrap();

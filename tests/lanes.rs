@@ -4,12 +4,14 @@
 //! parallel, zero direction components, origins on surfaces, edges,
 //! vertices, total internal reflection, NaN).
 
+mod common;
+
 use wavetrace::accel::slab;
 use wavetrace::geometry::Ray as GRay;
 use wavetrace::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
 use wavetrace::lanes::{mask_lane, F8, LANES};
 use wavetrace::optics::{fresnel_exact, fresnel_exact_parts, fresnel_schlick, reflect, refract, refract_discriminant};
-use wavetrace::randscene::Rng;
+use wavetrace::rng::Rng;
 use wavetrace::vec::{cross, dot, normalize, Vec3, Vec3x8, V3};
 
 type Ray = (Vec3, Vec3, f32);
@@ -322,14 +324,7 @@ fn lanes_smooth_triangle_every_lane_equals_scalar_bits() {
 /// A regular (convex) or star (concave) polygon of `k` vertices in the plane
 /// through `c` spanned by `t`, `b`.
 fn make_polygon(c: Vec3, t: Vec3, b: Vec3, k: usize, star: bool) -> Polygon {
-    let verts = (0..k)
-        .map(|i| {
-            let a = i as f32 / k as f32 * std::f32::consts::TAU;
-            let rad = if star && i % 2 == 1 { 0.45 } else { 1.5 };
-            c + t.scale(a.cos() * rad) + b.scale(a.sin() * rad)
-        })
-        .collect();
-    Polygon::new(verts)
+    common::randscene::star_polygon(c, t, b, k, star, 0.45)
 }
 
 /// A gear: `teeth` teeth, each a rectangular notch (inward corners), in z = z0.

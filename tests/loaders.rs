@@ -3,6 +3,8 @@
 //! file per kind of mistake, each refused with the file, the right line and
 //! the problem.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use wavetrace::geometry::{Kind, Shape};
@@ -11,10 +13,7 @@ use wavetrace::scene::obj::{self, MeshMaterial, MeshTransform};
 use wavetrace::scene::{format, nff, Background, Falloff, Material, Scene, SceneBuilder, UpAxis};
 use wavetrace::vec::{Vec3, V3};
 
-/// The repository's data folder (`data/`): Haines' SPD files, skies, meshes.
-fn data(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("data").join(rel)
-}
+use common::data;
 
 fn v(x: f32, y: f32, z: f32) -> Vec3 {
     V3::new(x, y, z)
@@ -715,6 +714,42 @@ fn obj_smooth_uses_file_normals_or_computes_them() {
     let Shape::Triangle(t) = &s.prims[0] else { panic!() };
     let n = t.normals.expect("computed normals");
     assert!(n.iter().all(|n| close(*n, v(0.0, 0.0, 1.0))), "{n:?}");
+}
+
+/// Smooth normals are averaged per vertex of a group, a vertex being one
+/// (position, texture coordinate, normal) index triple, as `tobj`'s
+/// single-index mode did (the images of meshes depend on it): a position
+/// shared across `g` groups, across a material change, or spelt with
+/// another texture coordinate is a separate vertex with its own normal.
+#[test]
+fn obj_smooth_normals_are_averaged_per_group_and_index_triple() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("m.mtl"), "newmtl a\nKd 1 0 0\nnewmtl b\nKd 0 1 0\n").unwrap();
+    let verts = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\n";
+    // Triangle 0 lies in z = 0; triangle 1 (in x = 0) shares its vertices 1 and 3.
+    let normal_at_1 = |between: &str, corner: &str, mtl: bool| {
+        let p = dir.path().join("g.obj");
+        let head = if mtl { "mtllib m.mtl\nusemtl a\n" } else { "" };
+        std::fs::write(&p, format!("{head}{verts}f 1 2 3\n{between}f {corner} 3 4\n")).unwrap();
+        let mut b = SceneBuilder::new("mesh");
+        let m = if mtl {
+            MeshMaterial::Mtl { fallback: Material::default() }
+        } else {
+            MeshMaterial::Override(Material::default())
+        };
+        obj::load_mesh(&p, &MeshTransform::default(), true, &m, &mut b).unwrap();
+        let Shape::Triangle(t) = &b.prims[0] else { panic!() };
+        t.normals.expect("smooth")[0]
+    };
+    let z = v(0.0, 0.0, 1.0);
+    assert!(!close(normal_at_1("", "1", false), z), "one group, one vertex: the two faces' normals averaged");
+    assert!(close(normal_at_1("g second\n", "1", false), z), "a new group");
+    assert!(close(normal_at_1("o second\n", "1", false), z), "a new object");
+    assert!(close(normal_at_1("usemtl b\n", "1", true), z), "a material change");
+    assert!(!close(normal_at_1("usemtl a\n", "1", true), z), "the same material again does not cut");
+    assert!(!close(normal_at_1("usemtl b\n", "1", false), z), "with an override material usemtl does not cut");
+    assert!(close(normal_at_1("", "1/1", false), z), "another texture coordinate: another vertex");
+    assert!(!close(normal_at_1("", "-4", false), z), "a relative index naming the same position");
 }
 
 #[test]

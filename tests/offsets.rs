@@ -8,13 +8,13 @@
 //! Offset to the side it travels into, it moves away from the triangle's
 //! plane and can never hit that triangle again.
 
-use std::path::Path;
+mod common;
+
 use wavetrace::geometry::Shape;
 use wavetrace::{render, Engine, RenderOptions, Scene};
 
 fn teapot_s2() -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/spd/teapot_s2.nff");
-    Scene::load(&path).unwrap_or_else(|e| panic!("{e}"))
+    common::load_scene("data/spd/teapot_s2.nff")
 }
 
 fn opts(scene: &Scene) -> RenderOptions {

@@ -6,7 +6,7 @@
 use wavetrace::optics::{
     fresnel_exact, fresnel_exact_parts, fresnel_schlick, phong, reflect, refract, refract_discriminant, FresnelModel,
 };
-use wavetrace::randscene::Rng;
+use wavetrace::rng::Rng;
 use wavetrace::scene::Material;
 use wavetrace::shading::Dielectric;
 use wavetrace::vec::{cross, dot, length, normalize, Vec3, V3};
@@ -118,7 +118,7 @@ fn critical_angle_inside_glass_below_refracts_beyond_tir() {
         assert!(t.is_finite(), "θc−{delta}°: refracted direction {t:?}");
         assert!(dot(t, N) < 0.0, "refracted ray continues through the surface");
         for model in [FresnelModel::Schlick, FresnelModel::Exact] {
-            let de = Dielectric::at(&glass(model), N, d, false);
+            let de = Dielectric::of(&glass(model), N, d, false);
             assert!(!de.tir(), "θc−{delta}° {model:?}: no TIR");
             assert!(de.fresnel < 1.0, "θc−{delta}° {model:?}: F = {} < 1", de.fresnel);
             assert_eq!(de.e, ETA, "leaving: e = n1/n2 = η");
@@ -133,7 +133,7 @@ fn critical_angle_inside_glass_below_refracts_beyond_tir() {
         let (_, rs, rp) = fresnel_exact_parts(ETA, 1.0, c1, k);
         assert_eq!((rs, rp), (1.0, 1.0), "Rs = Rp = 1 on TIR");
         for model in [FresnelModel::Schlick, FresnelModel::Exact] {
-            let de = Dielectric::at(&glass(model), N, d, false);
+            let de = Dielectric::of(&glass(model), N, d, false);
             assert!(de.tir(), "θc+{delta}° {model:?}: TIR");
             assert_eq!(de.fresnel, 1.0, "θc+{delta}° {model:?}: F = 1");
         }
@@ -146,7 +146,7 @@ fn refract_entering_glass_never_tir() {
     let mut th = 0.0;
     while th < 90.0 {
         let d = incident(th);
-        let de = Dielectric::at(&glass(FresnelModel::Exact), N, d, true);
+        let de = Dielectric::of(&glass(FresnelModel::Exact), N, d, true);
         assert!(!de.tir(), "entering at {th}°: k = {}", de.k);
         assert!(de.fresnel >= 0.0 && de.fresnel <= 1.0);
         th += 0.5;
@@ -255,7 +255,7 @@ fn schlick_with_sqrt_k_leaving_within_004_of_exact_both_ways() {
             assert!(diff <= 0.04, "|Schlick − exact| = {diff} at {th}° entering={entering} (S={s}, F={x})");
             // The shared Dielectric event uses the same formulas.
             for (model, want) in [(FresnelModel::Schlick, s), (FresnelModel::Exact, x)] {
-                let de = Dielectric::at(&glass(model), N, d, entering);
+                let de = Dielectric::of(&glass(model), N, d, entering);
                 assert_eq!(de.fresnel.to_bits(), want.to_bits(), "Dielectric::at {model:?} at {th}°");
             }
             // The exact f32 formula tracks f64 (away from the critical angle's cusp).
@@ -291,7 +291,7 @@ fn schlick_leaving_equals_schlick_entering_at_transmitted_angle() {
 }
 
 #[test]
-fn phong_nonpositive_is_zero_positive_is_powf() {
+fn phong_nonpositive_is_zero_positive_is_the_models_pow() {
     for x in [0.0f32, -0.0, -1e-30, -0.5, -1.0, f32::NEG_INFINITY] {
         for a in [0.5f32, 1.0, 10.0, 200.0] {
             let p = phong(x, a);
@@ -305,7 +305,7 @@ fn phong_nonpositive_is_zero_positive_is_powf() {
         if x <= 0.0 {
             continue;
         }
-        assert_eq!(phong(x, a).to_bits(), x.powf(a).to_bits(), "phong({x}, {a})");
+        assert_eq!(phong(x, a).to_bits(), wavetrace::fmath::pow(x, a).to_bits(), "phong({x}, {a})");
     }
     assert_eq!(phong(1.0, 37.0), 1.0);
     assert_eq!(phong(0.5, 2.0), 0.25);
@@ -335,7 +335,7 @@ fn fresnel_stays_in_unit_range_for_huge_ior_and_rounded_cosines() {
         let n = wavetrace::vec::normalize(V3::new(0.3f32, 0.4, 0.866));
         let d = n.neg();
         for entering in [true, false] {
-            let de = Dielectric::at(&m, n, d, entering);
+            let de = Dielectric::of(&m, n, d, entering);
             assert!(de.c1 <= 1.0);
             assert!((0.0..=1.0).contains(&de.fresnel), "{fresnel:?} entering {entering}: F = {}", de.fresnel);
         }

@@ -11,7 +11,7 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 use wavetrace::film::Image;
-use wavetrace::output::*;
+use wavetrace::io::*;
 
 fn opts() -> PngOptions {
     PngOptions::default()
@@ -59,6 +59,41 @@ fn srgb8_known_values() {
     assert_eq!(to_srgb8(0.5, &o), 188);
     assert_eq!(to_srgb8(0.0031308, &o), 10); // 255 · 0.04045 = 10.3
     assert_eq!(to_srgb8(0.001, &o), 3); // linear segment: 255 · 12.92e-3 = 3.29
+}
+
+/// The table-driven `srgb8_of_unit` is the formula, bit for bit: on a
+/// sample of every 97th f32 in [0, 1], and at each step of the output, on
+/// the exact f32 where it steps and the one below it (found by bisection
+/// with the formula alone).
+#[test]
+fn srgb8_table_equals_the_formula() {
+    let one = 1.0f32.to_bits();
+    let (mut prev_bits, mut prev_q) = (0u32, srgb8_of_unit_by_formula(0.0));
+    let mut steps = 0;
+    for b in (0..=one).step_by(97).chain([one]) {
+        let x = f32::from_bits(b);
+        let q = srgb8_of_unit_by_formula(x);
+        assert_eq!(srgb8_of_unit(x), q, "x = {x:e}");
+        if q != prev_q {
+            // the step lies in (prev_bits, b]: find its first value
+            let (mut lo, mut hi) = (prev_bits, b);
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if srgb8_of_unit_by_formula(f32::from_bits(mid)) == prev_q {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            for c in [lo, hi] {
+                let x = f32::from_bits(c);
+                assert_eq!(srgb8_of_unit(x), srgb8_of_unit_by_formula(x), "at a step, x = {x:e}");
+            }
+            steps += 1;
+        }
+        (prev_bits, prev_q) = (b, q);
+    }
+    assert_eq!(steps, 255, "every output value 0..=255 is reached");
 }
 
 #[test]
@@ -529,6 +564,10 @@ fn error_messages_are_one_line_naming_the_file() {
 
 // --- heat maps --------------------------------------------------------------
 
+fn px(img: &image::RgbImage, x: u32, y: u32) -> [u8; 3] {
+    img.get_pixel(x, y).0
+}
+
 fn luma(c: [u8; 3]) -> f32 {
     0.2126 * c[0] as f32 + 0.7152 * c[1] as f32 + 0.0722 * c[2] as f32
 }
@@ -569,20 +608,29 @@ fn heatmap_maps_min_to_dark_and_max_to_light_with_a_legend() {
     let values: Vec<f32> = (0..w * h).map(|i| (i % w) as f32).collect();
     let img = heatmap_image(&values, w, h, "depth");
     let lay = heatmap_layout(w, h);
-    assert_eq!((img.width, img.height), (lay.width, lay.height));
-    assert!(img.width >= w && img.height > h);
-    assert_eq!(img.get(lay.map_x, 0), viridis(0.0));
-    assert_eq!(img.get(lay.map_x + w - 1, h - 1), viridis(1.0));
+    assert_eq!(img.dimensions(), (lay.width, lay.height));
+    assert!(img.width() >= w && img.height() > h);
+    assert_eq!(px(&img, lay.map_x, 0), viridis(0.0));
+    assert_eq!(px(&img, lay.map_x + w - 1, h - 1), viridis(1.0));
     // The colour bar runs from the low end to the high end.
     let (bx, by, bw, bh) = lay.bar;
-    assert_eq!(img.get(bx, by + bh / 2), viridis(0.0));
-    assert_eq!(img.get(bx + bw - 1, by + bh / 2), viridis(1.0));
-    // Text: white pixels in the label row, on both sides (min and max).
-    let white = |x0: u32, x1: u32| {
-        (lay.text_y..lay.text_y + 7 * lay.scale).any(|y| (x0..x1).any(|x| img.get(x, y) == [255, 255, 255]))
+    assert_eq!(px(&img, bx, by + bh / 2), viridis(0.0));
+    assert_eq!(px(&img, bx + bw - 1, by + bh / 2), viridis(1.0));
+    // Text: white (anti-aliased: light grey or white) pixels in the label
+    // row, on both sides (min and max); nothing else there is light grey.
+    let light = |c: [u8; 3]| c.iter().all(|&v| v > 160);
+    let white =
+        |x0: u32, x1: u32| (lay.text_y..lay.text_y + lay.text_px).any(|y| (x0..x1).any(|x| light(px(&img, x, y))));
+    assert!(white(0, img.width() / 4), "no min label");
+    assert!(white(3 * img.width() / 4, img.width()), "no max label");
+    // A wide map has room for the label between them; a narrow one does not.
+    let wide = heatmap_image(&vec![0.0; 500 * 4], 500, 4, "rays per pixel");
+    let lay = heatmap_layout(500, 4);
+    let middle = |img: &image::RgbImage| {
+        (lay.text_y..lay.text_y + lay.text_px).any(|y| (200..300).any(|x| light(px(img, x, y))))
     };
-    assert!(white(0, img.width / 4), "no min label");
-    assert!(white(3 * img.width / 4, img.width), "no max label");
+    assert!(middle(&wide), "no label");
+    assert!(!middle(&heatmap_image(&vec![0.0; 500 * 4], 500, 4, "")), "text where no label was asked for");
 }
 
 #[test]
@@ -590,13 +638,13 @@ fn heatmap_marks_non_finite_values_and_ignores_them_for_the_range() {
     let values = vec![1.0, f32::NAN, 3.0, f32::INFINITY];
     let img = heatmap_image(&values, 2, 2, "x");
     let x0 = heatmap_layout(2, 2).map_x;
-    assert_eq!(img.get(x0, 0), viridis(0.0));
-    assert_eq!(img.get(x0 + 1, 0), HEATMAP_NONFINITE);
-    assert_eq!(img.get(x0, 1), viridis(1.0));
-    assert_eq!(img.get(x0 + 1, 1), HEATMAP_NONFINITE);
+    assert_eq!(px(&img, x0, 0), viridis(0.0));
+    assert_eq!(px(&img, x0 + 1, 0), HEATMAP_NONFINITE);
+    assert_eq!(px(&img, x0, 1), viridis(1.0));
+    assert_eq!(px(&img, x0 + 1, 1), HEATMAP_NONFINITE);
     // A constant map is drawn at mid-scale.
     let flat = heatmap_image(&[5.0; 4], 2, 2, "");
-    assert_eq!(flat.get(x0, 0), viridis(0.5));
+    assert_eq!(px(&flat, x0, 0), viridis(0.5));
 }
 
 #[test]
@@ -609,7 +657,7 @@ fn write_heatmap_writes_a_png_of_the_layout_size() {
     let png = image::open(&path).unwrap().to_rgb8();
     let lay = heatmap_layout(w, h);
     assert_eq!((png.width(), png.height()), (lay.width, lay.height));
-    assert_eq!(png.into_raw(), heatmap_image(&values, w, h, "rays per pixel (bvh: 7%)").data);
+    assert_eq!(png.into_raw(), heatmap_image(&values, w, h, "rays per pixel (bvh: 7%)").into_raw());
     assert_eq!(listing(dir.path()), vec!["heat.png"]);
 }
 

@@ -2,13 +2,10 @@
 //! small SPD files (sizes 1–2, 64×64) render bit-identically with both
 //! engines, at 1, 2 and 3 threads; the same render twice gives the same bits.
 
-use std::path::{Path, PathBuf};
+mod common;
+
 use wavetrace::render::Traversal;
 use wavetrace::{render, Engine, RenderOptions, Scene};
-
-fn spd_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("data/spd")
-}
 
 fn check(scene: &Scene, w: u32, h: u32, label: &str) {
     let mut o = RenderOptions::for_scene(scene);
@@ -27,23 +24,8 @@ fn check(scene: &Scene, w: u32, h: u32, label: &str) {
         o.tile = if threads == 3 { 17 } else { 32 };
         o.traversal = [Traversal::Packet, Traversal::Ray, Traversal::Auto][threads - 1];
         let wf = render(scene, &o, Engine::Wavefront);
-        let diffs = reference.image.diff_pixels(&wf.image);
-        if let Some(&(x, y)) = diffs.first() {
-            let path = std::env::temp_dir().join(format!("wavetrace-diff-{}.pfm", label.replace(['/', '.'], "_")));
-            let mut img = wavetrace::film::Image::new(w, h);
-            for &(dx, dy) in &diffs {
-                img.set(dx, dy, wavetrace::vec::Vec3::ONE);
-            }
-            let _ = wavetrace::output::write_image(&img, &path, &Default::default());
-            panic!(
-                "{label} at {threads} threads ({:?} traversal): {} pixels differ, first ({x}, {y}): reference {:x?}, wavefront {:x?}; diff image {}",
-                o.traversal,
-                diffs.len(),
-                reference.image.get(x, y).map(f32::to_bits),
-                wf.image.get(x, y).map(f32::to_bits),
-                path.display()
-            );
-        }
+        let what = format!("{label} at {threads} threads ({:?} traversal)", o.traversal);
+        common::assert_same_image(&reference.image, &wf.image, &what);
         assert_eq!(reference.counts, wf.counts, "{label}: ray counts at {threads} threads");
     }
     let again = render(scene, &o, Engine::Wavefront);
@@ -52,39 +34,28 @@ fn check(scene: &Scene, w: u32, h: u32, label: &str) {
 
 #[test]
 fn every_scene_in_scenes_dir_is_bit_identical_in_both_engines() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let mut n = 0;
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.extension().is_some_and(|x| x == "toml" || x == "nff") {
-            let scene = Scene::load(&p).unwrap_or_else(|e| panic!("{e}"));
-            check(&scene, 160, 120, &p.display().to_string());
-            n += 1;
-        }
+    for p in common::files_in("scenes", |f| f.ends_with(".toml") || f.ends_with(".nff")) {
+        check(&common::load_scene(&p), 160, 120, &p.display().to_string());
+        n += 1;
     }
     assert!(n >= 8, "expected the lecture's scenes, found {n}");
 }
 
 #[test]
 fn small_spd_files_are_bit_identical_in_both_engines() {
-    let spd = spd_dir();
     let mut n = 0;
-    let mut files: Vec<_> = std::fs::read_dir(&spd).unwrap().map(|e| e.unwrap().path()).collect();
-    files.sort();
-    for p in files {
+    for p in common::files_in("data/spd", |f| f.ends_with("_s1.nff") || f.ends_with("_s2.nff")) {
         let name = p.file_name().unwrap().to_string_lossy().to_string();
-        if name.ends_with("_s1.nff") || name.ends_with("_s2.nff") {
-            let scene = Scene::load(&p).unwrap_or_else(|e| panic!("{e}"));
-            check(&scene, 64, 64, &name);
-            n += 1;
-        }
+        check(&common::load_scene(&p), 64, 64, &name);
+        n += 1;
     }
     assert!(n >= 20, "expected sizes 1 and 2 of every SPD scene, found {n}");
 }
 
 #[test]
 fn spp4_and_crops_match_between_engines_and_assemble_to_the_full_frame() {
-    let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/whitted1980.toml")).unwrap();
+    let scene = common::load_scene("scenes/whitted1980.toml");
     let mut o = RenderOptions::for_scene(&scene);
     o.width = 64;
     o.height = 48;

@@ -136,7 +136,61 @@ pub struct RTCRayHit8 {
 #[derive(Clone, Copy, Default)]
 pub struct Valid8(pub [c_int; 8]);
 
+/// `struct RTCRay16`: the 16-wide packet (aligned to 64 bytes).
+#[repr(C, align(64))]
+#[derive(Clone, Copy)]
+pub struct RTCRay16 {
+    pub org_x: [f32; 16],
+    pub org_y: [f32; 16],
+    pub org_z: [f32; 16],
+    pub tnear: [f32; 16],
+    pub dir_x: [f32; 16],
+    pub dir_y: [f32; 16],
+    pub dir_z: [f32; 16],
+    pub time: [f32; 16],
+    pub tfar: [f32; 16],
+    pub mask: [c_uint; 16],
+    pub id: [c_uint; 16],
+    pub flags: [c_uint; 16],
+}
+
+#[repr(C, align(64))]
+#[derive(Clone, Copy)]
+pub struct RTCHit16 {
+    pub ng_x: [f32; 16],
+    pub ng_y: [f32; 16],
+    pub ng_z: [f32; 16],
+    pub u: [f32; 16],
+    pub v: [f32; 16],
+    pub prim_id: [c_uint; 16],
+    pub geom_id: [c_uint; 16],
+    pub inst_id: [[c_uint; 16]; 1],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct RTCRayHit16 {
+    pub ray: RTCRay16,
+    pub hit: RTCHit16,
+}
+
+impl Default for RTCRayHit16 {
+    fn default() -> Self {
+        // SAFETY: every field is a plain number array; all-zero is valid.
+        unsafe { std::mem::zeroed() }
+    }
+}
+
+/// The valid mask of `rtcIntersect16`: −1 active, 0 inactive.
+#[repr(C, align(64))]
+#[derive(Clone, Copy)]
+pub struct Valid16(pub [c_int; 16]);
+
 const _: () = {
+    assert!(std::mem::size_of::<RTCRay16>() == 768);
+    assert!(std::mem::size_of::<RTCHit16>() == 512);
+    assert!(std::mem::size_of::<RTCRayHit16>() == 1280);
+    assert!(std::mem::align_of::<RTCRayHit16>() == 64);
     assert!(std::mem::size_of::<RTCRay>() == 48);
     assert!(std::mem::size_of::<RTCHit>() == 32);
     assert!(std::mem::size_of::<RTCRayHit>() == 80);
@@ -175,12 +229,20 @@ extern "C" {
     ) -> *mut c_void;
 
     pub fn rtcIntersect1(scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut RTCRayHit);
+    pub fn rtcOccluded1(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay);
     pub fn rtcIntersect8(
         valid: *const c_int,
         scene: RTCScene,
         context: *mut RTCIntersectContext,
         rayhit: *mut RTCRayHit8,
     );
+    pub fn rtcIntersect16(
+        valid: *const c_int,
+        scene: RTCScene,
+        context: *mut RTCIntersectContext,
+        rayhit: *mut RTCRayHit16,
+    );
+    pub fn rtcOccluded8(valid: *const c_int, scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay8);
 }
 
 /// An Embree device (released on drop).
@@ -288,9 +350,26 @@ impl<'d> Scene<'d> {
         unsafe { rtcIntersect1(self.scene, ctx, rh) }
     }
 
+    /// `rtcOccluded1`: sets `ray.tfar` to −∞ when something blocks the ray.
+    #[inline(always)]
+    pub fn occluded1(&self, ctx: &mut RTCIntersectContext, ray: &mut RTCRay) {
+        unsafe { rtcOccluded1(self.scene, ctx, ray) }
+    }
+
     #[inline(always)]
     pub fn intersect8(&self, valid: &Valid8, ctx: &mut RTCIntersectContext, rh: &mut RTCRayHit8) {
         unsafe { rtcIntersect8(valid.0.as_ptr(), self.scene, ctx, rh) }
+    }
+
+    #[inline(always)]
+    pub fn intersect16(&self, valid: &Valid16, ctx: &mut RTCIntersectContext, rh: &mut RTCRayHit16) {
+        unsafe { rtcIntersect16(valid.0.as_ptr(), self.scene, ctx, rh) }
+    }
+
+    /// Any hit below `tfar`: Embree sets a blocked ray's `tfar` to −∞.
+    #[inline(always)]
+    pub fn occluded8(&self, valid: &Valid8, ctx: &mut RTCIntersectContext, ray: &mut RTCRay8) {
+        unsafe { rtcOccluded8(valid.0.as_ptr(), self.scene, ctx, ray) }
     }
 }
 

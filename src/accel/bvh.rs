@@ -52,6 +52,7 @@ pub const MAX_LEAF: usize = 4;
 const TRAVERSAL_COST: f32 = 1.0;
 /// Traversal stack size: the build keeps the tree shallower than this.
 pub const STACK: usize = 128;
+/// SAH bins per axis.
 const BINS: usize = 16;
 
 #[derive(Clone, Debug, Default)]
@@ -139,6 +140,47 @@ impl Bvh {
     }
 }
 
+/// The SAH bin of centroid `c` along `axis`, of [`BINS`] over `[lo, lo + span]`.
+#[inline(always)]
+fn bin_of(c: Vec3, axis: usize, lo: f32, span: f32) -> usize {
+    (((comp(c, axis) - lo) / span * BINS as f32) as usize).min(BINS - 1)
+}
+
+/// The cheapest SAH split of `items` (inside `bounds`) between bins along
+/// `axis`: `(cost, first bin of the right side)`; cost ∞ when no split
+/// leaves both sides non-empty.
+fn best_split(items: &[Item], bounds: &Aabb, axis: usize, lo: f32, span: f32) -> (f32, usize) {
+    let mut bins = [(Aabb::EMPTY, 0usize); BINS];
+    for it in items {
+        let b = &mut bins[bin_of(it.centroid, axis, lo, span)];
+        b.0 = b.0.union(&it.bounds);
+        b.1 += 1;
+    }
+    // Sweep the split planes with suffix boxes, then prefix boxes: O(BINS).
+    let mut right = [(Aabb::EMPTY, 0usize); BINS];
+    let mut acc = (Aabb::EMPTY, 0usize);
+    for k in (1..BINS).rev() {
+        acc = (acc.0.union(&bins[k].0), acc.1 + bins[k].1);
+        right[k] = acc;
+    }
+    let mut best = (f32::INFINITY, 0);
+    let mut left = (Aabb::EMPTY, 0usize);
+    for s in 1..BINS {
+        left = (left.0.union(&bins[s - 1].0), left.1 + bins[s - 1].1);
+        let (rb, rn) = right[s];
+        if left.1 == 0 || rn == 0 {
+            continue;
+        }
+        let cost = TRAVERSAL_COST * bounds.surface_area()
+            + left.0.surface_area() * left.1 as f32
+            + rb.surface_area() * rn as f32;
+        if cost < best.0 {
+            best = (cost, s);
+        }
+    }
+    best
+}
+
 /// Build the subtree over `items`; returns its nodes (root first) and the
 /// primitive order. Large halves build in parallel.
 fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
@@ -156,7 +198,9 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
     if items.len() <= MAX_LEAF.min(2) {
         return leaf(items);
     }
-    /* binned SAH over the centroid box's longest axis */
+    /* binned SAH over the centroid box's longest axis (trying all three cut
+    node visits on triangle scenes by 10–30% but raised them on sphere
+    scenes by 10–20% and tripled the binning; measured 2026-12-16) */
     let ext = cb.max - cb.min;
     let axis = if ext.x >= ext.y && ext.x >= ext.z {
         0
@@ -170,45 +214,16 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
     let mut split_found = false;
     // Past a depth of 48, object-median splits bound the depth (and the traversal stacks).
     if span > 0.0 && span.is_finite() && depth < 48 {
-        let bin_of = |c: Vec3| (((comp(c, axis) - lo) / span * BINS as f32) as usize).min(BINS - 1);
-        let mut bins = [(Aabb::EMPTY, 0usize); BINS];
-        for it in items.iter() {
-            let b = &mut bins[bin_of(it.centroid)];
-            b.0 = b.0.union(&it.bounds);
-            b.1 += 1;
-        }
-        // Sweep the split planes with suffix boxes, then prefix boxes: O(BINS).
-        let mut right = [(Aabb::EMPTY, 0usize); BINS];
-        let mut acc = (Aabb::EMPTY, 0usize);
-        for k in (1..BINS).rev() {
-            acc = (acc.0.union(&bins[k].0), acc.1 + bins[k].1);
-            right[k] = acc;
-        }
-        let mut best = (f32::INFINITY, 0);
-        let mut left = (Aabb::EMPTY, 0usize);
-        for s in 1..BINS {
-            left = (left.0.union(&bins[s - 1].0), left.1 + bins[s - 1].1);
-            let (rb, rn) = right[s];
-            if left.1 == 0 || rn == 0 {
-                continue;
-            }
-            let cost = TRAVERSAL_COST * bounds.surface_area()
-                + left.0.surface_area() * left.1 as f32
-                + rb.surface_area() * rn as f32;
-            if cost < best.0 {
-                best = (cost, s);
-            }
-        }
+        let (cost, s) = best_split(items, &bounds, axis, lo, span);
         let leaf_cost = bounds.surface_area() * items.len() as f32;
-        if best.0.is_finite() {
-            if items.len() <= MAX_LEAF && best.0 >= leaf_cost {
+        if cost.is_finite() {
+            if items.len() <= MAX_LEAF && cost >= leaf_cost {
                 return leaf(items);
             }
             // Partition by bin.
-            let s = best.1;
             let mut i = 0;
             for j in 0..items.len() {
-                if bin_of(items[j].centroid) < s {
+                if bin_of(items[j].centroid, axis, lo, span) < s {
                     items.swap(i, j);
                     i += 1;
                 }

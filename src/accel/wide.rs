@@ -52,6 +52,13 @@ pub struct WideNode {
 const _: () = assert!(std::mem::size_of::<WideNode>() == 256);
 
 impl WideNode {
+    /// The child boxes as rows of lanes: rows 0–2 the `min` planes by axis,
+    /// rows 3–5 the `max` planes (rows 6 and 7 are `child` and `meta`).
+    #[inline(always)]
+    pub fn rows(&self) -> &[[f32; WIDTH]; 8] {
+        bytemuck::cast_ref(self)
+    }
+
     /// Slot `k` is used.
     #[inline(always)]
     pub fn used(&self, k: usize) -> bool {
@@ -94,21 +101,94 @@ fn lane_kind(s: &Shape) -> LaneKind {
 /// `max` in `CLIP + 3..CLIP + 6`.
 const CLIP: usize = 9;
 
+/// One wide leaf of spheres or triangles as one contiguous, cache-line
+/// aligned block of eight lanes (lanes past the leaf's count are zero and
+/// never read): rows as the columns of [`LeafLanes`] (a sphere's centre and
+/// `r²` in rows 0–3, a triangle's vertices in rows 0–8, the clip box's `min`
+/// in rows 9–11 and `max` in rows 12–14; row 15 pads to 512 bytes). One leaf
+/// test touches 8 cache lines instead of one 32-byte piece of each of 15
+/// columns, which is what incoherent single rays pay for.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct LeafBlock {
+    pub rows: [[f32; LANES]; 16],
+}
+const _: () = assert!(std::mem::size_of::<LeafBlock>() == 512);
+
+impl LeafBlock {
+    #[inline(always)]
+    fn row(&self, r: usize) -> F8 {
+        F8::from(self.rows[r & 15])
+    }
+
+    #[inline(always)]
+    fn v8(&self, r: usize) -> V3<F8> {
+        V3::new(self.row(r), self.row(r + 1), self.row(r + 2))
+    }
+
+    /// The spheres: centres and `r²`.
+    #[inline(always)]
+    pub fn spheres8(&self) -> (V3<F8>, F8) {
+        (self.v8(0), self.row(3))
+    }
+
+    /// The triangles: vertices `a, b, c`.
+    #[inline(always)]
+    pub fn triangles8(&self) -> (V3<F8>, V3<F8>, V3<F8>) {
+        (self.v8(0), self.v8(3), self.v8(6))
+    }
+
+    /// The clip boxes as near and far planes, from the rows
+    /// [`clip_rows`] chose for the ray's direction.
+    #[inline(always)]
+    pub fn clip8(&self, rows: &ClipRows) -> (V3<F8>, V3<F8>) {
+        let (n, f) = (&rows.near, &rows.far);
+        (
+            V3::new(self.row(n[0]), self.row(n[1]), self.row(n[2])),
+            V3::new(self.row(f[0]), self.row(f[1]), self.row(f[2])),
+        )
+    }
+}
+
+/// The rows of a [`LeafBlock`] holding a ray's near and far clip planes per axis.
+#[derive(Clone, Copy, Debug)]
+pub struct ClipRows {
+    pub near: [usize; 3],
+    pub far: [usize; 3],
+}
+
+/// [`ClipRows`] for a ray whose direction is negative along the axes marked in `neg`.
+#[inline(always)]
+pub fn clip_rows(neg: [bool; 3]) -> ClipRows {
+    let row = |a: usize, near: bool| if neg[a] == near { CLIP + 3 + a } else { CLIP + a };
+    ClipRows { near: [row(0, true), row(1, true), row(2, true)], far: [row(0, false), row(1, false), row(2, false)] }
+}
+
 /// The spheres and triangles of the leaves, by position in `prim_ids`
 /// (structure of arrays, padded by `LANES − 1` so eight lanes can be loaded
 /// from any leaf start), exactly as their [`Shape`]s hold them: a sphere's
 /// centre and `r²` in columns 0–3, a triangle's vertices `a, b, c` in
 /// columns 0–8, and either's padded clip box (`min`, `max`) in columns 9–14.
 /// Positions of other primitives are zero and never read.
+/// The same data once more as one [`LeafBlock`] per wide leaf of spheres or
+/// triangles, found through `block_at` (by the leaf's first position).
 #[derive(Clone, Debug, Default)]
 pub struct LeafLanes {
     pub cols: [Vec<f32>; 15],
+    pub blocks: Vec<LeafBlock>,
+    /// Per position in `prim_ids`: the block of the leaf starting there
+    /// (`u32::MAX` where none starts).
+    pub block_at: Vec<u32>,
 }
 
 impl LeafLanes {
-    fn new(prims: &[Shape], prim_ids: &[u32]) -> Self {
+    fn new(prims: &[Shape], prim_ids: &[u32], leaves: &[(u32, u32)]) -> Self {
         let n = prim_ids.len() + LANES - 1;
-        let mut s = LeafLanes { cols: std::array::from_fn(|_| vec![0.0; n]) };
+        let mut s = LeafLanes {
+            cols: std::array::from_fn(|_| vec![0.0; n]),
+            blocks: Vec::with_capacity(leaves.len()),
+            block_at: vec![u32::MAX; prim_ids.len()],
+        };
         for (k, &i) in prim_ids.iter().enumerate() {
             let (v, clip): (Vec<f32>, _) = match &prims[i as usize] {
                 Shape::Sphere(sp) => (vec![sp.center.x, sp.center.y, sp.center.z, sp.radius2], sp.clip),
@@ -123,7 +203,21 @@ impl LeafLanes {
                 s.cols[CLIP + 3 + a][k] = hi;
             }
         }
+        for &(first, count) in leaves {
+            let mut b = LeafBlock::zeroed();
+            for (r, col) in s.cols.iter().enumerate() {
+                b.rows[r][..count as usize].copy_from_slice(&col[first as usize..(first + count) as usize]);
+            }
+            s.block_at[first as usize] = s.blocks.len() as u32;
+            s.blocks.push(b);
+        }
         s
+    }
+
+    /// The block of the sphere or triangle leaf starting at position `first`.
+    #[inline(always)]
+    pub fn block(&self, first: u32) -> &LeafBlock {
+        &self.blocks[self.block_at[first as usize] as usize]
     }
 
     #[inline(always)]
@@ -176,7 +270,13 @@ impl WideBvh {
         if !bvh.nodes.is_empty() {
             let kinds: Vec<LaneKind> = bvh.prim_ids.iter().map(|&i| lane_kind(&prims[i as usize])).collect();
             w.depth = collapse_node(bvh, &Leaves::new(bvh, &kinds), 0, &mut w.nodes);
-            w.lanes = LeafLanes::new(prims, &bvh.prim_ids);
+            let mut lane_leaves = Vec::new();
+            for n in &w.nodes {
+                for k in (0..WIDTH).filter(|&k| n.sphere_leaf(k) || n.triangle_leaf(k)) {
+                    lane_leaves.push((n.child[k], n.leaf_count(k)));
+                }
+            }
+            w.lanes = LeafLanes::new(prims, &bvh.prim_ids, &lane_leaves);
         }
         w
     }

@@ -1,20 +1,23 @@
 //! The subcommands. Each returns its exit status, or an error message for
 //! bad input (exit 2), already naming the file and line where there is one.
 
+use super::args::{
+    AccelArg, AssembleArgs, CompareArgs, EngineArg, FrameArgs, GenArgs, InfoArgs, RaytreeArgs, RenderArgs, RenderJob,
+    TraceArgs, TraversalArg,
+};
 use super::progress::Progress;
 use super::signals;
-use super::{BenchArgs, EngineArg, GenArgs, InfoArgs, RaytreeArgs, RenderArgs, EXIT_CHECK, EXIT_OK};
-use serde_json::json;
+use super::{EXIT_CHECK, EXIT_OK};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 use wavetrace::film::Image;
-use wavetrace::output::{self, PngOptions};
+use wavetrace::io::{self as output, PngOptions};
 use wavetrace::raytree::MAX_TREE_NODES;
 use wavetrace::render::Control;
 use wavetrace::scene::LoadLimits;
-use wavetrace::{Crop, Engine, RenderOptions, RenderResult, Scene};
+use wavetrace::{Comparison, Crop, Engine, OptionsError, RenderOptions, RenderResult, Scene, Stats};
 
 /// `println!` that fails the command (exit 2, one line) instead of
 /// panicking when standard output cannot be written (`info > /dev/full`).
@@ -25,16 +28,11 @@ macro_rules! outln {
     }};
 }
 
-fn stdout_error(e: std::io::Error) -> String {
+pub(super) use outln;
+
+pub(super) fn stdout_error(e: std::io::Error) -> String {
     format!("cannot write to standard output: {e}")
 }
-
-/// Largest accepted image edge, samples per pixel and depth.
-const MAX_EDGE: u32 = 65_536;
-const MAX_SPP: u32 = 1 << 16;
-const MAX_DEPTH: u32 = 64;
-/// Most worker threads; 0 means one per core.
-const MAX_THREADS: usize = 1024;
 
 fn engine_of(e: EngineArg) -> Engine {
     match e {
@@ -46,7 +44,10 @@ fn engine_of(e: EngineArg) -> Engine {
 /// Load a scene within the memory limit (`--max-memory` MiB, else the
 /// available memory), so a small file declaring a huge environment map is
 /// refused before it is decoded.
-fn load_scene(path: &Path, max_memory: Option<u64>) -> Result<(Scene, f64), String> {
+pub(super) fn load_scene(path: &Path, max_memory: Option<u64>) -> Result<(Scene, f64), String> {
+    if path.is_dir() {
+        return Err(format!("{} is a directory, not a scene file: give a .nff or .toml file", path.display()));
+    }
     let t0 = Instant::now();
     let max_bytes = memory_limit(max_memory).map(|(bytes, _)| bytes).unwrap_or(u64::MAX);
     let scene = Scene::load_with(path, LoadLimits { max_bytes }).map_err(|e| e.to_string())?;
@@ -62,7 +63,9 @@ fn memory_limit(max_memory: Option<u64>) -> Option<(u64, u64)> {
     }
 }
 
-fn parse_crop(s: &str, w: u32, h: u32) -> Result<Crop, String> {
+/// `X0,Y0,X1,Y1`; whether the window fits the frame is checked with the
+/// other options ([`RenderOptions::validate`]).
+fn parse_crop(s: &str) -> Result<Crop, String> {
     let v: Vec<u32> = s
         .split(',')
         .map(|p| p.trim().parse::<u32>())
@@ -71,13 +74,7 @@ fn parse_crop(s: &str, w: u32, h: u32) -> Result<Crop, String> {
     if v.len() != 4 {
         return Err(format!("--crop '{s}': expected four integers X0,Y0,X1,Y1"));
     }
-    let c = Crop { x0: v[0], y0: v[1], x1: v[2], y1: v[3] };
-    if c.x0 >= c.x1 || c.y0 >= c.y1 || c.x1 > w || c.y1 > h {
-        return Err(format!(
-            "--crop {s}: the window must be non-empty and inside the {w}x{h} frame (X1 and Y1 are exclusive)"
-        ));
-    }
-    Ok(c)
+    Ok(Crop { x0: v[0], y0: v[1], x1: v[2], y1: v[3] })
 }
 
 /// Free memory the kernel says is available, in bytes.
@@ -141,7 +138,12 @@ fn trace_bytes(opts: &RenderOptions) -> u64 {
 
 /// Refuse a render whose estimate plus `extra` bytes (what the command
 /// holds beside the render: encoders, AOVs, a second image) exceeds the limit.
-fn check_memory(scene: &Scene, o: &RenderOptions, max_memory: Option<u64>, extra: u64) -> Result<(), String> {
+pub(super) fn check_memory(
+    scene: &Scene,
+    o: &RenderOptions,
+    max_memory: Option<u64>,
+    extra: u64,
+) -> Result<(), String> {
     let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
     let need = estimate_memory(scene, o, threads).saturating_add(extra);
     if let Some((limit, limit_mib)) = memory_limit(max_memory) {
@@ -155,61 +157,60 @@ fn check_memory(scene: &Scene, o: &RenderOptions, max_memory: Option<u64>, extra
     Ok(())
 }
 
-/// Check the frame options and set them on `o`.
-fn apply_frame(f: &super::FrameArgs, scene: &Scene, o: &mut RenderOptions) -> Result<(), String> {
+/// The library's refusal of an option, in the command line's words (its flag).
+pub(super) fn options_message(e: OptionsError) -> String {
+    match e.field {
+        Some(f) => format!("--{} {}", f.replace('_', "-"), e.problem),
+        None => e.problem,
+    }
+}
+
+/// Set the frame options on `o` and check them all (the library's
+/// [`RenderOptions::validate`]).
+fn apply_frame(f: &FrameArgs, scene: &Scene, o: &mut RenderOptions) -> Result<(), String> {
     o.width = f.width.unwrap_or(scene.width);
     o.height = f.height.unwrap_or(scene.height);
-    if o.width == 0 || o.height == 0 || o.width > MAX_EDGE || o.height > MAX_EDGE {
-        return Err(format!("image size {}x{} is out of range: each edge must be 1 to {MAX_EDGE}", o.width, o.height));
-    }
-    if f.spp == 0 || f.spp > MAX_SPP {
-        return Err(format!("--spp {} is out of range: use 1 to {MAX_SPP}", f.spp));
-    }
-    if f.max_depth == 0 || f.max_depth > MAX_DEPTH {
-        return Err(format!(
-            "--max-depth {} is out of range: use 1 to {MAX_DEPTH} (the eye ray is depth 1)",
-            f.max_depth
-        ));
-    }
     o.spp = f.spp;
     o.max_depth = f.max_depth;
     o.seed = f.seed;
-    Ok(())
+    o.validate().map_err(options_message)
 }
 
-/// Load the scene and turn the arguments into checked render options; the
-/// memory check, which needs to know what else the command holds, is
+/// Turn the arguments into checked render options for `scene`; the memory
+/// check, which needs to know what else the command holds, is
 /// [`check_memory`].
-fn prepare(a: &RenderArgs) -> Result<(Scene, RenderOptions, f64), String> {
-    let (scene, load_s) = load_scene(&a.scene, a.max_memory)?;
-    let mut o = RenderOptions::for_scene(&scene);
-    apply_frame(&a.frame, &scene, &mut o)?;
-    if a.tile == 0 || a.tile > 4096 {
-        return Err(format!("--tile {} is out of range: use 1 to 4096 (32 or more is normal)", a.tile));
-    }
-    if !(a.exposure.is_finite() && a.exposure >= 0.0) {
-        return Err(format!("--exposure {} must be a finite number >= 0", a.exposure));
-    }
-    o.threads = a.threads.unwrap_or(0);
-    o.tile = a.tile;
-    o.trace = a.trace.is_some();
-    o.reorder = !a.no_reorder;
-    o.traversal = match a.traversal {
-        super::TraversalArg::Auto => wavetrace::render::Traversal::Auto,
-        super::TraversalArg::Packet => wavetrace::render::Traversal::Packet,
-        super::TraversalArg::Ray => wavetrace::render::Traversal::Ray,
+pub(super) fn options_for(
+    scene: &Scene,
+    frame: &FrameArgs,
+    t: &TraceArgs,
+    threads: usize,
+) -> Result<RenderOptions, String> {
+    let mut o = RenderOptions::for_scene(scene);
+    o.threads = threads;
+    o.tile = t.tile;
+    o.reorder = !t.no_reorder;
+    o.traversal = match t.traversal {
+        TraversalArg::Auto => wavetrace::render::Traversal::Auto,
+        TraversalArg::Packet => wavetrace::render::Traversal::Packet,
+        TraversalArg::Ray => wavetrace::render::Traversal::Ray,
+        TraversalArg::Packet64 => wavetrace::render::Traversal::Packet64,
     };
-    o.accel = match a.accel {
-        super::AccelArg::Bvh => wavetrace::render::Accel::Bvh,
-        super::AccelArg::None => wavetrace::render::Accel::None,
+    o.accel = match t.accel {
+        AccelArg::Bvh => wavetrace::render::Accel::Bvh,
+        AccelArg::None => wavetrace::render::Accel::None,
     };
-    if let Some(c) = &a.crop {
-        o.crop = Some(parse_crop(c, o.width, o.height)?);
+    if let Some(c) = &t.crop {
+        o.crop = Some(parse_crop(c)?);
     }
-    if o.threads > MAX_THREADS {
-        return Err(format!("--threads {} is out of range: use 1 to {MAX_THREADS}, or 0 for all cores", o.threads));
-    }
-    Ok((scene, o, load_s))
+    apply_frame(frame, scene, &mut o)?;
+    Ok(o)
+}
+
+/// Load the scene and turn the arguments into checked render options.
+fn prepare(scene: &Path, job: &RenderJob) -> Result<(Scene, RenderOptions, f64), String> {
+    let (sc, load_s) = load_scene(scene, job.trace_opts.max_memory)?;
+    let o = options_for(&sc, &job.frame, &job.trace_opts, job.threads.unwrap_or(0))?;
+    Ok((sc, o, load_s))
 }
 
 fn default_output(scene: &Path) -> PathBuf {
@@ -231,7 +232,12 @@ pub fn control() -> Arc<Control> {
 }
 
 /// Render with the progress bar; the signal that interrupted it, if any.
-fn run_render(scene: &Scene, opts: &RenderOptions, engine: Engine, quiet: bool) -> (RenderResult, Option<i32>) {
+pub(super) fn run_render(
+    scene: &Scene,
+    opts: &RenderOptions,
+    engine: Engine,
+    quiet: bool,
+) -> (RenderResult, Option<i32>) {
     let ctl = control();
     ctl.pixels_done.store(0, Ordering::Relaxed);
     ctl.rays_done.store(0, Ordering::Relaxed);
@@ -243,93 +249,6 @@ fn run_render(scene: &Scene, opts: &RenderOptions, engine: Engine, quiet: bool) 
     let (r, sig) = signals::cooperative(|| wavetrace::render(scene, &o, engine));
     bar.finish();
     (r, sig)
-}
-
-pub fn stats_json(
-    scene_path: &Path,
-    engine: Engine,
-    o: &RenderOptions,
-    load: f64,
-    r: &RenderResult,
-    scene: &Scene,
-) -> serde_json::Value {
-    let render_s = r.seconds;
-    let c = &r.counts;
-    let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
-    let win = o.window();
-    // The structure this render traversed (no BVH is built for --accel none).
-    let bvh = scene.accel(o.accel);
-    let mut v = json!({
-        "engine": engine.name(),
-        "scene": scene_path.display().to_string(),
-        "width": win.x1 - win.x0, "height": win.y1 - win.y0,
-        "spp": o.spp, "max_depth": o.max_depth, "threads": threads,
-        "seconds": { "load": load, "build": r.build_seconds, "render": render_s },
-        "rays": {
-            "primary": c.primary, "primary_hits": c.primary_hits, "shadow": c.shadow,
-            "reflection": c.reflection, "refraction": c.refraction, "total": c.total()
-        },
-        "mrays_per_second": c.total() as f64 / render_s.max(1e-12) / 1e6,
-        "bvh": { "nodes": bvh.nodes.len(), "leaves": bvh.leaf_count(), "depth": bvh.depth(),
-                 "unbounded": bvh.unbounded.len(), "build_seconds": bvh.build_seconds,
-                 "wide_nodes": bvh.wide.nodes.len(), "wide_depth": bvh.wide.depth },
-    });
-    if let Some(w) = &r.wave {
-        v["wavefront"] = wave_json(w);
-    }
-    v
-}
-
-/// Traversal lane occupancy: lanes entering a node per packet node visit, over the lane width.
-fn occupancy(s: &wavetrace::wavefront::KernelStats) -> f64 {
-    s.work.active_lanes as f64 / (s.work.nodes.max(1) as f64 * wavetrace::lanes::LANES as f64)
-}
-
-fn occupancy2(a: &wavetrace::wavefront::KernelStats, b: &wavetrace::wavefront::KernelStats) -> f64 {
-    (a.work.active_lanes + b.work.active_lanes) as f64
-        / ((a.work.nodes + b.work.nodes).max(1) as f64 * wavetrace::lanes::LANES as f64)
-}
-
-/// Per-kernel figures of the wavefront engine: mean rays per kernel call,
-/// lane occupancy of the ray blocks and of traversal, nodes and primitive
-/// tests per ray.
-fn wave_json(w: &wavetrace::wavefront::WaveStats) -> serde_json::Value {
-    let k = |s: &wavetrace::wavefront::KernelStats| {
-        let lanes = wavetrace::lanes::LANES as f64;
-        json!({
-            "kernel_calls": s.calls,
-            "rays": s.rays,
-            "mean_rays_per_call": s.rays as f64 / (s.calls.max(1)) as f64,
-            "block_occupancy": s.rays as f64 / (s.blocks.max(1) as f64 * lanes),
-            "traversal_lane_occupancy": s.work.active_lanes as f64 / (s.work.nodes.max(1) as f64 * lanes),
-            "node_visits_per_ray": s.work.active_lanes as f64 / s.rays.max(1) as f64,
-            "packet_nodes_per_ray": s.work.nodes as f64 / s.rays.max(1) as f64,
-            "packet_prim_tests_per_ray": s.work.prims as f64 / s.rays.max(1) as f64,
-            "single_ray_nodes_per_ray": s.work.single_nodes as f64 / s.rays.max(1) as f64,
-            "single_ray_prim_tests_per_ray": s.work.single_prims as f64 / s.rays.max(1) as f64,
-        })
-    };
-    let st = &w.stages;
-    // Per-kind throughput of the traversal kernels, from their own stage time.
-    let per_kind = |rays: u64, secs: f64| if secs > 0.0 { rays as f64 / secs / 1e6 } else { 0.0 };
-    json!({
-        "primary": k(&w.primary), "reflection": k(&w.reflection),
-        "refraction": k(&w.refraction), "shadow": k(&w.shadow),
-        "waves": w.waves, "tiles": w.tiles, "queue_bytes_per_worker": w.queue_bytes,
-        "traversal": {
-            "primary": if w.primary_by_ray { "ray" } else { "packet" },
-            "secondary": if w.secondary_by_ray { "ray" } else { "packet" },
-        },
-        "stage_seconds": st,
-        "stage_seconds_total": st.total(),
-        "kernel_mrays_per_second": {
-            "primary": per_kind(w.primary.rays, st.intersect_primary),
-            "reflection": per_kind(w.reflection.rays, st.intersect_reflection),
-            "refraction": per_kind(w.refraction.rays, st.intersect_refraction),
-            "shadow": per_kind(w.shadow.rays, st.shadow),
-        },
-        "rays_per_depth": w.rays_per_depth,
-    })
 }
 
 /// Warn, without `--check-finite`, that the image holds NaN or infinite
@@ -348,7 +267,7 @@ fn warn_non_finite(img: &Image, opts: &RenderOptions) {
     );
 }
 
-fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), String> {
+pub(super) fn write_json(path: &Path, v: &impl serde::Serialize) -> Result<(), String> {
     let text = serde_json::to_string_pretty(v).map_err(|e| e.to_string())?;
     output::write_bytes_atomic(path, text.as_bytes()).map_err(|e| e.to_string())
 }
@@ -397,18 +316,31 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
         .iter()
         .map(|k| k.parse::<wavetrace::aov::AovKind>().map_err(|e| format!("--aov: {e}")))
         .collect::<Result<Vec<_>, _>>()?;
+    if out.is_dir() {
+        return Err(directory_output("-o", &out, "png"));
+    }
     let format = output::format_for(&out).map_err(|e| e.to_string())?;
-    let (scene, o, load_s) = prepare(a)?;
+    if !(a.exposure.is_finite() && a.exposure >= 0.0) {
+        return Err(format!("--exposure {} must be a finite number >= 0", a.exposure));
+    }
+    if format != output::Format::Png && (a.exposure != 1.0 || a.tonemap != output::ToneMap::None) {
+        eprintln!(
+            "warning: --exposure and --tonemap apply to .png only; {} is linear HDR and is written as rendered",
+            out.display()
+        );
+    }
+    let (scene, mut o, load_s) = prepare(&a.scene, &a.job)?;
+    o.trace = a.trace.is_some();
     let win = o.window();
     let (w, h) = (win.x1 - win.x0, win.y1 - win.y0);
     // Beside the render: the encoder's buffers, and per AOV its values (4 B)
     // and its 8-bit heat map (3 B) per pixel.
     let extra = output::encode_bytes(format, w, h).saturating_add(aovs.len() as u64 * w as u64 * h as u64 * 7);
-    check_memory(&scene, &o, a.max_memory, extra)?;
+    check_memory(&scene, &o, a.job.trace_opts.max_memory, extra)?;
     let outputs = render_outputs(a, &out, &aovs);
     check_outputs(&outputs, &scene.sources)?;
     let engine = engine_of(a.engine);
-    let (r, interrupted) = run_render(&scene, &o, engine, a.quiet);
+    let (r, interrupted) = run_render(&scene, &o, engine, a.job.trace_opts.quiet);
     let png = PngOptions { exposure: a.exposure, tonemap: a.tonemap };
     if let Some(sig) = interrupted {
         eprintln!("interrupted: no image written");
@@ -430,14 +362,18 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
         warn_non_finite(&r.image, &o);
     }
     output::write_image(&r.image, &out, &png).map_err(|e| e.to_string())?;
+    if o.crop.is_some() && format != output::Format::Png {
+        let info = wavetrace::assemble::CropInfo::of_render(&scene, &a.scene, &o)?;
+        wavetrace::assemble::write_sidecar(&out, &info).map_err(|e| e.to_string())?;
+    }
     if let Some(s) = &a.stats {
-        write_json(s, &stats_json(&a.scene, engine, &o, load_s, &r, &scene))?;
+        write_json(s, &Stats::new(&a.scene, engine, &o, load_s, &r, &scene))?;
     }
     for kind in aovs {
         let path = aov_path(&out, kind);
         let values = wavetrace::aov::compute(&scene, &o, kind);
         wavetrace::aov::write(&values, w, h, kind, &path).map_err(|e| e.to_string())?;
-        if !a.quiet {
+        if !a.job.trace_opts.quiet {
             eprintln!("{}: {}", path.display(), kind.label());
         }
     }
@@ -451,7 +387,7 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
         })
         .map_err(|e| e.to_string())?;
     }
-    if !a.quiet {
+    if !a.job.trace_opts.quiet {
         eprintln!(
             "{}: {} in {:.3} s, {} rays, {:.2} Mrays/s ({})",
             out.display(),
@@ -495,14 +431,31 @@ fn render_outputs(a: &RenderArgs, out: &Path, aovs: &[wavetrace::aov::AovKind]) 
     if a.save_partial {
         v.push(("--save-partial".into(), partial_path(out), false));
     }
+    if a.job.trace_opts.crop.is_some() && output::format_for(out).is_ok_and(|f| f != output::Format::Png) {
+        v.push(("the crop record of -o".into(), wavetrace::assemble::sidecar_path(out), true));
+    }
     v
+}
+
+/// The refusal of a directory where a file is wanted.
+pub(super) fn directory_output(what: &str, path: &Path, ext: &str) -> String {
+    format!(
+        "{what} {} is a directory: give a file name, such as {}",
+        path.display(),
+        path.join(format!("out.{ext}")).display()
+    )
 }
 
 /// Before rendering: every output can be written, and none is the same file
 /// (through symlinks and hard links too) as an input the scene was read from
 /// or another output of the command, which it would overwrite.
-fn check_outputs(outputs: &[(String, PathBuf, bool)], inputs: &[PathBuf]) -> Result<(), String> {
-    for (_, path, must_write) in outputs {
+pub(super) fn check_outputs(outputs: &[(String, PathBuf, bool)], inputs: &[PathBuf]) -> Result<(), String> {
+    for (what, path, must_write) in outputs {
+        // (A file written only on an interrupt is checked when it is written.)
+        if *must_write && path.is_dir() {
+            let ext = path.extension().and_then(|e| e.to_str()).unwrap_or(if what == "-o" { "png" } else { "json" });
+            return Err(directory_output(what, path, ext));
+        }
         if *must_write {
             output::check_writable(path).map_err(|e| e.to_string())?;
         }
@@ -550,49 +503,65 @@ fn canonical_target(p: &Path) -> PathBuf {
     }
 }
 
-pub fn compare(a: &RenderArgs) -> Result<i32, String> {
-    let (scene, o, _) = prepare(a)?;
-    // Both images are held at once.
+/// Every file `compare` may write, with the option that names it.
+fn compare_outputs(a: &CompareArgs) -> Vec<(String, PathBuf, bool)> {
+    let mut v = Vec::new();
+    if let Some(p) = &a.output {
+        v.push(("-o".to_string(), p.clone(), true));
+    }
+    if let Some(p) = &a.stats {
+        v.push(("--stats".to_string(), p.clone(), true));
+    }
+    v
+}
+
+fn counts_line(engine: &str, c: &wavetrace::stats::RayCounts) -> String {
+    format!(
+        "rays    {engine}: primary {} (hits {}), shadow {}, reflection {}, refraction {}, total {}",
+        c.primary,
+        c.primary_hits,
+        c.shadow,
+        c.reflection,
+        c.refraction,
+        c.total()
+    )
+}
+
+pub fn compare(a: &CompareArgs) -> Result<i32, String> {
+    let format = match &a.output {
+        Some(p) if p.is_dir() => return Err(directory_output("-o", p, "png")),
+        Some(p) => Some(output::format_for(p).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let (scene, o, load_s) = prepare(&a.scene, &a.job)?;
+    // Both images are held at once, and the difference image is a third.
     let win = o.window();
-    check_memory(&scene, &o, a.max_memory, (win.x1 - win.x0) as u64 * (win.y1 - win.y0) as u64 * 12)?;
-    let (r, i1) = run_render(&scene, &o, Engine::Recursive, a.quiet);
+    let image_bytes = (win.x1 - win.x0) as u64 * (win.y1 - win.y0) as u64 * 12;
+    let encoder = format.map_or(0, |f| output::encode_bytes(f, win.x1 - win.x0, win.y1 - win.y0));
+    check_memory(&scene, &o, a.job.trace_opts.max_memory, image_bytes.saturating_mul(2).saturating_add(encoder))?;
+    check_outputs(&compare_outputs(a), &scene.sources)?;
+    let quiet = a.job.trace_opts.quiet;
+    let (r, i1) = run_render(&scene, &o, Engine::Recursive, quiet);
     if let Some(sig) = i1 {
         eprintln!("interrupted");
         return Ok(128 + sig);
     }
-    let (w, i2) = run_render(&scene, &o, Engine::Wavefront, a.quiet);
+    let (w, i2) = run_render(&scene, &o, Engine::Wavefront, quiet);
     if let Some(sig) = i2 {
         eprintln!("interrupted");
         return Ok(128 + sig);
     }
-    let c = (&r.counts, &w.counts);
-    outln!(
-        "rays    recursive: primary {} (hits {}), shadow {}, reflection {}, refraction {}, total {}",
-        c.0.primary,
-        c.0.primary_hits,
-        c.0.shadow,
-        c.0.reflection,
-        c.0.refraction,
-        c.0.total()
-    );
-    outln!(
-        "rays    wavefront: primary {} (hits {}), shadow {}, reflection {}, refraction {}, total {}",
-        c.1.primary,
-        c.1.primary_hits,
-        c.1.shadow,
-        c.1.reflection,
-        c.1.refraction,
-        c.1.total()
-    );
+    let cmp = Comparison::of(r, w);
+    let (r, w) = (&cmp.recursive, &cmp.wavefront);
+    outln!("{}", counts_line("recursive", &r.counts));
+    outln!("{}", counts_line("wavefront", &w.counts));
     outln!(
         "time    recursive {:.3} s, wavefront {:.3} s, ratio {:.2}x",
         r.seconds,
         w.seconds,
         r.seconds / w.seconds.max(1e-12)
     );
-    let diffs = r.image.diff_pixels(&w.image);
-    let win = o.window();
-    for &(x, y) in diffs.iter().take(10) {
+    for &(x, y) in cmp.differing.iter().take(10) {
         let (p, q) = (r.image.get(x, y), w.image.get(x, y));
         outln!(
             "differ  pixel ({}, {}): recursive {:?} bits {:08x?}, wavefront {:?} bits {:08x?}",
@@ -604,126 +573,28 @@ pub fn compare(a: &RenderArgs) -> Result<i32, String> {
             q.map(f32::to_bits)
         );
     }
-    if diffs.is_empty() && r.counts == w.counts {
+    if let (Some(out), Some(format)) = (&a.output, format) {
+        let img = if format == output::Format::Png { cmp.difference_mask() } else { cmp.difference() };
+        output::write_image(&img, out, &PngOptions::default()).map_err(|e| e.to_string())?;
+    }
+    if let Some(p) = &a.stats {
+        let both = serde_json::json!({
+            "recursive": Stats::new(&a.scene, Engine::Recursive, &o, load_s, r, &scene),
+            "wavefront": Stats::new(&a.scene, Engine::Wavefront, &o, load_s, w, &scene),
+        });
+        write_json(p, &both)?;
+    }
+    if cmp.identical() {
         outln!("identical: {}x{} pixels, bit for bit, and identical ray counts", r.image.width, r.image.height);
         Ok(EXIT_OK)
     } else {
         outln!(
             "DIFFERENT: {} pixels differ; ray counts {}",
-            diffs.len(),
-            if r.counts == w.counts { "agree" } else { "differ" }
+            cmp.differing.len(),
+            if cmp.counts_agree() { "agree" } else { "differ" }
         );
         Ok(EXIT_CHECK)
     }
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    let n = v.len();
-    if n == 0 {
-        0.0
-    } else if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
-pub fn bench(a: &BenchArgs) -> Result<i32, String> {
-    let (scene, o, load_s) = prepare(&a.render)?;
-    // One warm-up image per engine is kept.
-    let win = o.window();
-    check_memory(&scene, &o, a.render.max_memory, (win.x1 - win.x0) as u64 * (win.y1 - win.y0) as u64 * 12)?;
-    if let Some(p) = &a.json {
-        output::check_writable(p).map_err(|e| e.to_string())?;
-    }
-    let engines: Vec<Engine> = match a.engines.as_str() {
-        "both" => vec![Engine::Recursive, Engine::Wavefront],
-        "wavefront" => vec![Engine::Wavefront],
-        "recursive" => vec![Engine::Recursive],
-        e => return Err(format!("--engines '{e}': expected wavefront, recursive or both")),
-    };
-    if a.runs == 0 || a.runs > 1000 {
-        return Err(format!("--runs {} is out of range: use 1 to 1000", a.runs));
-    }
-    let threads = if o.threads == 0 { rayon::current_num_threads() } else { o.threads };
-    // Warm-up, which is also the correctness check: every engine's image and
-    // ray counts must equal the first one's before anything is timed.
-    let mut warm: Vec<RenderResult> = Vec::new();
-    for &engine in &engines {
-        let r = wavetrace::render(&scene, &o, engine);
-        if let Some(first) = warm.first() {
-            if !first.image.bits_equal(&r.image) || first.counts != r.counts {
-                eprintln!("error: {} differs from {}; not timing it", engine.name(), engines[0].name());
-                return Ok(EXIT_CHECK);
-            }
-        }
-        warm.push(r);
-    }
-    // Timed runs interleave the engines, so machine noise falls on both alike.
-    let mut secs = vec![Vec::new(); engines.len()];
-    for _ in 0..a.runs {
-        for (k, &engine) in engines.iter().enumerate() {
-            secs[k].push(wavetrace::render(&scene, &o, engine).seconds);
-        }
-    }
-    let mut results = Vec::new();
-    for (k, &engine) in engines.iter().enumerate() {
-        let c = warm[k].counts;
-        let per_run = secs[k].clone();
-        let med = median(&mut secs[k]);
-        let (min, max) = (secs[k][0], secs[k][secs[k].len() - 1]);
-        let mr = |n: u64, s: f64| n as f64 / s.max(1e-12) / 1e6;
-        outln!(
-            "{:<9} {} threads: median {:.4} s (min {:.4}, max {:.4}) over {} runs; {:.2} Mrays/s [{:.2} .. {:.2}]",
-            engine.name(),
-            threads,
-            med,
-            min,
-            max,
-            a.runs,
-            mr(c.total(), med),
-            mr(c.total(), max),
-            mr(c.total(), min)
-        );
-        if let Some(w) = &warm[k].wave {
-            let st = &w.stages;
-            let per = |rays: u64, secs: f64| if secs > 0.0 { rays as f64 / secs / 1e6 } else { 0.0 };
-            let mode = |by_ray: bool| if by_ray { "single rays" } else { "packets" };
-            // Lane occupancy is a property of packets; single rays fill every lane of a box test.
-            let occ = |by_ray: bool, o: f64| if by_ray { "-".to_string() } else { format!("{:.0}%", o * 100.0) };
-            outln!(
-                "          traversal kernels (warm-up run, stage timers): primary {:.2}, reflection {:.2}, refraction {:.2}, shadow {:.2} Mrays/s; primary in {}, secondary and shadow in {}; packet lane occupancy primary {}, secondary {}, shadow {}",
-                per(w.primary.rays, st.intersect_primary),
-                per(w.reflection.rays, st.intersect_reflection),
-                per(w.refraction.rays, st.intersect_refraction),
-                per(w.shadow.rays, st.shadow),
-                mode(w.primary_by_ray),
-                mode(w.secondary_by_ray),
-                occ(w.primary_by_ray, occupancy(&w.primary)),
-                occ(w.secondary_by_ray, occupancy2(&w.reflection, &w.refraction)),
-                occ(w.secondary_by_ray, occupancy(&w.shadow)),
-            );
-        }
-        let mut timed = warm[k].clone();
-        timed.seconds = med;
-        let mut v = stats_json(&a.render.scene, engine, &o, load_s, &timed, &scene);
-        v["runs"] = json!(per_run);
-        v["seconds_min"] = json!(min);
-        v["seconds_max"] = json!(max);
-        results.push(v);
-    }
-    if let (Some(r), Some(w)) =
-        (results.iter().find(|v| v["engine"] == "recursive"), results.iter().find(|v| v["engine"] == "wavefront"))
-    {
-        let ratio =
-            r["seconds"]["render"].as_f64().unwrap_or(0.0) / w["seconds"]["render"].as_f64().unwrap_or(1.0).max(1e-12);
-        outln!("wavefront / recursive speed-up (median): {ratio:.2}x");
-    }
-    if let Some(p) = &a.json {
-        write_json(p, &json!({ "results": results }))?;
-    }
-    Ok(EXIT_OK)
 }
 
 fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
@@ -748,6 +619,14 @@ pub fn raytree(a: &RaytreeArgs) -> Result<i32, String> {
             return Err(format!("--sample {k} must be below --spp {}", o.spp));
         }
     }
+    if let Some(p) = &a.overlay {
+        if output::format_for(p).ok() != Some(output::Format::Png) {
+            return Err(format!("--overlay {}: the overlay is a PNG image; give a .png file name", p.display()));
+        }
+    }
+    for p in a.svg.iter().chain(&a.overlay) {
+        output::check_writable(p).map_err(|e| e.to_string())?;
+    }
     // Count first (no memory), so a deep tree is refused before it is stored.
     let (rays, _) = wavetrace::reference::tree_size(&scene, &o, x, y, a.sample.unwrap_or(0));
     if rays > MAX_TREE_NODES {
@@ -767,6 +646,35 @@ pub fn raytree(a: &RaytreeArgs) -> Result<i32, String> {
     );
     outln!("{}", tree.render_text().trim_end_matches('\n'));
     outln!("sample value: ({:e}, {:e}, {:e})", v.x, v.y, v.z);
+    if let Some(p) = &a.svg {
+        let title = format!(
+            "{}: pixel ({x}, {y}), sample {}, {} rays",
+            a.scene.display(),
+            a.sample.unwrap_or(0),
+            tree.nodes.len()
+        );
+        output::write_bytes_atomic(p, tree.render_svg((x, y), &title).as_bytes()).map_err(|e| e.to_string())?;
+    }
+    if let Some(p) = &a.overlay {
+        let img = wavetrace::overlay::overlay_image(&scene, &o, x, y, a.sample.unwrap_or(0));
+        wavetrace::overlay::write_png(&img, p).map_err(|e| e.to_string())?;
+    }
+    Ok(EXIT_OK)
+}
+
+/// `assemble`: the full frame from its crops ([`wavetrace::assemble`]).
+pub fn assemble(a: &AssembleArgs) -> Result<i32, String> {
+    output::check_output(&a.output).map_err(|e| e.to_string())?;
+    if let Some(c) = a.crops.iter().find(|c| same_file(c, &a.output)) {
+        return Err(format!(
+            "-o {} is the crop {}: writing it would destroy the input",
+            a.output.display(),
+            c.display()
+        ));
+    }
+    let max_bytes = memory_limit(a.max_memory).map(|(b, _)| b).unwrap_or(u64::MAX);
+    let img = wavetrace::assemble::assemble(&a.crops, max_bytes)?;
+    output::write_image(&img, &a.output, &PngOptions::default()).map_err(|e| e.to_string())?;
     Ok(EXIT_OK)
 }
 

@@ -13,7 +13,7 @@
 use std::sync::atomic::{AtomicBool, AtomicI32, AtomicPtr, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use wavetrace::output;
+use wavetrace::io as output;
 use wavetrace::render::Control;
 
 /// The first signal not yet acted on (0: none).

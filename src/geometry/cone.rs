@@ -1,5 +1,5 @@
 use super::slab::{box_planes, clip, pad};
-use super::{in_range, safe_normalize, Aabb, Hit, Ray};
+use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
 use crate::lanes::Real;
 use crate::vec::{dot, length, Vec3, V3};
 
@@ -51,7 +51,7 @@ impl Cone {
     /// lies in `[0, h]` and whose `t` lies within the ray's interval through
     /// the cone's padded box.
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
         let (o, d) = (ray.o, ray.d);
         let a = V3::splat(self.axis);
         let k = T::splat(self.slope);
@@ -93,7 +93,7 @@ impl Cone {
         let t = T::select(ok_lo, lo, hi);
         let s = T::select(ok_lo, s_lo, s_hi);
         let mask = disc.ge(T::zero()) & (ok_lo | ok_hi);
-        Hit { mask, t, u: s, v: T::zero() }
+        Candidate { mask, t, u: s, v: T::zero() }
     }
 
     /// Outward normal: the radial direction tilted by the slope,

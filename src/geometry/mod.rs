@@ -1,6 +1,6 @@
 //! Per-primitive intersection formulas (WHITTED.md §3), each written once
 //! over [`Real`] so that lane `i` of the 8-wide kernel is bit for bit the
-//! scalar result for ray `i`. Every kernel returns `(hit, t, u, v)`: `hit`
+//! scalar result for ray `i`. Every kernel returns a [`Candidate`] `(mask, t, u, v)`: `mask`
 //! is set where `0 < t < t_max`, and `(u, v)` are the primitive's own
 //! surface parameters (barycentrics for triangles), used by [`Shape::surface_at`].
 
@@ -23,13 +23,109 @@ pub use triangle::Triangle;
 use crate::lanes::Real;
 use crate::vec::{Vec3, V3};
 
-/// A primitive's answer for some rays: hit mask, distance, surface parameters.
+/// A primitive's candidate hit for some rays, before the tie rule: hit
+/// mask, distance, surface parameters. It becomes a [`RayHit`] through
+/// [`RayHit::offer`].
 #[derive(Clone, Copy, Debug)]
-pub struct Hit<T: Real> {
+pub struct Candidate<T: Real> {
     pub mask: T::Mask,
     pub t: T,
     pub u: T,
     pub v: T,
+}
+
+/// The primitive index of a miss, in every lane type and every engine.
+pub const MISS: i32 = -1;
+
+/// The closest hit of one ray (`RayHit<f32>`, [`RayHit1`]) or of eight
+/// ([`RayHit8`]): distance, surface parameters and primitive index, the
+/// index [`MISS`] (at `t = t_max`) where nothing was hit. Every traversal of
+/// both engines returns this record.
+#[derive(Clone, Copy, Debug)]
+pub struct RayHit<T: Real> {
+    pub t: T,
+    pub u: T,
+    pub v: T,
+    pub prim: T::Index,
+}
+
+/// The closest hit of one ray.
+pub type RayHit1 = RayHit<f32>;
+/// The closest hits of eight rays, one per lane.
+pub type RayHit8 = RayHit<crate::lanes::F8>;
+
+impl<T: Real> RayHit<T> {
+    /// Nothing hit yet: `t = t_max`, index [`MISS`].
+    #[inline(always)]
+    pub fn miss(t_max: T) -> Self {
+        RayHit { t: t_max, u: T::zero(), v: T::zero(), prim: T::index_splat(MISS) }
+    }
+
+    /// Per lane: nothing was hit.
+    #[inline(always)]
+    pub fn is_miss(&self) -> T::Mask {
+        T::index_eq(self.prim, T::index_splat(MISS))
+    }
+
+    /// Keep primitive `prim`'s candidate `c` in the lanes `lanes` where it
+    /// hits and is [`closer`]; returns those lanes.
+    #[inline(always)]
+    pub fn offer(&mut self, c: &Candidate<T>, prim: T::Index, lanes: T::Mask) -> T::Mask {
+        let take = c.mask & lanes & closer(c.t, prim, self.t, self.prim);
+        if T::mask_any(take) {
+            self.t = T::select(take, c.t, self.t);
+            self.u = T::select(take, c.u, self.u);
+            self.v = T::select(take, c.v, self.v);
+            self.prim = T::index_select(take, prim, self.prim);
+        }
+        take
+    }
+}
+
+impl RayHit1 {
+    /// The primitive hit, `None` on a miss.
+    #[inline(always)]
+    pub fn hit(&self) -> Option<u32> {
+        (self.prim != MISS).then_some(self.prim as u32)
+    }
+
+    /// `(prim, t, u, v)` as bits, for comparing answers bit for bit.
+    pub fn to_bits(&self) -> (i32, u32, u32, u32) {
+        (self.prim, self.t.to_bits(), self.u.to_bits(), self.v.to_bits())
+    }
+}
+
+impl RayHit8 {
+    /// Lane `l` as a single-ray hit.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> RayHit1 {
+        self.lanes()[l]
+    }
+
+    /// Every lane as a single-ray hit.
+    #[inline(always)]
+    pub fn lanes(&self) -> [RayHit1; crate::lanes::LANES] {
+        let (t, u, v, prim) = (self.t.to_array(), self.u.to_array(), self.v.to_array(), self.prim.to_array());
+        std::array::from_fn(|l| RayHit { t: t[l], u: u[l], v: v[l], prim: prim[l] })
+    }
+
+    /// Eight single-ray hits as one.
+    #[inline(always)]
+    pub fn from_lanes(h: [RayHit1; crate::lanes::LANES]) -> Self {
+        use crate::lanes::{F8, I8};
+        RayHit {
+            t: F8::from(h.map(|h| h.t)),
+            u: F8::from(h.map(|h| h.u)),
+            v: F8::from(h.map(|h| h.v)),
+            prim: I8::from(h.map(|h| h.prim)),
+        }
+    }
+}
+
+impl<T: Real + PartialEq> PartialEq for RayHit<T> {
+    fn eq(&self, o: &Self) -> bool {
+        self.t == o.t && self.u == o.u && self.v == o.v && self.prim == o.prim
+    }
 }
 
 /// An axis-aligned bounding box.
@@ -156,7 +252,7 @@ impl Shape {
     /// accepts a hit only within the ray's interval through its own padded
     /// box ([`Shape::clip_box`], the rule of [`slab`]).
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
         match self {
             Shape::Sphere(s) => s.intersect(ray, t_max),
             Shape::Plane(s) => s.intersect(ray, t_max),
@@ -213,7 +309,7 @@ impl Shape {
 /// calls: a candidate hit `(t, prim)` replaces the best `(best_t, best_prim)`
 /// when `t < best_t`, or `t == best_t` and its index is lower. So exact ties
 /// have one winner whatever order primitives are tested in. (A miss is
-/// index −1 at `t_max`; no accepted hit has `t = t_max`.)
+/// index [`MISS`] at `t_max`; no accepted hit has `t = t_max`.)
 #[inline(always)]
 pub fn closer<T: Real>(t: T, prim: T::Index, best_t: T, best_prim: T::Index) -> T::Mask {
     t.lt(best_t) | (t.eq(best_t) & T::index_lt(prim, best_prim))

@@ -1,4 +1,4 @@
-use super::{in_range, Hit, Ray};
+use super::{in_range, Candidate, Ray};
 use crate::lanes::Real;
 use crate::vec::{dot, Vec3, V3};
 
@@ -13,10 +13,10 @@ impl Plane {
     /// `t = (d − N·O)/(N·D)`; a ray parallel to the plane gives ±∞ or NaN,
     /// which the range test rejects.
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
         let (o, d) = (ray.o, ray.d);
         let n = V3::splat(self.normal);
         let t = (T::splat(self.d) - dot(n, o)) / dot(n, d);
-        Hit { mask: in_range(t, t_max), t, u: T::zero(), v: T::zero() }
+        Candidate { mask: in_range(t, t_max), t, u: T::zero(), v: T::zero() }
     }
 }

@@ -1,5 +1,5 @@
 use super::slab::{box_planes, clip, pad};
-use super::{in_range, safe_normalize, Aabb, Hit, Ray};
+use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
 use crate::lanes::Real;
 use crate::vec::{cross, dot, Vec3, V3};
 
@@ -69,7 +69,7 @@ impl Polygon {
     /// Returns the projected hit point as `(u, v)`. A hit counts only within
     /// the ray's interval through the polygon's padded box.
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
         let (o, d) = (ray.o, ray.d);
         /* plane */
         let n = V3::splat(self.n);
@@ -77,7 +77,7 @@ impl Polygon {
         let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
         let mut mask = clip(in_range(t, t_max), near, far, o, ray.inv, t);
         if !T::mask_any(mask) {
-            return Hit { mask, t, u: T::zero(), v: T::zero() };
+            return Candidate { mask, t, u: T::zero(), v: T::zero() };
         }
         /* even-odd crossings in the projection */
         let p = super::hit_point(o, d, t);
@@ -91,7 +91,7 @@ impl Polygon {
             inside = inside ^ (straddle & pu.lt(x));
         }
         mask = mask & inside;
-        Hit { mask, t, u: pu, v: pv }
+        Candidate { mask, t, u: pu, v: pv }
     }
 
     /// The vertices' box, grown by each vertex lifted along the dropped axis

@@ -1,5 +1,5 @@
 use super::slab::{box_planes, clip, pad};
-use super::{in_range, safe_normalize, Aabb, Hit, Ray};
+use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
 use crate::lanes::Real;
 use crate::vec::{dot, Vec3, V3};
 
@@ -29,7 +29,7 @@ impl Sphere {
     /// Gems, ch. 7); the nearer positive one is the hit, if it lies within
     /// the ray's interval through the sphere's padded box.
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
         let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
         intersect_sphere_lanes(V3::splat(self.center), T::splat(self.radius2), near, far, ray, t_max)
     }
@@ -56,7 +56,7 @@ pub fn intersect_sphere_lanes<T: Real>(
     far: V3<T>,
     ray: &Ray<T>,
     t_max: T,
-) -> Hit<T> {
+) -> Candidate<T> {
     let (o, d) = (ray.o, ray.d);
     /* quadratic */
     let f = o - center;
@@ -75,5 +75,5 @@ pub fn intersect_sphere_lanes<T: Real>(
     let t1 = tb.max_cs(ta);
     let t = T::select(t0.gt(T::zero()), t0, t1);
     let mask = clip(disc.ge(T::zero()) & in_range(t, t_max), near, far, o, ray.inv, t);
-    Hit { mask, t, u: T::zero(), v: T::zero() }
+    Candidate { mask, t, u: T::zero(), v: T::zero() }
 }

@@ -1,5 +1,5 @@
 use super::slab::{box_planes, clip, pad};
-use super::{in_range, safe_normalize, Aabb, Hit, Ray};
+use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
 use crate::lanes::Real;
 use crate::vec::{cross, Vec3, V3};
 
@@ -28,7 +28,7 @@ impl Triangle {
     /// The watertight test of [`intersect_triangle_lanes`], clipped to the
     /// triangle's padded box.
     #[inline(always)]
-    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Hit<T> {
+    pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
         let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
         let [a, b, c] = self.v;
         intersect_triangle_lanes(V3::splat(a), V3::splat(b), V3::splat(c), near, far, ray, t_max)
@@ -101,7 +101,7 @@ pub fn intersect_triangle_lanes<T: Real>(
     far: V3<T>,
     ray: &Ray<T>,
     t_max: T,
-) -> Hit<T> {
+) -> Candidate<T> {
     /* vertices relative to the origin, sheared and projected */
     let (pa, pb, pc) = (a - ray.o, b - ray.o, c - ray.o);
     let (az, bz, cz) = (ray.kz(pa), ray.kz(pb), ray.kz(pc));
@@ -125,5 +125,5 @@ pub fn intersect_triangle_lanes<T: Real>(
     let t = tn * inv_det;
     let inside = !(neg & pos) & !det.eq(zero);
     let mask = clip(inside & in_range(t, t_max), near, far, ray.o, ray.inv, t);
-    Hit { mask, t, u: v * inv_det, v: w * inv_det }
+    Candidate { mask, t, u: v * inv_det, v: w * inv_det }
 }

@@ -12,15 +12,14 @@ mod traverse;
 
 use crate::camera::PrimaryRays;
 use crate::film::{Image, PixelSum};
-use crate::optics::reflect;
 use crate::options::RenderOptions;
 use crate::raytree::{RayTree, TreeNode};
-use crate::scene::{Material, Scene};
-use crate::shading::{self, Dielectric, Oriented};
+use crate::scene::Scene;
+use crate::shading::{self, HitPoint, Scatter};
 use crate::stats::{RayCounts, RayKind};
-use crate::vec::{dot, Vec3};
+use crate::vec::Vec3;
 use rayon::prelude::*;
-pub use traverse::{ClosestHit, Traverser};
+pub use traverse::Traverser;
 
 /// A ray of the tree: origin, unit direction, throughput, medium, depth.
 #[derive(Clone, Copy, Debug)]
@@ -69,11 +68,12 @@ impl<'a> Tracer<'a> {
             RayKind::Primary => st.counts.primary += 1,
             RayKind::Reflection => st.counts.reflection += 1,
             RayKind::Refraction => st.counts.refraction += 1,
-            RayKind::Shadow => unreachable!("shadow rays go through is_visible"),
+            RayKind::Shadow => unreachable!("shadow rays go through occluded1"),
         }
         st.deepest = st.deepest.max(ray.depth);
         let scene = self.scene;
-        let Some(hit) = self.accel.closest_hit(ray.o, ray.d, f32::INFINITY) else {
+        let hit = self.accel.intersect1(ray.o, ray.d, f32::INFINITY);
+        let Some(prim) = hit.hit() else {
             let c = ray.weight.hadamard(scene.background.eval(ray.d));
             st.sum.deposit(c);
             st.record(node(&ray, parent, None, f32::INFINITY, c));
@@ -82,54 +82,19 @@ impl<'a> Tracer<'a> {
         if ray.kind == RayKind::Primary {
             st.counts.primary_hits += 1;
         }
-        let m = scene.material_of(hit.prim);
-        let sp = scene.prims[hit.prim as usize].surface_at(ray.o, ray.d, hit.t, hit.u, hit.v);
-        let weight = shading::attenuate(ray.weight, ray.sigma, hit.t);
-        let or = shading::orient(sp.ng, sp.ns, ray.d, m.is_dielectric());
-        let kd = m.kd_at(sp.p);
+        let (at, surface) = HitPoint::on(scene, prim, ray.o, ray.d, (hit.t, hit.u, hit.v), ray.weight, ray.sigma);
+        let sc = shading::scatter(&at, &surface, scene.ambient, ray.depth < self.max_depth);
 
         // L = A ⊙ kd …
-        let amb = weight.hadamard(shading::ambient(scene.ambient, kd));
-        st.sum.deposit(amb);
-        let me = st.record(node(&ray, parent, Some(hit.prim), hit.t, amb));
-
+        st.sum.deposit(sc.ambient);
+        let me = st.record(node(&ray, parent, Some(prim), hit.t, sc.ambient));
         // … + Σ lights …
-        let eps = scene.epsilon(sp.p);
-        self.direct_illumination(sp.p, &or, kd, m, ray.d, weight, eps, ray.depth, st, me);
-
-        if ray.depth + 1 > self.max_depth {
-            return;
-        }
+        self.direct_illumination(&sc, ray.depth, st, me);
         // … + (kr + kt·F) ⊙ L(reflected) + kt·(1 − F) ⊙ L(refracted)
-        let de = m.is_dielectric().then(|| fresnel(m, &or, ray.d));
-        let f = de.map_or(0.0, |d| d.fresnel);
-        let w = shading::reflection_weight(m, f);
-        if w.is_nonzero() {
-            let rd = reflect(ray.d, or.n);
-            let child = Ray {
-                o: shading::offset(sp.p, or.ng, eps, rd),
-                d: rd,
-                weight: weight.hadamard(w),
-                sigma: ray.sigma,
-                depth: ray.depth + 1,
-                kind: RayKind::Reflection,
-            };
-            self.trace(child, st, me);
-        }
-        if let Some(de) = de {
-            if let Some(dir) = refract(ray.d, &or, &de) {
-                let w = shading::refraction_weight(m, f);
-                if w.is_nonzero() {
-                    let child = Ray {
-                        o: shading::offset(sp.p, or.ng, eps, dir),
-                        d: dir,
-                        weight: weight.hadamard(w),
-                        sigma: shading::refracted_sigma(m, or.entering),
-                        depth: ray.depth + 1,
-                        kind: RayKind::Refraction,
-                    };
-                    self.trace(child, st, me);
-                }
+        for (child, kind) in [(sc.reflection, RayKind::Reflection), (sc.refraction, RayKind::Refraction)] {
+            if child.mask {
+                let (o, d, weight, sigma) = (child.o, child.d, child.weight, child.sigma);
+                self.trace(Ray { o, d, weight, sigma, depth: ray.depth + 1, kind }, st, me);
             }
         }
     }
@@ -137,72 +102,39 @@ impl<'a> Tracer<'a> {
     /// `DirectIllumination()`: one shadow ray per light with `N·L > 0`, for
     /// surfaces with a diffuse or glossy part; each unblocked light deposits
     /// `T ⊙ Eℓ ⊙ (kd·(N·L) + ks·phong)`.
-    #[allow(clippy::too_many_arguments)]
-    fn direct_illumination(
-        &self,
-        p: Vec3,
-        or: &Oriented,
-        kd: Vec3,
-        m: &Material,
-        d: Vec3,
-        weight: Vec3,
-        eps: f32,
-        depth: u32,
-        st: &mut PathState,
-        parent: Option<u32>,
-    ) {
-        if !m.casts_shadow_rays() {
+    fn direct_illumination(&self, sc: &Scatter<f32>, depth: u32, st: &mut PathState, parent: Option<u32>) {
+        if !sc.lit() {
             return;
         }
         for (li, light) in self.scene.lights.iter().enumerate() {
-            let (l, dist, e) = shading::light_sample(light, p);
-            let ndl = dot(or.n, l);
-            if !(ndl > 0.0) {
+            let s = sc.shadow_ray(light);
+            if !s.mask {
                 continue;
             }
             st.counts.shadow += 1;
-            let origin = shading::offset(p, or.ng, eps, l);
-            let mut blocker = self.is_visible(origin, l, dist - eps);
-            if st.tree.is_some() && blocker.is_some() {
-                // The ray tree shows the nearest blocker, the same in every engine.
-                blocker = self.accel.closest_hit(origin, l, dist - eps).map(|h| (h.prim, h.t));
-            }
-            let c = match blocker {
-                None => {
-                    let c = weight.hadamard(shading::light_contribution(kd, m, or.n, l, ndl, d, e));
-                    st.sum.deposit(c);
-                    c
-                }
-                Some(_) => Vec3::ZERO,
+            let blocked = self.accel.occluded1(s.o, s.d, s.t_max);
+            let c = if blocked {
+                Vec3::ZERO
+            } else {
+                st.sum.deposit(s.contribution);
+                s.contribution
             };
+            // The ray tree shows the nearest blocker, the same in every engine.
+            let blocker = (st.tree.is_some() && blocked)
+                .then(|| self.accel.intersect1(s.o, s.d, s.t_max))
+                .and_then(|h| Some((h.hit()?, h.t)));
             st.record(TreeNode {
                 parent,
                 kind: RayKind::Shadow,
                 depth,
                 light: Some(li as u32),
                 prim: blocker.map(|b| b.0),
-                t: blocker.map_or(dist - eps, |b| b.1),
-                weight,
+                t: blocker.map_or(s.t_max, |b| b.1),
+                weight: sc.weight,
                 contribution: c,
             });
         }
     }
-
-    /// `IsVisible()`: `None` when nothing lies on `origin + t·l`, `0 < t < t_max`;
-    /// otherwise the first blocker found and its `t` (any hit, not the closest).
-    fn is_visible(&self, origin: Vec3, l: Vec3, t_max: f32) -> Option<(u32, f32)> {
-        self.accel.any_hit(origin, l, t_max)
-    }
-}
-
-/// `Fresnel()` at a dielectric hit: `n1`, `n2` by the side, `c1`, `k`, `F`.
-fn fresnel(m: &Material, or: &Oriented, d: Vec3) -> Dielectric {
-    Dielectric::at(m, or.n, d, or.entering)
-}
-
-/// `Refract()`: the transmitted direction, or `None` on total internal reflection.
-fn refract(d: Vec3, or: &Oriented, de: &Dielectric) -> Option<Vec3> {
-    (!de.tir()).then(|| shading::refracted_direction(d, or.n, de))
 }
 
 fn node(ray: &Ray, parent: Option<u32>, prim: Option<u32>, t: f32, c: Vec3) -> TreeNode {

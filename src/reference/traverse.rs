@@ -3,24 +3,16 @@
 //! binary tree, fewer levels): plain scalar code, one child box at a time,
 //! a stack, nearest child first, and the tie rule of WHITTED.md §3 (a lower
 //! index wins an exact tie). With the conservative shared box test this finds
-//! exactly the brute-force answer ([`Traverser::closest_hit_brute`], kept for
-//! reference).
+//! exactly the brute-force answer ([`Traverser::intersect1_brute`], kept for
+//! reference). The verbs follow the crate's grammar: `intersect1` (closest
+//! hit), `occluded1` (any hit).
 
 use crate::accel::bvh::{slab_planes, Bvh};
 use crate::accel::wide::{meta_count, WideNode, SLOT_USED, WIDTH};
-use crate::geometry::{closer, Ray};
+use crate::geometry::{Ray, RayHit1};
 use crate::scene::Scene;
 use crate::vec::{Vec3, V3};
 use std::cell::RefCell;
-
-/// The closest hit of a ray: primitive, distance and surface parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ClosestHit {
-    pub prim: u32,
-    pub t: f32,
-    pub u: f32,
-    pub v: f32,
-}
 
 pub struct Traverser<'a> {
     scene: &'a Scene,
@@ -59,19 +51,14 @@ impl<'a> Traverser<'a> {
     }
 
     #[inline(always)]
-    fn test(&self, i: u32, ray: &Ray<f32>, t_max: f32, best: &mut Option<ClosestHit>) {
+    fn test(&self, i: u32, ray: &Ray<f32>, t_max: f32, best: &mut RayHit1) {
         let h = self.scene.prims[i as usize].intersect(ray, t_max);
-        if h.mask {
-            let better = best.is_none_or(|b| closer(h.t, i as i32, b.t, b.prim as i32));
-            if better {
-                *best = Some(ClosestHit { prim: i, t: h.t, u: h.u, v: h.v });
-            }
-        }
+        best.offer(&h, i as i32, true);
     }
 
     /// Closest hit with `0 < t < t_max`; ties go to the lower primitive index.
-    pub fn closest_hit(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<ClosestHit> {
-        let mut best = None;
+    pub fn intersect1(&self, o: Vec3, d: Vec3, t_max: f32) -> RayHit1 {
+        let mut best = RayHit1::miss(t_max);
         let ray = Ray::new(o, d);
         for &i in &self.bvh.unbounded {
             self.test(i, &ray, t_max, &mut best);
@@ -86,7 +73,7 @@ impl<'a> Traverser<'a> {
             stack.clear();
             stack.push(Entry { child: 0, meta: SLOT_USED, t: f32::NEG_INFINITY });
             while let Some(e) = stack.pop() {
-                let t_best = best.map_or(t_max, |b| b.t);
+                let t_best = best.t;
                 // Skip a box entered strictly beyond the best hit (WHITTED.md §3).
                 if e.t > t_best {
                     continue;
@@ -119,20 +106,18 @@ impl<'a> Traverser<'a> {
         best
     }
 
-    /// Any hit with `0 < t < t_max`: the first blocker found, and its `t`.
-    pub fn any_hit(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(u32, f32)> {
+    /// Any hit with `0 < t < t_max`: is the ray blocked? (The ray tree shows
+    /// the nearest blocker, [`Self::intersect1`]'s answer, not the first found.)
+    pub fn occluded1(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
         let scene = self.scene;
         let ray = Ray::new(o, d);
-        let hit = |i: u32| {
-            let h = scene.prims[i as usize].intersect(&ray, t_max);
-            h.mask.then_some((i, h.t))
-        };
-        if let Some(h) = self.bvh.unbounded.iter().find_map(|&i| hit(i)) {
-            return Some(h);
+        let hit = |i: u32| scene.prims[i as usize].intersect(&ray, t_max).mask;
+        if self.bvh.unbounded.iter().any(|&i| hit(i)) {
+            return true;
         }
         let nodes = &self.bvh.wide.nodes;
         if nodes.is_empty() {
-            return None;
+            return false;
         }
         let inv = ray.inv;
         let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
@@ -150,21 +135,19 @@ impl<'a> Traverser<'a> {
                     let (first, leaf) = (node.child[k], node.leaf_count(k));
                     if leaf == 0 {
                         stack.push(Entry { child: first, meta: SLOT_USED, t: 0.0 });
-                    } else if let Some(h) =
-                        self.bvh.prim_ids[first as usize..(first + leaf) as usize].iter().find_map(|&i| hit(i))
-                    {
-                        return Some(h);
+                    } else if self.bvh.prim_ids[first as usize..(first + leaf) as usize].iter().any(|&i| hit(i)) {
+                        return true;
                     }
                 }
             }
-            None
+            false
         })
     }
 
     /// Brute force over every primitive, the plain version kept for reference
     /// (tests require the traversal to equal it).
-    pub fn closest_hit_brute(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<ClosestHit> {
-        let mut best = None;
+    pub fn intersect1_brute(&self, o: Vec3, d: Vec3, t_max: f32) -> RayHit1 {
+        let mut best = RayHit1::miss(t_max);
         let ray = Ray::new(o, d);
         for i in 0..self.scene.prims.len() as u32 {
             self.test(i, &ray, t_max, &mut best);

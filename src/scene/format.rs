@@ -575,8 +575,12 @@ impl Cx<'_> {
                     Some(m) => MeshMaterial::Override(m.clone()),
                     None => MeshMaterial::Mtl { fallback: Material::default() },
                 };
-                obj::load_mesh(&file, &t, smooth, &mm, b)
-                    .map_err(|e| self.err(fs.span(), format!("cannot load mesh: {e}")))?;
+                let loaded = if super::ply::is_ply(&file) {
+                    super::ply::load_mesh(&file, &t, smooth, &mm, self.limits.max_bytes, b)
+                } else {
+                    obj::load_mesh(&file, &t, smooth, &mm, b)
+                };
+                loaded.map_err(|e| self.err(fs.span(), format!("cannot load mesh: {e}")))?;
             }
         }
         Ok(())

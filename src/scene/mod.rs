@@ -8,6 +8,7 @@ pub mod error;
 pub mod format;
 pub mod nff;
 pub mod obj;
+pub mod ply;
 
 pub use background::{Background, ProceduralSky, UpAxis};
 pub use envmap::EnvMap;

@@ -40,6 +40,19 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// FIFO would never end), and at most [`MAX_TEXT_FILE_BYTES`] of it. A UTF-8
 /// byte-order mark at the start is dropped.
 pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
+    let bytes = read_file(path)?;
+    let mut text = String::from_utf8(bytes).map_err(|e| {
+        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()].iter().filter(|&&b| b == b'\n').count();
+        SceneError::new(path, Some(line), "not valid UTF-8 text")
+    })?;
+    if text.starts_with(BOM) {
+        text.drain(..BOM.len_utf8());
+    }
+    Ok(text)
+}
+
+/// The bytes of a scene, mesh or material file, read as [`read_text`] says.
+pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>, SceneError> {
     use std::io::Read;
     let fail = |msg: String| SceneError::new(path, None, msg);
     let meta = std::fs::metadata(path).map_err(|e| fail(format!("cannot read file: {e}")))?;
@@ -60,14 +73,7 @@ pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
     if bytes.len() as u64 > MAX_TEXT_FILE_BYTES {
         return Err(too_big());
     }
-    let mut text = String::from_utf8(bytes).map_err(|e| {
-        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()].iter().filter(|&&b| b == b'\n').count();
-        SceneError::new(path, Some(line), "not valid UTF-8 text")
-    })?;
-    if text.starts_with(BOM) {
-        text.drain(..BOM.len_utf8());
-    }
-    Ok(text)
+    Ok(bytes)
 }
 
 /// The UTF-8 byte-order mark some editors put at the start of a text file.

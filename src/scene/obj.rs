@@ -1,11 +1,13 @@
-//! Wavefront OBJ meshes with their MTL materials, read through `tobj` and
-//! turned into triangles of the scene.
+//! Wavefront OBJ meshes with their MTL materials, read by this module alone,
+//! line by line, so that every error names the file and the line.
 //!
-//! `tobj` reports errors without a line number and panics on some malformed
-//! input (`Kd 0.5 0.5`, a relative index that runs off the front), so the
-//! text is checked here first, line by line, with messages that name the file
-//! and line; `tobj` then only ever sees input it handles. MTL files are read
-//! by this module (with the same care) and handed to `tobj` by name.
+//! Faces are fan-triangulated (`a b c d` → `a b c`, `a c d`). As in
+//! `tobj`'s single-index mode (which this module replaced, bit for bit),
+//! the file is cut into groups at `o`/`g` and at a `usemtl` that changes the
+//! material (each when the current group has faces); within a group, each
+//! distinct (position, texture coordinate, normal) index triple is one
+//! vertex, and smooth normals are averaged per such vertex. A `v` line's
+//! optional `w` and vertex colour are ignored (x, y, z are used as written).
 //!
 //! MTL → [`Material`] (scenes/README.md has the same table):
 //! - `Kd` → `kd` (default white), `Ks` → `ks` (default 0), `Ns` → `α`
@@ -20,7 +22,7 @@ use super::nff::shown;
 use super::{Material, SceneBuilder, SceneError};
 use crate::geometry::{Shape, Triangle};
 use crate::vec::{cross, dot, Vec3, V3};
-use std::cell::Cell;
+use glam::{DMat3, DVec3};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -41,34 +43,37 @@ impl Default for MeshTransform {
 }
 
 impl MeshTransform {
-    /// `R = Rz·Ry·Rx`, row-major, in f64.
-    fn matrix(&self) -> [[f64; 3]; 3] {
-        let (x, y, z) = (
-            (self.rotate_deg.x as f64).to_radians(),
-            (self.rotate_deg.y as f64).to_radians(),
-            (self.rotate_deg.z as f64).to_radians(),
-        );
-        let rx = [[1.0, 0.0, 0.0], [0.0, x.cos(), -x.sin()], [0.0, x.sin(), x.cos()]];
-        let ry = [[y.cos(), 0.0, y.sin()], [0.0, 1.0, 0.0], [-y.sin(), 0.0, y.cos()]];
-        let rz = [[z.cos(), -z.sin(), 0.0], [z.sin(), z.cos(), 0.0], [0.0, 0.0, 1.0]];
-        mat_mul(&rz, &mat_mul(&ry, &rx))
+    /// `p ↦ R·(s·p) + t` in f64, `R = Rz·Ry·Rx` (set-up math, so glam; the
+    /// products run in the order of the written-out matrices they replaced).
+    pub(crate) fn placement(&self) -> Placement {
+        let d = self.rotate_deg;
+        let (x, y, z) = ((d.x as f64).to_radians(), (d.y as f64).to_radians(), (d.z as f64).to_radians());
+        let rot = DMat3::from_rotation_z(z) * (DMat3::from_rotation_y(y) * DMat3::from_rotation_x(x));
+        let t = self.translate;
+        Placement { rot, scale: self.scale as f64, translate: DVec3::new(t.x as f64, t.y as f64, t.z as f64) }
     }
 }
 
-fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let mut m = [[0.0; 3]; 3];
-    for (i, row) in m.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
-        }
-    }
-    m
+/// A [`MeshTransform`] ready to apply.
+pub(crate) struct Placement {
+    rot: DMat3,
+    scale: f64,
+    translate: DVec3,
 }
 
-fn apply(m: &[[f64; 3]; 3], s: f64, t: [f64; 3], p: [f32; 3]) -> Vec3 {
-    let p = [p[0] as f64 * s, p[1] as f64 * s, p[2] as f64 * s];
-    let r = |i: usize| (m[i][0] * p[0] + m[i][1] * p[1] + m[i][2] * p[2] + t[i]) as f32;
-    V3::new(r(0), r(1), r(2))
+impl Placement {
+    /// A vertex: `R·(s·p) + t`, rounded once to f32 per coordinate.
+    pub(crate) fn point(&self, p: [f32; 3]) -> Vec3 {
+        to_v3(self.rot * (DVec3::from(p.map(f64::from)) * self.scale) + self.translate)
+    }
+    /// A normal: `R·n`.
+    pub(crate) fn normal(&self, n: [f32; 3]) -> Vec3 {
+        to_v3(self.rot * (DVec3::from(n.map(f64::from)) * 1.0) + DVec3::ZERO)
+    }
+}
+
+fn to_v3(v: DVec3) -> Vec3 {
+    V3::new(v.x as f32, v.y as f32, v.z as f32)
 }
 
 /// Where a mesh's materials come from.
@@ -109,142 +114,197 @@ pub fn load_mesh(
     }
     let text = super::nff::read_text(path)?;
     let read_mtl = matches!(material, MeshMaterial::Mtl { .. });
-    let m = transform.matrix();
-    let s = transform.scale as f64;
-    let t = [transform.translate.x as f64, transform.translate.y as f64, transform.translate.z as f64];
-    let place = |p: [f32; 3]| apply(&m, s, t, p);
-    let checked = precheck(&text, path, read_mtl, &place)?;
+    let place = transform.placement();
+    let obj = parse_obj(&text, path, read_mtl, &place)?;
     builder.sources.push(path.to_path_buf());
-    builder.sources.extend(checked.mtl_files.iter().cloned());
+    builder.sources.extend(obj.mtl_files.iter().cloned());
 
-    /* tobj, fed the MTL libraries already read, in the order it asks */
-    let opts = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
-    let next_lib = Cell::new(0usize);
-    let (models, _) = tobj::load_obj_buf(&mut checked.obj_text.as_bytes(), &opts, |_| {
-        let i = next_lib.get();
-        next_lib.set(i + 1);
-        // tobj's map type is its own (ahash's); build one by collecting.
-        let (mats, names) = checked.libs.get(i).cloned().unwrap_or_default();
-        Ok((mats, names.into_iter().collect()))
-    })
-    .map_err(|e| SceneError::new(path, None, format!("cannot read OBJ: {e}")))?;
-
-    /* materials: tobj's ids index the libraries concatenated */
+    /* materials: a group's id indexes the libraries' materials concatenated */
     let mut ids: HashMap<Option<usize>, u32> = HashMap::new();
     let mut material_index = |id: Option<usize>, b: &mut SceneBuilder| -> u32 {
         *ids.entry(id).or_insert_with(|| match (material, id) {
             (MeshMaterial::Override(m), _) => b.material(m.clone()),
             (MeshMaterial::Mtl { fallback }, None) => b.material(fallback.clone()),
             (MeshMaterial::Mtl { fallback }, Some(i)) => {
-                b.material(checked.materials.get(i).cloned().unwrap_or_else(|| fallback.clone()))
+                b.material(obj.materials.get(i).cloned().unwrap_or_else(|| fallback.clone()))
             }
         })
     };
 
-    let mut stats = MeshStats { mtl_materials: checked.materials.len(), ..MeshStats::default() };
-    for model in &models {
-        let mesh = &model.mesh;
-        let mat = material_index(mesh.material_id, builder);
-        let pos: Vec<Vec3> = mesh.positions.chunks_exact(3).map(|p| place([p[0], p[1], p[2]])).collect();
-        // `precheck` refused these with their line already; kept for safety.
-        if let Some(bad) = pos.iter().find(|p| !p.is_finite()) {
-            return Err(SceneError::new(
-                path,
-                None,
-                format!("vertex ({}, {}, {}) is not finite after the mesh transform", bad.x, bad.y, bad.z),
-            ));
-        }
-        /* vertex normals, when asked for */
-        let normals: Option<Vec<Vec3>> = if !smooth {
-            None
-        } else if !mesh.normals.is_empty() && mesh.normals.len() == mesh.positions.len() {
-            Some(mesh.normals.chunks_exact(3).map(|n| apply(&m, 1.0, [0.0; 3], [n[0], n[1], n[2]])).collect())
-        } else {
-            let mut acc = vec![Vec3::ZERO; pos.len()];
-            for f in mesh.indices.chunks_exact(3) {
-                let (a, b, c) = (pos[f[0] as usize], pos[f[1] as usize], pos[f[2] as usize]);
-                let n = cross(b - a, c - a); // length = twice the area
-                for &i in f {
-                    acc[i as usize] = acc[i as usize] + n;
-                }
-            }
-            Some(acc)
-        };
-        for f in mesh.indices.chunks_exact(3) {
-            let (ia, ib, ic) = (f[0] as usize, f[1] as usize, f[2] as usize);
-            let vn = normals.as_ref().and_then(|n| {
-                let tri = [n[ia], n[ib], n[ic]];
-                let usable = |v: &Vec3| v.is_finite() && dot(*v, *v) > 0.0;
-                tri.iter().all(usable).then_some(tri)
-            });
-            if vn.is_some() {
-                stats.smooth_triangles += 1;
-            }
-            builder.push(Shape::Triangle(Triangle::new(pos[ia], pos[ib], pos[ic], vn)), mat);
-            stats.triangles += 1;
-        }
+    let mut stats = MeshStats { mtl_materials: obj.materials.len(), ..MeshStats::default() };
+    for group in &obj.groups {
+        let mat = material_index(group.material, builder);
+        let mesh = group.mesh(&obj, &place);
+        let normals = if smooth { mesh.normals } else { None };
+        push_triangles(&mesh.positions, normals, &mesh.indices, smooth, mat, builder, &mut stats);
     }
     Ok(stats)
 }
 
-/* ---------- the line-by-line check ---------- */
-
-type Lib = (Vec<tobj::Material>, HashMap<String, usize>);
-
-/// What the check learnt: each `mtllib` line's library (names only, for
-/// tobj), and all their materials, concatenated in the same order; the MTL
-/// files read; and the OBJ text tobj reads, with each `v` line cut to its
-/// `x y z` (the optional `w` and vertex colour are ignored, as documented:
-/// tobj would divide by `w`, and refuses colours on only some vertices).
-struct Checked {
-    libs: Vec<Lib>,
-    materials: Vec<Material>,
-    mtl_files: Vec<PathBuf>,
-    obj_text: String,
+/// A triangle's vertex index in a mesh's index list (`u32` in the PLY
+/// reader, which keeps large meshes small; `usize` here).
+pub(crate) trait VertexIndex: Copy {
+    fn at(self) -> usize;
+}
+impl VertexIndex for usize {
+    #[inline(always)]
+    fn at(self) -> usize {
+        self
+    }
+}
+impl VertexIndex for u32 {
+    #[inline(always)]
+    fn at(self) -> usize {
+        self as usize
+    }
 }
 
-/// The rest of the line after its keyword, as tobj reads it.
+/// Push the triangles `indices` (three a triangle) over the placed vertices
+/// `pos` with material `mat`. With `smooth`, triangles get vertex normals:
+/// `file_normals` (already turned by the mesh's rotation) when given, else
+/// area-weighted averages of the face normals around each vertex; a
+/// triangle whose vertex normal would be zero or not finite stays flat.
+/// Shared by the OBJ and PLY readers, so a mesh gives the same triangles in
+/// either format.
+pub(crate) fn push_triangles<I: VertexIndex>(
+    pos: &[Vec3],
+    file_normals: Option<Vec<Vec3>>,
+    indices: &[I],
+    smooth: bool,
+    mat: u32,
+    builder: &mut SceneBuilder,
+    stats: &mut MeshStats,
+) {
+    let normals: Option<Vec<Vec3>> = if !smooth {
+        None
+    } else if file_normals.is_some() {
+        file_normals
+    } else {
+        let mut acc = vec![Vec3::ZERO; pos.len()];
+        for f in indices.chunks_exact(3) {
+            let (a, b, c) = (pos[f[0].at()], pos[f[1].at()], pos[f[2].at()]);
+            let n = cross(b - a, c - a); // length = twice the area
+            for &i in f {
+                acc[i.at()] = acc[i.at()] + n;
+            }
+        }
+        Some(acc)
+    };
+    for f in indices.chunks_exact(3) {
+        let (ia, ib, ic) = (f[0].at(), f[1].at(), f[2].at());
+        let vn = normals.as_ref().and_then(|n| {
+            let tri = [n[ia], n[ib], n[ic]];
+            let usable = |v: &Vec3| v.is_finite() && dot(*v, *v) > 0.0;
+            tri.iter().all(usable).then_some(tri)
+        });
+        if vn.is_some() {
+            stats.smooth_triangles += 1;
+        }
+        builder.push(Shape::Triangle(Triangle::new(pos[ia], pos[ib], pos[ic], vn)), mat);
+        stats.triangles += 1;
+    }
+}
+
+/* ---------- the OBJ text ---------- */
+
+/// One corner of a face: 0-based indices of its position, texture
+/// coordinate and normal (relative indices resolved).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct Corner {
+    v: usize,
+    vt: Option<usize>,
+    vn: Option<usize>,
+}
+
+/// The faces between two cuts (`o`, `g`, a `usemtl` that changes the
+/// material), and the material they were given.
+struct Group {
+    material: Option<usize>,
+    /// Triangles, three corners each (polygons already fanned).
+    corners: Vec<Corner>,
+}
+
+/// A group's triangles over its own vertices: one per distinct corner, in
+/// order of first use.
+struct GroupMesh {
+    positions: Vec<Vec3>,
+    /// The file's normals, turned by the transform, when every vertex has one.
+    normals: Option<Vec<Vec3>>,
+    indices: Vec<usize>,
+}
+
+impl Group {
+    fn mesh(&self, obj: &Obj, place: &Placement) -> GroupMesh {
+        let mut index: HashMap<Corner, usize> = HashMap::new();
+        let mut corners: Vec<Corner> = Vec::new();
+        let indices = self
+            .corners
+            .iter()
+            .map(|c| {
+                *index.entry(*c).or_insert_with(|| {
+                    corners.push(*c);
+                    corners.len() - 1
+                })
+            })
+            .collect();
+        let positions = corners.iter().map(|c| obj.positions[c.v]).collect();
+        let normals = (!obj.normals.is_empty() && corners.iter().all(|c| c.vn.is_some()))
+            .then(|| corners.iter().map(|c| place.normal(obj.normals[c.vn.expect("checked")])).collect());
+        GroupMesh { positions, normals, indices }
+    }
+}
+
+/// What the OBJ file holds: the positions (placed by the mesh transform),
+/// the normals as written, the groups; the MTL materials of its `mtllib`
+/// lines, concatenated in order, and the MTL files read.
+struct Obj {
+    positions: Vec<Vec3>,
+    normals: Vec<[f32; 3]>,
+    groups: Vec<Group>,
+    materials: Vec<Material>,
+    mtl_files: Vec<PathBuf>,
+}
+
+/// The rest of the line after its keyword (`mtllib`, `usemtl`): file and
+/// material names may contain spaces.
 fn rest_of_line(line: &str) -> &str {
     line.split_once(' ').map(|(_, r)| r.trim()).unwrap_or("")
 }
 
+/// Parses and checks the OBJ text, line by line: every error names its line.
 /// `place` is the mesh transform: a vertex that is not finite after it is
-/// refused here, with its line.
-fn precheck(text: &str, path: &Path, read_mtl: bool, place: &dyn Fn([f32; 3]) -> Vec3) -> Result<Checked, SceneError> {
+/// refused here. The MTL libraries are read when `read_mtl` (otherwise
+/// `usemtl` names are not looked up and do not cut groups).
+fn parse_obj(text: &str, path: &Path, read_mtl: bool, place: &Placement) -> Result<Obj, SceneError> {
     let err = |line: usize, msg: String| SceneError::new(path, Some(line), msg);
     let dir = path.parent().unwrap_or(Path::new(""));
-    let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
-    let mut checked =
-        Checked { libs: Vec::new(), materials: Vec::new(), mtl_files: Vec::new(), obj_text: String::new() };
-    checked.obj_text.reserve(text.len());
+    let mut obj = Obj {
+        positions: Vec::new(),
+        normals: Vec::new(),
+        groups: Vec::new(),
+        materials: Vec::new(),
+        mtl_files: Vec::new(),
+    };
+    let mut nvt = 0usize;
+    // Material name → index into `obj.materials` (a later library's wins).
     let mut names: HashMap<String, usize> = HashMap::new();
+    let mut current = Group { material: None, corners: Vec::new() };
     let mut faces = 0usize;
     for (i, line) in text.lines().enumerate() {
         let ln = i + 1;
         let mut words = line.split_whitespace();
-        let Some(key) = words.next() else {
-            checked.obj_text.push('\n');
-            continue;
-        };
-        if key == "v" {
-            let xyz: Vec<&str> = line.split_whitespace().skip(1).take(3).collect();
-            checked.obj_text.push_str(&format!("v {}\n", xyz.join(" ")));
-        } else {
-            checked.obj_text.push_str(line);
-            checked.obj_text.push('\n');
-        }
+        let Some(key) = words.next() else { continue };
         let args: Vec<&str> = words.collect();
-        let numbers = |what: &str, args: &[&str], finite: bool| -> Result<(), SceneError> {
-            for a in args {
-                match a.parse::<f32>() {
+        let numbers = |what: &str, args: &[&str], finite: bool| -> Result<Vec<f32>, SceneError> {
+            args.iter()
+                .map(|a| match a.parse::<f32>() {
                     Ok(x) if finite && !x.is_finite() => {
-                        return Err(err(ln, format!("NaN or infinite value {} in '{what}'", shown(a))))
+                        Err(err(ln, format!("NaN or infinite value {} in '{what}'", shown(a))))
                     }
-                    Ok(_) => {}
-                    Err(_) => return Err(err(ln, format!("expected a number in '{what}', found {}", shown(a)))),
-                }
-            }
-            Ok(())
+                    Ok(x) => Ok(x),
+                    Err(_) => Err(err(ln, format!("expected a number in '{what}', found {}", shown(a)))),
+                })
+                .collect()
         };
         match key {
             "v" => {
@@ -255,16 +315,15 @@ fn precheck(text: &str, path: &Path, read_mtl: bool, place: &dyn Fn([f32; 3]) ->
                         format!("'v' needs 3 numbers (or 4 with w, 6 with a colour), found {}", args.len()),
                     ));
                 }
-                numbers("v", &args, true)?;
-                let xyz = [0, 1, 2].map(|k| args[k].parse::<f32>().unwrap_or(f32::NAN));
-                let p = place(xyz);
+                let x = numbers("v", &args, true)?;
+                let p = place.point([x[0], x[1], x[2]]);
                 if !p.is_finite() {
                     return Err(err(
                         ln,
                         format!("vertex ({}, {}, {}) is not finite after the mesh transform", p.x, p.y, p.z),
                     ));
                 }
-                nv += 1;
+                obj.positions.push(p);
             }
             "vt" => {
                 if args.len() < 2 {
@@ -277,58 +336,64 @@ fn precheck(text: &str, path: &Path, read_mtl: bool, place: &dyn Fn([f32; 3]) ->
                 if args.len() < 3 {
                     return Err(err(ln, format!("'vn' needs 3 numbers, found {}", args.len())));
                 }
-                numbers("vn", &args[..3], true)?;
-                nvn += 1;
+                let n = numbers("vn", &args[..3], true)?;
+                obj.normals.push([n[0], n[1], n[2]]);
             }
             "f" => {
                 if args.len() < 3 {
                     return Err(err(ln, format!("face needs at least 3 vertices, found {}", args.len())));
                 }
-                for a in &args {
-                    check_face_vertex(a, nv, nvt, nvn).map_err(|m| err(ln, m))?;
+                let counts = (obj.positions.len(), nvt, obj.normals.len());
+                let c: Vec<Corner> =
+                    args.iter().map(|a| face_corner(a, counts).map_err(|m| err(ln, m))).collect::<Result<_, _>>()?;
+                for k in 1..c.len() - 1 {
+                    current.corners.extend([c[0], c[k], c[k + 1]]);
                 }
                 faces += 1;
             }
             "l" => return Err(err(ln, "polyline elements ('l') are not supported".into())),
-            "mtllib" => {
-                let lib = if read_mtl {
-                    let name = rest_of_line(line);
-                    if name.is_empty() {
-                        return Err(err(ln, "'mtllib' needs a file name".into()));
-                    }
-                    /* one file, or several separated by spaces */
-                    let files: Vec<PathBuf> = if dir.join(name).is_file() {
-                        vec![dir.join(name)]
-                    } else {
-                        name.split_whitespace().map(|n| dir.join(n)).collect()
-                    };
-                    let mut lib: Lib = (Vec::new(), HashMap::new());
-                    for f in files {
-                        if !f.is_file() {
-                            return Err(err(ln, format!("material library '{}' not found", f.display())));
-                        }
-                        checked.mtl_files.push(f.clone());
-                        for (mname, m) in read_mtl_file(&f)? {
-                            let idx = lib.0.len();
-                            lib.1.insert(mname.clone(), idx);
-                            names.insert(mname.clone(), checked.materials.len());
-                            lib.0.push(tobj::Material { name: mname, ..Default::default() });
-                            checked.materials.push(m);
-                        }
-                    }
-                    lib
+            "o" | "g" if !current.corners.is_empty() => {
+                let material = current.material;
+                obj.groups.push(std::mem::replace(&mut current, Group { material, corners: Vec::new() }));
+            }
+            "mtllib" if read_mtl => {
+                let name = rest_of_line(line);
+                if name.is_empty() {
+                    return Err(err(ln, "'mtllib' needs a file name".into()));
+                }
+                /* one file, or several separated by spaces */
+                let files: Vec<PathBuf> = if dir.join(name).is_file() {
+                    vec![dir.join(name)]
                 } else {
-                    (Vec::new(), HashMap::new())
+                    name.split_whitespace().map(|n| dir.join(n)).collect()
                 };
-                checked.libs.push(lib);
+                for f in files {
+                    if !f.is_file() {
+                        return Err(err(ln, format!("material library '{}' not found", f.display())));
+                    }
+                    obj.mtl_files.push(f.clone());
+                    for (mname, m) in read_mtl_file(&f)? {
+                        names.insert(mname, obj.materials.len());
+                        obj.materials.push(m);
+                    }
+                }
             }
             "usemtl" => {
                 let name = rest_of_line(line);
                 if name.is_empty() {
                     return Err(err(ln, "'usemtl' needs a material name".into()));
                 }
-                if read_mtl && !names.contains_key(name) {
-                    return Err(err(ln, format!("unknown material {} (not in any 'mtllib' read so far)", shown(name))));
+                if read_mtl {
+                    let Some(&id) = names.get(name) else {
+                        return Err(err(
+                            ln,
+                            format!("unknown material {} (not in any 'mtllib' read so far)", shown(name)),
+                        ));
+                    };
+                    if current.material != Some(id) && !current.corners.is_empty() {
+                        obj.groups.push(std::mem::replace(&mut current, Group { material: None, corners: Vec::new() }));
+                    }
+                    current.material = Some(id);
                 }
             }
             _ => {}
@@ -337,17 +402,21 @@ fn precheck(text: &str, path: &Path, read_mtl: bool, place: &dyn Fn([f32; 3]) ->
     if faces == 0 {
         return Err(SceneError::new(path, None, "mesh has no faces"));
     }
-    Ok(checked)
+    obj.groups.push(current);
+    Ok(obj)
 }
 
-/// `v`, `v/vt`, `v//vn` or `v/vt/vn`, 1-based or negative (relative), in range.
-fn check_face_vertex(a: &str, nv: usize, nvt: usize, nvn: usize) -> Result<(), String> {
+/// `v`, `v/vt`, `v//vn` or `v/vt/vn`, 1-based or negative (relative to the
+/// `counts` = (positions, texture coordinates, normals) defined so far), in
+/// range; as 0-based indices.
+fn face_corner(a: &str, counts: (usize, usize, usize)) -> Result<Corner, String> {
     let parts: Vec<&str> = a.split('/').collect();
     if parts.len() > 3 {
         return Err(format!("bad face vertex {} (expected v, v/vt, v//vn or v/vt/vn)", shown(a)));
     }
+    let mut idx = [None; 3];
     for (k, p) in parts.iter().enumerate() {
-        let (what, n) = [("vertex", nv), ("texture coordinate", nvt), ("normal", nvn)][k];
+        let (what, n) = [("vertex", counts.0), ("texture coordinate", counts.1), ("normal", counts.2)][k];
         if p.is_empty() {
             if k == 0 {
                 return Err(format!("face vertex {} has no position index", shown(a)));
@@ -359,8 +428,9 @@ fn check_face_vertex(a: &str, nv: usize, nvt: usize, nvn: usize) -> Result<(), S
         if !ok {
             return Err(format!("face {what} index {x} out of range ({n} defined so far)"));
         }
+        idx[k] = Some(if x > 0 { x as usize - 1 } else { n - x.unsigned_abs() as usize });
     }
-    Ok(())
+    Ok(Corner { v: idx[0].expect("checked above"), vt: idx[1], vn: idx[2] })
 }
 
 /* ---------- MTL ---------- */

@@ -2,15 +2,16 @@
 //! chunks of at most a wave's capacity (the tile's eye rays need not fit
 //! one wave: `--spp` and `--tile` make them as many as asked).
 
-use super::queues::RayQueue;
+use super::queues::{RayItem, RayQueue};
 use super::Tile;
 use crate::camera::PrimaryRays;
 
-/// Eye rays go out in blocks of 4 × 2 pixels (every sample of a pixel in
-/// turn), so at one sample per pixel a packet of eight covers a compact
-/// footprint and its rays stay coherent.
-const BLOCK_W: u32 = 4;
-const BLOCK_H: u32 = 2;
+/// Eye rays go out in blocks of 8 × 8 pixels (every sample of a pixel in
+/// turn, rows of eight within a block), so at one sample per pixel a large
+/// packet of 64 ([`super::packet64`]) covers a square footprint, and each
+/// of its 8-ray groups one row of it.
+const BLOCK_W: u32 = 8;
+const BLOCK_H: u32 = 8;
 
 /// Where generation of a tile's eye rays stands: the next block (its
 /// top-left pixel `bx, by`), pixel `tx, ty` and sample to emit. The default
@@ -25,7 +26,7 @@ pub struct Cursor {
 }
 
 /// Fill `rays` with the tile's next eye rays from `cur`, at most `max` of
-/// them (at least 1), in 4 × 2 pixel blocks (row-major blocks, row-major
+/// them (at least 1), in 8 × 8 pixel blocks (row-major blocks, row-major
 /// within a block), every sample of a pixel in turn. Returns whether it
 /// emitted any (`false` once the tile's eye rays are all out).
 pub fn generate(cam: &PrimaryRays, tile: &Tile, spp: u32, cur: &mut Cursor, max: usize, rays: &mut RayQueue) -> bool {
@@ -41,7 +42,7 @@ pub fn generate(cam: &PrimaryRays, tile: &Tile, spp: u32, cur: &mut Cursor, max:
                         return true;
                     }
                     let (o, d) = cam.ray(tile.x0 + cur.tx, tile.y0 + cur.ty, cur.sample);
-                    rays.push(o.x, o.y, o.z, d.x, d.y, d.z, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, pixel, 1, u32::MAX);
+                    rays.push(RayItem::eye(o, d, pixel));
                     cur.sample += 1;
                 }
                 cur.sample = 0;

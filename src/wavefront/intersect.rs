@@ -1,33 +1,64 @@
-//! Stage 2, intersect: the closest hit of every ray of a queue, eight rays
-//! per kernel call.
+//! Stage 2, intersect: the closest hit of every ray of a queue, by one of
+//! three kernels ([`Kernel`]); and the large-packet form of the shadow
+//! stage's any-hit query.
 
-use super::queues::{active, HitQueue, RayQueue};
-use super::traverse::{Hit1, Traverser8};
+use super::packet64::{Traverser64, GROUPS};
+use super::queues::{active, HitQueue, OcclusionQueue, RayQueue, ShadowQueue};
+use super::traverse::Traverser8;
 use super::KernelStats;
-use crate::lanes::F8;
-use crate::lanes::LANES;
+use crate::geometry::Ray;
+use crate::geometry::{RayHit1, RayHit8, MISS};
+use crate::lanes::{mask_lane, F8, I8, LANES};
+use crate::options::Traversal;
 use crate::vec::V3;
 
-/// Closest hit of each ray in `rays`, written to `hits` by index.
-pub fn intersect(tr: &Traverser8, rays: &RayQueue, hits: &mut HitQueue, stats: &mut KernelStats, by_ray: bool) {
-    hits.resize(rays.len);
-    if by_ray {
-        let mut stack = tr.wide_stack();
-        for i in 0..rays.blocks() * LANES {
-            let h = if i < rays.len {
-                let o = V3::new(rays.ox.get(i), rays.oy.get(i), rays.oz.get(i));
-                let d = V3::new(rays.dx.get(i), rays.dy.get(i), rays.dz.get(i));
-                tr.closest_by_ray(o, d, f32::INFINITY, &mut stack, &mut stats.work)
-            } else {
-                Hit1 { t: f32::INFINITY, u: 0.0, v: 0.0, prim: -1 }
-            };
-            hits.t.set(i, h.t);
-            hits.u.set(i, h.u);
-            hits.v.set(i, h.v);
-            hits.prim.set(i, h.prim as u32);
+/// How a queue's rays are traversed. The answers are the same bit for bit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// 8-ray packets over the binary BVH ([`Traverser8::intersect8`]).
+    Packet8,
+    /// One ray at a time over the 8-wide BVH ([`Traverser8::intersect1`]).
+    Ray1,
+    /// Up to 64-ray packets over the 8-wide BVH ([`Traverser64::intersect64`]).
+    Packet64,
+}
+
+impl Kernel {
+    /// The name the statistics report.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Packet8 => "packet",
+            Kernel::Ray1 => "ray",
+            Kernel::Packet64 => "packet64",
         }
-    } else {
-        packets(tr, rays, hits, stats);
+    }
+}
+
+/// Closest hit of each ray in `rays`, written to `hits` by index.
+pub fn intersect(
+    tr: &Traverser8,
+    tr64: &Traverser64,
+    rays: &RayQueue,
+    hits: &mut HitQueue,
+    stats: &mut KernelStats,
+    kernel: Kernel,
+) {
+    hits.resize(rays.len);
+    match kernel {
+        Kernel::Ray1 => {
+            let mut stack = tr.wide_stack();
+            for i in 0..rays.blocks() * LANES {
+                let h = if i < rays.len {
+                    let r = rays.get(i);
+                    tr.intersect1(r.o, r.d, f32::INFINITY, &mut stack, &mut stats.work)
+                } else {
+                    RayHit1::miss(f32::INFINITY)
+                };
+                hits.set(i, h);
+            }
+        }
+        Kernel::Packet8 => packets(tr, rays, hits, stats),
+        Kernel::Packet64 => packets64(tr64, rays, hits, stats),
     }
     stats.calls += 1;
     stats.rays += rays.len as u64;
@@ -37,13 +68,101 @@ pub fn intersect(tr: &Traverser8, rays: &RayQueue, hits: &mut HitQueue, stats: &
 /// Eight rays per traversal: packets.
 fn packets(tr: &Traverser8, rays: &RayQueue, hits: &mut HitQueue, stats: &mut KernelStats) {
     for b in 0..rays.blocks() {
-        let o = V3::new(rays.ox.load8(b), rays.oy.load8(b), rays.oz.load8(b));
-        let d = V3::new(rays.dx.load8(b), rays.dy.load8(b), rays.dz.load8(b));
         let act = active(rays.len, b);
-        let h = tr.closest8(o, d, F8::splat(f32::INFINITY), act, &mut stats.work);
+        let h = tr.intersect8(rays.o.load8(b), rays.d.load8(b), F8::splat(f32::INFINITY), act, &mut stats.work);
         hits.t.store8(b, h.t);
         hits.u.store8(b, h.u);
         hits.v.store8(b, h.v);
         hits.prim.store8(b, h.prim);
+    }
+}
+
+/// Up to [`GROUPS`] consecutive lane blocks of the queue per traversal.
+fn packets64(tr: &Traverser64, rays: &RayQueue, hits: &mut HitQueue, stats: &mut KernelStats) {
+    let zero = Ray::new(V3::new(F8::ZERO, F8::ZERO, F8::ZERO), V3::new(F8::ONE, F8::ONE, F8::ONE));
+    let mut r = [zero; GROUPS];
+    let mut act = [F8::ZERO; GROUPS];
+    let t_max = [F8::splat(f32::INFINITY); GROUPS];
+    let miss = RayHit8 { t: F8::ZERO, u: F8::ZERO, v: F8::ZERO, prim: I8::splat(MISS) };
+    let mut best = [miss; GROUPS];
+    for b0 in (0..rays.blocks()).step_by(GROUPS) {
+        let n = GROUPS.min(rays.blocks() - b0);
+        for g in 0..n {
+            let b = b0 + g;
+            r[g] = Ray::new(rays.o.load8(b), rays.d.load8(b));
+            act[g] = active(rays.len, b);
+        }
+        tr.intersect64(&r[..n], &t_max[..n], &act[..n], &mut best[..n], &mut stats.work);
+        for (g, h) in best[..n].iter().enumerate() {
+            let b = b0 + g;
+            hits.t.store8(b, h.t);
+            hits.u.store8(b, h.u);
+            hits.v.store8(b, h.v);
+            hits.prim.store8(b, h.prim);
+        }
+    }
+}
+
+/// The shadow stage's any-hit query in packets of up to [`GROUPS`]
+/// consecutive lane blocks: `occ.blocked[i]` is 1 where ray `i` is blocked
+/// below its `tmax`.
+pub fn occluded64(tr: &Traverser64, q: &ShadowQueue, occ: &mut OcclusionQueue, stats: &mut KernelStats) {
+    let zero = Ray::new(V3::new(F8::ZERO, F8::ZERO, F8::ZERO), V3::new(F8::ONE, F8::ONE, F8::ONE));
+    let mut r = [zero; GROUPS];
+    let mut act = [F8::ZERO; GROUPS];
+    let mut t_max = [F8::ZERO; GROUPS];
+    let mut blocked = [F8::ZERO; GROUPS];
+    for b0 in (0..q.blocks()).step_by(GROUPS) {
+        let n = GROUPS.min(q.blocks() - b0);
+        for g in 0..n {
+            let b = b0 + g;
+            r[g] = Ray::new(q.o.load8(b), q.d.load8(b));
+            act[g] = active(q.len, b);
+            t_max[g] = q.t_max.load8(b);
+        }
+        tr.occluded64(&r[..n], &t_max[..n], &act[..n], &mut blocked[..n], &mut stats.work);
+        for (g, &m) in blocked[..n].iter().enumerate() {
+            for lane in 0..LANES {
+                let i = (b0 + g) * LANES + lane;
+                if i < q.len {
+                    occ.blocked.set(i, mask_lane(m, lane) as u32);
+                }
+            }
+        }
+    }
+}
+
+/// The kernel of each kind of queue, as `--traversal` picks them.
+#[derive(Clone, Copy, Debug)]
+pub struct Kernels {
+    pub primary: Kernel,
+    pub secondary: Kernel,
+    /// Shadow rays of primary hits: coherent, like their eye rays.
+    pub primary_shadow: Kernel,
+    /// Shadow rays of reflection and refraction hits.
+    pub secondary_shadow: Kernel,
+}
+
+impl Kernels {
+    /// `Auto`: large packets for primary rays and their shadow rays (as
+    /// coherent as their eye rays), and for secondary and shadow rays of
+    /// secondary hits 8-ray packets, or single rays where
+    /// `secondary_by_ray` (large trees).
+    pub fn new(traversal: Traversal, secondary_by_ray: bool) -> Self {
+        let all = |k| Kernels { primary: k, secondary: k, primary_shadow: k, secondary_shadow: k };
+        match traversal {
+            Traversal::Packet => all(Kernel::Packet8),
+            Traversal::Ray => all(Kernel::Ray1),
+            Traversal::Packet64 => all(Kernel::Packet64),
+            Traversal::Auto => {
+                let secondary = if secondary_by_ray { Kernel::Ray1 } else { Kernel::Packet8 };
+                Kernels {
+                    primary: Kernel::Packet64,
+                    secondary,
+                    primary_shadow: Kernel::Packet64,
+                    secondary_shadow: secondary,
+                }
+            }
+        }
     }
 }

@@ -35,6 +35,7 @@
 
 pub mod generate;
 pub mod intersect;
+pub mod packet64;
 pub mod profile;
 pub mod queues;
 pub mod reorder;
@@ -106,6 +107,10 @@ pub struct WaveStats {
     pub rays_per_depth: Vec<u64>,
     /// Primary rays were traced one at a time (else in packets).
     pub primary_by_ray: bool,
+    /// The kernel that traced primary rays ([`intersect::Kernel::name`]: `packet`, `ray` or `packet64`).
+    pub primary_kernel: &'static str,
+    /// The kernel that traced reflection and refraction rays.
+    pub secondary_kernel: &'static str,
     /// Secondary and shadow rays were traced one at a time (else in packets).
     pub secondary_by_ray: bool,
 }
@@ -201,6 +206,8 @@ struct Workspace {
     reorder: reorder::Reorder,
     film: Vec<PixelSum>,
     stats: WaveStats,
+    /// The bounds its queues were reserved at.
+    reserved: Option<QueueBounds>,
 }
 
 impl Workspace {
@@ -221,6 +228,7 @@ impl Workspace {
             reorder: Default::default(),
             film: Vec::new(),
             stats: WaveStats::default(),
+            reserved: None,
         }
     }
 
@@ -244,6 +252,10 @@ impl Workspace {
 
     /// Reserve every queue at its bound (once: later calls find the room there).
     fn reserve(&mut self, b: &QueueBounds) {
+        if self.reserved == Some(*b) {
+            return;
+        }
+        self.reserved = Some(*b);
         // Levels 0 to max_depth + 1 (the children of the deepest wave, always empty).
         self.levels.reserve_exact((b.levels + 3).saturating_sub(self.levels.len()));
         for q in [&mut self.primary, &mut self.reflection, &mut self.refraction, &mut self.scratch_rays] {
@@ -269,10 +281,10 @@ impl Workspace {
         self.clock.tile = self.stats.tiles;
         let mut cursor = generate::Cursor::default();
         loop {
-            /* generate */
-            let t = Instant::now();
-            let more = generate::generate(&ctx.cam, tile, ctx.spp, &mut cursor, ctx.bounds.capacity, &mut self.primary);
-            self.clock.stop(Stage::Generate, t);
+            let (primary, cap) = (&mut self.primary, ctx.bounds.capacity);
+            let more = self
+                .clock
+                .run(Stage::Generate, || generate::generate(&ctx.cam, tile, ctx.spp, &mut cursor, cap, primary));
             if !more {
                 break;
             }
@@ -299,13 +311,12 @@ impl Workspace {
             take(&mut lv.refraction, &mut self.refraction, cap - self.reflection.len, &mut self.take);
             counts.reflection += self.reflection.len as u64;
             counts.refraction += self.refraction.len as u64;
-            /* reorder */
-            let t = Instant::now();
-            if ctx.reorder {
-                self.reorder.rays(&mut self.reflection, &mut self.scratch_rays, &ctx.scene.bounds);
-                self.reorder.rays(&mut self.refraction, &mut self.scratch_rays, &ctx.scene.bounds);
-            }
-            self.clock.stop(Stage::Reorder, t);
+            self.clock.run(Stage::Reorder, || {
+                if ctx.reorder {
+                    self.reorder.rays(&mut self.reflection, &mut self.scratch_rays, &ctx.scene.bounds);
+                    self.reorder.rays(&mut self.refraction, &mut self.scratch_rays, &ctx.scene.bounds);
+                }
+            });
             self.wave(ctx, RayKind::Reflection, counts, tree);
             self.wave(ctx, RayKind::Refraction, counts, tree);
         }
@@ -328,42 +339,25 @@ impl Workspace {
         let n = rays.len;
         count_depth(&mut self.stats, depth, n);
 
-        /* intersect */
+        capture(&mut self.capture, kind, rays);
+
         let (kstats, stage) = match kind {
             RayKind::Primary => (&mut self.stats.primary, Stage::IntersectPrimary),
             RayKind::Reflection => (&mut self.stats.reflection, Stage::IntersectReflection),
             _ => (&mut self.stats.refraction, Stage::IntersectRefraction),
         };
-        if let Some(c) = self.capture.as_mut() {
-            for i in 0..rays.len {
-                let o = Vec3::new(rays.ox.get(i), rays.oy.get(i), rays.oz.get(i));
-                let d = Vec3::new(rays.dx.get(i), rays.dy.get(i), rays.dz.get(i));
-                c.push(CapturedRay { kind, o, d, t_max: f32::INFINITY });
-            }
-        }
-        let t = Instant::now();
-        let by_ray = if kind == RayKind::Primary { ctx.primary_by_ray } else { ctx.secondary_by_ray };
-        intersect::intersect(&ctx.tr, rays, &mut self.hits, kstats, by_ray);
-        self.clock.stop(stage, t);
+        let kernel = if kind == RayKind::Primary { ctx.primary_kernel } else { ctx.secondary_kernel };
+        let hits = &mut self.hits;
+        self.clock.run(stage, || intersect::intersect(&ctx.tr, &ctx.tr64, rays, hits, kstats, kernel));
 
         // All rays of a wave have one depth; their children go one level down.
         let child = depth as usize + 1;
-        while self.levels.len() <= child {
-            let mut lv = Level::default();
-            // Depths 2 to max_depth hold rays; the others stay empty.
-            if (2..=ctx.max_depth as usize).contains(&self.levels.len()) {
-                lv.reflection.reserve(ctx.bounds.rays);
-                lv.refraction.reserve(ctx.bounds.rays);
-            }
-            self.levels.push(lv);
-        }
+        grow_levels(&mut self.levels, child, ctx);
         // Shade in runs of rays whose shadow rays fit one shadow stage.
-        let run = ctx.bounds.shade_run(ctx.scene.lights.len());
-        let mut start = 0;
-        while start < n {
+        let lights = ctx.scene.lights.len();
+        let run = ctx.bounds.shade_run(lights);
+        for start in (0..n).step_by(run) {
             let end = n.min(start + run);
-            /* shade */
-            let t = Instant::now();
             self.shadow.clear();
             let lv = &mut self.levels[child];
             let mut out = shade::ShadeOut {
@@ -372,37 +366,117 @@ impl Workspace {
                 reflection: &mut lv.reflection,
                 refraction: &mut lv.refraction,
             };
-            shade::shade(ctx.scene, ctx.max_depth, kind, rays, start..end, &self.hits, &mut out, counts, tree);
-            self.clock.stop(Stage::Shade, t);
-            start = end;
+            let hits = &self.hits;
+            self.clock.run(Stage::Shade, || {
+                shade::shade(ctx.scene, ctx.max_depth, kind, rays, start..end, hits, &mut out, counts, tree)
+            });
 
-            /* shadow */
             counts.shadow += self.shadow.len as u64;
             count_depth(&mut self.stats, depth, self.shadow.len);
-            let t = Instant::now();
-            if ctx.reorder {
-                self.reorder.shadows(&mut self.shadow, &mut self.scratch_shadow, ctx.scene.lights.len());
-            }
-            self.clock.stop(Stage::Reorder, t);
-            if let Some(c) = self.capture.as_mut() {
-                let q = &self.shadow;
-                for i in 0..q.len {
-                    let o = Vec3::new(q.ox.get(i), q.oy.get(i), q.oz.get(i));
-                    let d = Vec3::new(q.dx.get(i), q.dy.get(i), q.dz.get(i));
-                    c.push(CapturedRay { kind: RayKind::Shadow, o, d, t_max: q.tmax.get(i) });
+            let shadow_kernel = ctx.shadow_kernel(kind);
+            self.clock.run(Stage::Reorder, || {
+                if ctx.reorder || shadow_kernel == intersect::Kernel::Packet64 {
+                    self.reorder.shadows(&mut self.shadow, &mut self.scratch_shadow, lights);
                 }
+            });
+            capture_shadows(&mut self.capture, &self.shadow);
+            self.clock.run(Stage::Shadow, || {
+                let (occ, film, stats) = (&mut self.occlusion, &mut self.film, &mut self.stats.shadow);
+                shadow::shadow(&ctx.tr, &self.shadow, occ, film, stats, tree, &ctx.tr64, shadow_kernel)
+            });
+        }
+    }
+}
+
+/// Make room for the rays spawned at depth `child` (levels up to it exist;
+/// depths 2 to `max_depth` hold rays, so only those reserve memory).
+fn grow_levels(levels: &mut Vec<Level>, child: usize, ctx: &Ctx) {
+    while levels.len() <= child {
+        let mut lv = Level::default();
+        if (2..=ctx.max_depth as usize).contains(&levels.len()) {
+            lv.reflection.reserve(ctx.bounds.rays);
+            lv.refraction.reserve(ctx.bounds.rays);
+        }
+        levels.push(lv);
+    }
+}
+
+/// Record a wave's rays, when capturing ([`capture_rays`]).
+fn capture(capture: &mut Option<Vec<CapturedRay>>, kind: RayKind, rays: &RayQueue) {
+    if let Some(c) = capture.as_mut() {
+        c.extend((0..rays.len).map(|i| CapturedRay { kind, o: rays.o.get(i), d: rays.d.get(i), t_max: f32::INFINITY }));
+    }
+}
+
+/// Record a shadow stage's rays, when capturing.
+fn capture_shadows(capture: &mut Option<Vec<CapturedRay>>, q: &ShadowQueue) {
+    if let Some(c) = capture.as_mut() {
+        c.extend((0..q.len).map(|i| {
+            let s = q.get(i);
+            CapturedRay { kind: RayKind::Shadow, o: s.o, d: s.d, t_max: s.t_max }
+        }));
+    }
+}
+
+static WORKSPACES_MADE: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// How many worker workspaces renders have allocated so far in this process
+/// (each holds a worker's queues; a render on warm threads with the same
+/// queue bounds allocates none).
+pub fn workspaces_made() -> u64 {
+    WORKSPACES_MADE.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+thread_local! {
+    /// Each worker thread's workspace, kept between renders (see [`PooledWorkspace`]).
+    static WORKSPACE: std::cell::RefCell<Option<Workspace>> = const { std::cell::RefCell::new(None) };
+}
+
+/// A worker's [`Workspace`], taken from its thread and given back when
+/// dropped: rayon's `map_init` makes a fresh state for every job it splits
+/// off, and a fresh workspace would fault in new pages for every queue (the
+/// kernel's page clearing was 7% of a frame's profile). Reused, its queues
+/// keep the memory they reserved; the bounds stay those of [`QueueBounds`].
+struct PooledWorkspace(Option<Workspace>);
+
+impl PooledWorkspace {
+    /// This thread's workspace if it was reserved at `bounds` (so that it
+    /// holds exactly what a fresh one would), else a new one.
+    fn take(clock: profile::Clock, bounds: &QueueBounds) -> Self {
+        let ws = match WORKSPACE.with(|w| w.borrow_mut().take()).filter(|ws| ws.reserved == Some(*bounds)) {
+            Some(mut ws) => {
+                ws.clock = clock;
+                ws.capture = None;
+                ws.stats = WaveStats::default();
+                ws
             }
-            let t = Instant::now();
-            shadow::shadow(
-                &ctx.tr,
-                &self.shadow,
-                &mut self.occlusion,
-                &mut self.film,
-                &mut self.stats.shadow,
-                tree,
-                ctx.secondary_by_ray,
-            );
-            self.clock.stop(Stage::Shadow, t);
+            None => {
+                WORKSPACES_MADE.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                Workspace::new(clock)
+            }
+        };
+        PooledWorkspace(Some(ws))
+    }
+}
+
+impl std::ops::Deref for PooledWorkspace {
+    type Target = Workspace;
+    fn deref(&self) -> &Workspace {
+        self.0.as_ref().expect("a pooled workspace is present until dropped")
+    }
+}
+
+impl std::ops::DerefMut for PooledWorkspace {
+    fn deref_mut(&mut self) -> &mut Workspace {
+        self.0.as_mut().expect("a pooled workspace is present until dropped")
+    }
+}
+
+impl Drop for PooledWorkspace {
+    fn drop(&mut self) {
+        if let Some(ws) = self.0.take() {
+            // `try_with`: during thread teardown the slot may be gone; then the workspace is freed.
+            let _ = WORKSPACE.try_with(|w| *w.borrow_mut() = Some(ws));
         }
     }
 }
@@ -442,7 +516,7 @@ pub const BY_RAY_MIN_NODES: usize = 16384;
 
 /// The sizes a worker's queues are reserved at, once, from the options and
 /// the number of lights: no queue ever grows past them.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct QueueBounds {
     /// Rays per wave chunk (`opts.wave_capacity`, or [`WAVE_CAPACITY`]).
     pub capacity: usize,
@@ -515,6 +589,7 @@ impl QueueBounds {
 struct Ctx<'a> {
     scene: &'a Scene,
     tr: Traverser8<'a>,
+    tr64: packet64::Traverser64<'a>,
     cam: PrimaryRays,
     spp: u32,
     max_depth: u32,
@@ -523,6 +598,12 @@ struct Ctx<'a> {
     primary_by_ray: bool,
     /// Secondary and shadow queues one ray at a time.
     secondary_by_ray: bool,
+    /// The kernels of primary, secondary and shadow queues.
+    primary_kernel: intersect::Kernel,
+    secondary_kernel: intersect::Kernel,
+    /// Shadow rays of primary hits (coherent), and of secondary hits.
+    primary_shadow_kernel: intersect::Kernel,
+    secondary_shadow_kernel: intersect::Kernel,
     /// Chunk sizes, and the sizes every queue is reserved at.
     bounds: QueueBounds,
 }
@@ -534,10 +615,13 @@ impl<'a> Ctx<'a> {
             Traversal::Auto => nodes >= BY_RAY_MIN_NODES,
             Traversal::Packet => false,
             Traversal::Ray => true,
+            Traversal::Packet64 => false,
         };
+        let kernels = intersect::Kernels::new(opts.traversal, secondary_by_ray);
         Ctx {
             scene,
             tr: Traverser8::with_accel(scene, opts.accel),
+            tr64: packet64::Traverser64::with_accel(scene, opts.accel),
             cam: PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed),
             spp: opts.spp.max(1),
             max_depth: opts.max_depth.max(1),
@@ -546,12 +630,27 @@ impl<'a> Ctx<'a> {
             reorder: opts.reorder && nodes >= REORDER_MIN_NODES && !secondary_by_ray,
             primary_by_ray: opts.traversal == Traversal::Ray,
             secondary_by_ray,
+            primary_kernel: kernels.primary,
+            secondary_kernel: kernels.secondary,
+            primary_shadow_kernel: kernels.primary_shadow,
+            secondary_shadow_kernel: kernels.secondary_shadow,
             bounds: QueueBounds::new(opts, scene.lights.len()),
         }
     }
 }
 
-/// Render the window of `opts`: rayon over bands of tiles, each worker with its own queues.
+impl Ctx<'_> {
+    /// The kernel of the shadow rays spawned by a wave of `kind`.
+    fn shadow_kernel(&self, kind: RayKind) -> intersect::Kernel {
+        if kind == RayKind::Primary {
+            self.primary_shadow_kernel
+        } else {
+            self.secondary_shadow_kernel
+        }
+    }
+}
+
+/// Render the window of `opts`: rayon over tiles, each worker with its own queues.
 pub fn render(scene: &Scene, opts: &RenderOptions) -> (Image, RayCounts) {
     let (img, counts, _, _) = render_with_stats(scene, opts);
     (img, counts)
@@ -572,39 +671,56 @@ pub fn render_with_stats(
     if w == 0 || h == 0 {
         return (image, RayCounts::default(), WaveStats::default(), Vec::new());
     }
-    let band_len = (w * ts) as usize;
-    let (counts, stats, events) = image
-        .pixels
-        .par_chunks_mut(band_len)
+    // One task per tile, not per band of tiles: a small or uneven frame (a
+    // band holding most of the work, a last band of one row) would leave a
+    // thread idle; rayon's work stealing balances tiles. Each tile gets its
+    // rows of the image as disjoint slices.
+    let cols = w.div_ceil(ts) as usize;
+    let mut tiles: Vec<(Tile, Vec<&mut [[f32; 3]]>)> = Vec::with_capacity(cols * h.div_ceil(ts) as usize);
+    for (y, row) in image.pixels.chunks_mut(w as usize).enumerate() {
+        let (ty, y) = (y / ts as usize, y as u32);
+        for (tx, piece) in row.chunks_mut(ts as usize).enumerate() {
+            if y % ts == 0 {
+                let (x0, y0) = (tx as u32 * ts, y);
+                tiles.push((
+                    Tile { x0: win.x0 + x0, y0: win.y0 + y0, w: ts.min(w - x0), h: ts.min(h - y0) },
+                    Vec::new(),
+                ));
+            }
+            tiles[ty * cols + tx].1.push(piece);
+        }
+    }
+    let (counts, stats, events) = tiles
+        .into_par_iter()
         .enumerate()
+        // One tile per job: rayon would otherwise hand a thread a run of
+        // tiles to fold in sequence, which no idle thread can take from, and
+        // on a frame whose costly tiles are bunched (mount_s6) one thread
+        // finished at 53 ms while the other ran until 130 ms.
+        .with_max_len(1)
         .map_init(
-            || Workspace::new(profile::Clock::new(epoch, opts.trace)),
-            |ws, (band, out)| {
+            || PooledWorkspace::take(profile::Clock::new(epoch, opts.trace), &ctx.bounds),
+            |ws, (i, (tile, mut rows))| {
+                let ws: &mut Workspace = ws;
                 let mut counts = RayCounts::default();
-                ws.stats = WaveStats::default();
+                if opts.is_cancelled() {
+                    return (counts, WaveStats::default(), Vec::new());
+                }
+                // Counting from `i` makes the trace's tile label the tile's
+                // index in the frame (row-major); the count is taken back below.
+                ws.stats = WaveStats { tiles: i as u64, ..WaveStats::default() };
                 ws.clock.seconds = Default::default();
-                let y0 = band as u32 * ts;
-                let th = ts.min(h - y0);
-                let mut x0 = 0;
-                while x0 < w {
-                    if opts.is_cancelled() {
-                        break;
-                    }
-                    let tile = Tile { x0: win.x0 + x0, y0: win.y0 + y0, w: ts.min(w - x0), h: th };
-                    let before = counts.total();
-                    ws.render_tile(&ctx, &tile, &mut counts, &mut None);
-                    /* film */
-                    let t = Instant::now();
-                    for ty in 0..tile.h {
-                        for tx in 0..tile.w {
-                            let v = ws.film[(ty * tile.w + tx) as usize].resolve(ctx.spp);
-                            out[(ty * w + x0 + tx) as usize] = v.to_array();
+                ws.render_tile(&ctx, &tile, &mut counts, &mut None);
+                ws.stats.tiles -= i as u64;
+                let film = &ws.film;
+                ws.clock.run(Stage::Film, || {
+                    for (row, film) in rows.iter_mut().zip(film.chunks_exact(tile.w as usize)) {
+                        for (px, sum) in row.iter_mut().zip(film) {
+                            *px = sum.resolve(ctx.spp).to_array();
                         }
                     }
-                    ws.clock.stop(Stage::Film, t);
-                    opts.report_progress((tile.w * tile.h) as u64, counts.total() - before);
-                    x0 += ts;
-                }
+                });
+                opts.report_progress((tile.w * tile.h) as u64, counts.total());
                 ws.stats.stages = ws.clock.seconds;
                 let events = ws.clock.events.as_mut().map(std::mem::take).unwrap_or_default();
                 (counts, ws.stats.clone(), events)
@@ -619,7 +735,13 @@ pub fn render_with_stats(
                 (c, s, e)
             },
         );
-    let stats = WaveStats { primary_by_ray: ctx.primary_by_ray, secondary_by_ray: ctx.secondary_by_ray, ..stats };
+    let stats = WaveStats {
+        primary_by_ray: ctx.primary_by_ray,
+        secondary_by_ray: ctx.secondary_by_ray,
+        primary_kernel: ctx.primary_kernel.name(),
+        secondary_kernel: ctx.secondary_kernel.name(),
+        ..stats
+    };
     (image, counts, stats, events)
 }
 
@@ -655,7 +777,7 @@ pub fn ray_tree(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: Opt
     ws.film.resize(1, PixelSum::default());
     let (ro, rd) = ctx.cam.ray(x, y, sample.unwrap_or(0));
     ws.primary.clear();
-    ws.primary.push(ro.x, ro.y, ro.z, rd.x, rd.y, rd.z, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0, 1, u32::MAX);
+    ws.primary.push(queues::RayItem::eye(ro, rd, 0));
     ws.wave(&ctx, RayKind::Primary, &mut counts, &mut log);
     ws.drain(&ctx, &mut counts, &mut log);
     let v = ws.film[0].resolve(1);

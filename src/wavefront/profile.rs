@@ -107,6 +107,16 @@ impl Clock {
     pub fn new(epoch: Instant, trace: bool) -> Self {
         Clock { epoch, seconds: StageSeconds::default(), events: trace.then(Vec::new), tile: 0 }
     }
+    /// Run `f` as stage `stage`: the stage runner, which times it and labels
+    /// it in the timeline.
+    #[inline]
+    pub fn run<R>(&mut self, stage: Stage, f: impl FnOnce() -> R) -> R {
+        let start = Instant::now();
+        let r = f();
+        self.stop(stage, start);
+        r
+    }
+
     /// Account the time since `start` to `stage`.
     #[inline]
     pub fn stop(&mut self, stage: Stage, start: Instant) {

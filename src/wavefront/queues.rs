@@ -2,10 +2,17 @@
 //! 32-byte-aligned, `Pod` blocks of [`LANES`] values, so a kernel loads lane
 //! block `b` of a field as one `f32x8` with no gather and no copy. A queue's
 //! length need not be a multiple of the lane width; the last block's extra
-//! lanes are padding, masked off by [`mask_first`]. Queues are declared
-//! once each, by the `soa_queue!` macro.
+//! lanes are padding, masked off by [`mask_first`]. A vector field is a
+//! [`V3Column`] (three columns: one `load8` gives a `Vec3x8`).
+//!
+//! Each queue is declared once, by the `soa_queue!` macro, together with its
+//! work item: a plain struct with one field per column. Stages push and read
+//! whole items (`push(item)`, `get(i)`), as pbrt-v4's work queues do, and
+//! kernels load lane blocks of single columns.
 
-use crate::lanes::{mask_first, F8, LANES};
+use crate::geometry::RayHit1;
+use crate::lanes::{mask_first, F8, I8, LANES};
+use crate::vec::{Vec3, Vec3x8, V3};
 use bytemuck::{Pod, Zeroable};
 
 /// One lane block of a column: `LANES` values, 32-byte aligned.
@@ -19,6 +26,8 @@ unsafe impl Zeroable for Block<f32> {}
 unsafe impl Pod for Block<f32> {}
 unsafe impl Zeroable for Block<u32> {}
 unsafe impl Pod for Block<u32> {}
+unsafe impl Zeroable for Block<i32> {}
+unsafe impl Pod for Block<i32> {}
 const _: () = assert!(std::mem::size_of::<Block<f32>>() == 32 && std::mem::align_of::<Block<f32>>() == 32);
 const _: () = assert!(std::mem::size_of::<Block<u32>>() == 32);
 
@@ -81,14 +90,101 @@ impl Column<f32> {
     }
 }
 
-impl Column<u32> {
+impl Column<i32> {
     #[inline(always)]
-    pub fn load8(&self, b: usize) -> wide::i32x8 {
+    pub fn load8(&self, b: usize) -> I8 {
         bytemuck::cast(self.blocks[b])
     }
     #[inline(always)]
-    pub fn store8(&mut self, b: usize, v: wide::i32x8) {
+    pub fn store8(&mut self, b: usize, v: I8) {
         self.blocks[b] = bytemuck::cast(v);
+    }
+}
+
+/// A vector field: one [`Column`] per component.
+#[derive(Clone, Debug, Default)]
+pub struct V3Column {
+    pub x: Column<f32>,
+    pub y: Column<f32>,
+    pub z: Column<f32>,
+}
+
+impl V3Column {
+    /// Vector `i`.
+    #[inline(always)]
+    pub fn get(&self, i: usize) -> Vec3 {
+        V3::new(self.x.get(i), self.y.get(i), self.z.get(i))
+    }
+    /// Lane block `b` as eight vectors.
+    #[inline(always)]
+    pub fn load8(&self, b: usize) -> Vec3x8 {
+        V3::new(self.x.load8(b), self.y.load8(b), self.z.load8(b))
+    }
+}
+
+/// A type a queue field can hold, and the column that stores it.
+pub trait Field: Copy {
+    type Column: Clone + std::fmt::Debug + Default;
+    fn get(c: &Self::Column, i: usize) -> Self;
+    fn set(c: &mut Self::Column, i: usize, v: Self);
+    fn resize(c: &mut Self::Column, n: usize);
+    fn reserve(c: &mut Self::Column, n: usize);
+    fn capacity_bytes(c: &Self::Column) -> usize;
+}
+
+/// The column of a field of type `T`.
+pub type ColumnOf<T> = <T as Field>::Column;
+
+macro_rules! lane_field {
+    ($($t:ty),*) => {$(
+        impl Field for $t {
+            type Column = Column<$t>;
+            #[inline(always)]
+            fn get(c: &Column<$t>, i: usize) -> $t {
+                c.get(i)
+            }
+            #[inline(always)]
+            fn set(c: &mut Column<$t>, i: usize, v: $t) {
+                c.set(i, v)
+            }
+            fn resize(c: &mut Column<$t>, n: usize) {
+                c.resize(n)
+            }
+            fn reserve(c: &mut Column<$t>, n: usize) {
+                c.reserve(n)
+            }
+            fn capacity_bytes(c: &Column<$t>) -> usize {
+                c.capacity_bytes()
+            }
+        }
+    )*};
+}
+lane_field!(f32, u32, i32);
+
+impl Field for Vec3 {
+    type Column = V3Column;
+    #[inline(always)]
+    fn get(c: &V3Column, i: usize) -> Vec3 {
+        c.get(i)
+    }
+    #[inline(always)]
+    fn set(c: &mut V3Column, i: usize, v: Vec3) {
+        c.x.set(i, v.x);
+        c.y.set(i, v.y);
+        c.z.set(i, v.z);
+    }
+    fn resize(c: &mut V3Column, n: usize) {
+        c.x.resize(n);
+        c.y.resize(n);
+        c.z.resize(n);
+    }
+    fn reserve(c: &mut V3Column, n: usize) {
+        c.x.reserve(n);
+        c.y.reserve(n);
+        c.z.reserve(n);
+    }
+    fn capacity_bytes(c: &V3Column) -> usize {
+        c.x.capacity_bytes() + c.y.capacity_bytes() + c.z.capacity_bytes()
     }
 }
 
@@ -98,28 +194,49 @@ pub fn active(len: usize, b: usize) -> F8 {
     mask_first(len.saturating_sub(b * LANES).min(LANES))
 }
 
-/// Declares a structure-of-arrays queue: one [`Column`] per field, a length,
-/// `push` taking every field, `clear` and `blocks`.
+/// Declares a structure-of-arrays queue `$name` of work items `$item`: the
+/// item struct (one field per column), the queue (one [`Field::Column`] per
+/// field and a length), `push(item)`, `get(i)`, `set(i, item)`, `clear`,
+/// `blocks`, `resize`, `reserve` and `gather_from`.
 #[macro_export]
 macro_rules! soa_queue {
-    ($(#[$meta:meta])* $name:ident { $($(#[$fmeta:meta])* $field:ident : $ty:ty),* $(,)? }) => {
+    ($(#[$meta:meta])* $name:ident of $(#[$imeta:meta])* $item:ident { $($(#[$fmeta:meta])* $field:ident : $ty:ty),* $(,)? }) => {
+        $(#[$imeta])*
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct $item {
+            $($(#[$fmeta])* pub $field: $ty,)*
+        }
+        $crate::soa_queue!($(#[$meta])* $name of use $item { $($(#[$fmeta])* $field: $ty),* });
+    };
+    // A queue of an item type declared elsewhere (with exactly these public fields).
+    ($(#[$meta:meta])* $name:ident of use $item:ident { $($(#[$fmeta:meta])* $field:ident : $ty:ty),* $(,)? }) => {
         $(#[$meta])*
         #[derive(Clone, Debug, Default)]
         pub struct $name {
             pub len: usize,
-            $($(#[$fmeta])* pub $field: $crate::wavefront::queues::Column<$ty>,)*
+            $($(#[$fmeta])* pub $field: $crate::wavefront::queues::ColumnOf<$ty>,)*
         }
 
         impl $name {
-            #[allow(clippy::too_many_arguments)]
+            /// Append `item`.
             #[inline(always)]
-            pub fn push(&mut self, $($field: $ty),*) {
+            pub fn push(&mut self, item: $item) {
                 let i = self.len;
                 if i % $crate::lanes::LANES == 0 {
-                    $(self.$field.resize(i + 1);)*
+                    $(<$ty as $crate::wavefront::queues::Field>::resize(&mut self.$field, i + 1);)*
                 }
-                $(self.$field.set(i, $field);)*
+                self.set(i, item);
                 self.len = i + 1;
+            }
+            /// Item `i` (below the length).
+            #[inline(always)]
+            pub fn get(&self, i: usize) -> $item {
+                $item { $($field: <$ty as $crate::wavefront::queues::Field>::get(&self.$field, i),)* }
+            }
+            /// Overwrite item `i` (below the length, or below a `resize`).
+            #[inline(always)]
+            pub fn set(&mut self, i: usize, item: $item) {
+                $(<$ty as $crate::wavefront::queues::Field>::set(&mut self.$field, i, item.$field);)*
             }
             /// Empty the queue, keeping its memory.
             #[inline]
@@ -136,65 +253,81 @@ macro_rules! soa_queue {
             }
             /// Make every column hold `n` values (for outputs written by index).
             pub fn resize(&mut self, n: usize) {
-                $(self.$field.resize(n);)*
+                $(<$ty as $crate::wavefront::queues::Field>::resize(&mut self.$field, n);)*
                 self.len = n;
             }
             /// Room for `n` entries in every column, reserved exactly once.
             pub fn reserve(&mut self, n: usize) {
-                $(self.$field.reserve(n);)*
+                $(<$ty as $crate::wavefront::queues::Field>::reserve(&mut self.$field, n);)*
             }
             /// Fill `self` with `src`'s entries in the order `order` (indices into `src`).
             pub fn gather_from(&mut self, src: &Self, order: &[u32]) {
                 self.resize(order.len());
                 for (i, &j) in order.iter().enumerate() {
-                    $(self.$field.set(i, src.$field.get(j as usize));)*
+                    self.set(i, src.get(j as usize));
                 }
             }
             pub fn memory_bytes(&self) -> usize {
-                0 $(+ self.$field.capacity_bytes())*
+                0 $(+ <$ty as $crate::wavefront::queues::Field>::capacity_bytes(&self.$field))*
             }
         }
     };
 }
 
+/// The `parent` of a ray or shadow ray that has no ray-tree node to point
+/// at: an eye ray, or any ray when no tree is recorded.
+pub const NO_PARENT: u32 = u32::MAX;
+
 soa_queue! {
     /// Rays to intersect: primary rays, or one bounce's reflection or refraction rays.
-    RayQueue {
-        ox: f32, oy: f32, oz: f32,
-        dx: f32, dy: f32, dz: f32,
+    RayQueue of
+    /// A ray waiting to be traced.
+    RayItem {
+        o: Vec3,
+        d: Vec3,
         /// Throughput `T`.
-        tr: f32, tg: f32, tb: f32,
+        weight: Vec3,
         /// Absorption `σ` of the medium the ray travels in.
-        sr: f32, sg: f32, sb: f32,
+        sigma: Vec3,
         /// Pixel index within the tile.
         pixel: u32,
         /// Ray-tree depth (eye ray = 1).
         depth: u32,
         /// Ray-tree node of the hit that spawned this ray, when a tree is
-        /// recorded; `u32::MAX` otherwise and for eye rays.
+        /// recorded; [`NO_PARENT`] otherwise and for eye rays.
         parent: u32,
     }
 }
 
+impl RayItem {
+    /// An eye ray for the tile's pixel `pixel`: throughput 1, in air, depth 1.
+    #[inline(always)]
+    pub fn eye(o: Vec3, d: Vec3, pixel: u32) -> Self {
+        RayItem { o, d, weight: Vec3::ONE, sigma: Vec3::ZERO, pixel, depth: 1, parent: NO_PARENT }
+    }
+}
+
 soa_queue! {
-    /// Closest hits of a [`RayQueue`], by index: `prim = u32::MAX` on a miss.
-    HitQueue {
+    /// Closest hits of a [`RayQueue`], by index (`prim =` [`crate::geometry::MISS`] on a miss).
+    HitQueue of use RayHit1 {
         t: f32, u: f32, v: f32,
-        prim: u32,
+        prim: i32,
     }
 }
 
 soa_queue! {
     /// Shadow rays, each carrying the contribution it adds if unblocked.
-    ShadowQueue {
-        ox: f32, oy: f32, oz: f32,
-        dx: f32, dy: f32, dz: f32,
+    ShadowQueue of
+    /// A shadow ray towards one light.
+    ShadowItem {
+        o: Vec3,
+        d: Vec3,
         /// Blocked by a hit with `t < t_max = dℓ − ε`.
-        tmax: f32,
+        t_max: f32,
         /// `T ⊙ Eℓ ⊙ (kd·(N·L) + ks·phong)`.
-        cr: f32, cg: f32, cb: f32,
+        contribution: Vec3,
         pixel: u32,
-        /// Ray-tree node of the hit that cast it (when recording), else `u32::MAX`.
+        /// Ray-tree node of the hit that cast it (when recording), else [`NO_PARENT`].
         parent: u32,
         /// Which light (for the ray tree).
         light: u32,
@@ -203,7 +336,9 @@ soa_queue! {
 
 soa_queue! {
     /// Any-hit results of a [`ShadowQueue`], by index: 1 when blocked.
-    OcclusionQueue {
+    OcclusionQueue of
+    /// A shadow ray's any-hit result.
+    Occlusion {
         blocked: u32,
     }
 }

@@ -57,9 +57,9 @@ impl Reorder {
         }
         self.keys.clear();
         for i in 0..q.len {
-            let oct =
-                (q.dx.get(i) < 0.0) as u64 | ((q.dy.get(i) < 0.0) as u64) << 1 | ((q.dz.get(i) < 0.0) as u64) << 2;
-            let m = morton([q.ox.get(i), q.oy.get(i), q.oz.get(i)], bounds) as u64;
+            let (o, d) = (q.o.get(i), q.d.get(i));
+            let oct = (d.x < 0.0) as u64 | ((d.y < 0.0) as u64) << 1 | ((d.z < 0.0) as u64) << 2;
+            let m = morton(o.to_array(), bounds) as u64;
             self.keys.push((oct << 32 | m, i as u32));
         }
         self.apply(q, scratch);
@@ -74,26 +74,33 @@ impl Reorder {
     }
 
     /// Group `q` by light, keeping the hit order within a light (a stable
-    /// counting sort), via `scratch`.
+    /// counting sort, [`light_order`]), via `scratch`.
     pub fn shadows(&mut self, q: &mut ShadowQueue, scratch: &mut ShadowQueue, lights: usize) {
         if lights <= 1 || q.len <= crate::lanes::LANES {
             return;
         }
-        let mut start = vec![0u32; lights + 1];
-        for &l in &q.light.as_slice()[..q.len] {
-            start[l as usize + 1] += 1;
-        }
-        for i in 0..lights {
-            start[i + 1] += start[i];
-        }
-        self.order.clear();
-        self.order.resize(q.len, 0);
-        for (i, &l) in q.light.as_slice()[..q.len].iter().enumerate() {
-            let slot = &mut start[l as usize];
-            self.order[*slot as usize] = i as u32;
-            *slot += 1;
-        }
+        light_order(q, lights, &mut self.order);
         scratch.gather_from(q, &self.order);
         std::mem::swap(q, scratch);
+    }
+}
+
+/// The indices of `q` grouped by light (`0..lights`), each light's in queue
+/// order: a stable counting sort, written to `order`.
+pub fn light_order(q: &ShadowQueue, lights: usize, order: &mut Vec<u32>) {
+    let light = &q.light.as_slice()[..q.len];
+    let mut start = vec![0u32; lights + 1];
+    for &l in light {
+        start[l as usize + 1] += 1;
+    }
+    for i in 0..lights {
+        start[i + 1] += start[i];
+    }
+    order.clear();
+    order.resize(q.len, 0);
+    for (i, &l) in light.iter().enumerate() {
+        let slot = &mut start[l as usize];
+        order[*slot as usize] = i as u32;
+        *slot += 1;
     }
 }

@@ -4,20 +4,26 @@
 //! contribution it would add), a reflection ray with weight `T ⊙ (kr + kt·F)`
 //! and a refraction ray with weight `T ⊙ kt·(1 − F)`.
 //!
-//! Per ray, in scalar, with the shared formulas of [`crate::shading`]: the
-//! work here is a handful of dot products per ray, against the hundreds of
-//! intersection tests before it, and the `powf`/`exp` calls must be scalar
-//! anyway.
+//! By [`crate::shading::scatter`], the function the reference calls at each
+//! hit: here its result is queued, there it is recursed on. Hits are shaded
+//! eight at a time (a `Group`): each lane's surface point and material are
+//! looked up per ray (a primitive's `surface_at` and the material table are
+//! per primitive kind and per material), then orientation, Fresnel, light
+//! sampling, Phong lobes and child rays run over `f32x8`, and each lane's
+//! results are queued. A lane computes exactly the one-lane formula, so the
+//! bits are those of the reference. A recorded ray tree is shaded ray by ray
+//! (its nodes are numbered in visiting order).
 
-use super::queues::{HitQueue, RayQueue, ShadowQueue};
+use super::queues::{HitQueue, RayItem, RayQueue, ShadowItem, ShadowQueue, NO_PARENT};
 use super::TreeLog;
 use crate::film::PixelSum;
-use crate::optics::reflect;
+use crate::lanes::{mask_first, F8, LANES};
+use crate::optics::FresnelModel;
 use crate::raytree::TreeNode;
 use crate::scene::Scene;
-use crate::shading::{self, Dielectric};
+use crate::shading::{self, HitPoint, Surface};
 use crate::stats::{RayCounts, RayKind};
-use crate::vec::{dot, Vec3, V3};
+use crate::vec::{Vec3, Vec3x8, V3};
 
 /// Where shading writes: the film, and the queues of the next stages.
 pub struct ShadeOut<'q> {
@@ -27,7 +33,9 @@ pub struct ShadeOut<'q> {
     pub refraction: &'q mut RayQueue,
 }
 
-/// Shade the rays `range` of `rays` (of one `kind`) at their hits in `hits`.
+/// Shade the rays `range` of `rays` (of one `kind`) at their hits in `hits`:
+/// misses here; hits eight at a time (in a `Group`), or one at a time with
+/// their ray-tree nodes when a tree is recorded.
 #[allow(clippy::too_many_arguments)]
 pub fn shade(
     scene: &Scene,
@@ -40,103 +48,247 @@ pub fn shade(
     counts: &mut RayCounts,
     tree: &mut TreeLog,
 ) {
+    // One group per Fresnel model (`Schlick`, `Exact`).
+    let mut groups: [Group; 2] = Default::default();
     for i in range {
-        let o = V3::new(rays.ox.get(i), rays.oy.get(i), rays.oz.get(i));
-        let d = V3::new(rays.dx.get(i), rays.dy.get(i), rays.dz.get(i));
-        let weight_in = V3::new(rays.tr.get(i), rays.tg.get(i), rays.tb.get(i));
-        let sigma = V3::new(rays.sr.get(i), rays.sg.get(i), rays.sb.get(i));
-        let pixel = rays.pixel.get(i);
-        let depth = rays.depth.get(i);
-        let parent = rays.parent.get(i);
-        let prim = hits.prim.get(i);
-        let film = &mut out.film[pixel as usize];
-
+        let ray = rays.get(i);
+        let hit = hits.get(i);
         /* miss: the sky */
-        if prim == u32::MAX {
-            let c = weight_in.hadamard(scene.background.eval(d));
-            film.deposit(c);
+        let Some(prim) = hit.hit() else {
+            let c = ray.weight.hadamard(scene.background.eval(ray.d));
+            out.film[ray.pixel as usize].deposit(c);
             if let Some(log) = tree.as_mut() {
-                log.push(node(kind, depth, parent, None, f32::INFINITY, weight_in, c), weight_in);
+                log.push(node(kind, &ray, None, f32::INFINITY, c), ray.weight);
             }
             continue;
-        }
+        };
         if kind == RayKind::Primary {
             counts.primary_hits += 1;
         }
-
         /* the surface */
-        let t = hits.t.get(i);
-        let m = scene.material_of(prim);
-        let sp = scene.prims[prim as usize].surface_at(o, d, t, hits.u.get(i), hits.v.get(i));
-        let weight = shading::attenuate(weight_in, sigma, t);
-        let or = shading::orient(sp.ng, sp.ns, d, m.is_dielectric());
-        let kd = m.kd_at(sp.p);
-
-        /* ambient */
-        let amb = weight.hadamard(shading::ambient(scene.ambient, kd));
-        film.deposit(amb);
-        let me = match tree.as_mut() {
-            Some(log) => log.push(node(kind, depth, parent, Some(prim), t, weight_in, amb), weight),
-            None => u32::MAX,
-        };
-
-        /* shadow rays */
-        let eps = scene.epsilon(sp.p);
-        if m.casts_shadow_rays() {
-            for (li, light) in scene.lights.iter().enumerate() {
-                let (l, dist, e) = shading::light_sample(light, sp.p);
-                let ndl = dot(or.n, l);
-                if !(ndl > 0.0) {
-                    continue;
-                }
-                let c = weight.hadamard(shading::light_contribution(kd, m, or.n, l, ndl, d, e));
-                let so = shading::offset(sp.p, or.ng, eps, l);
-                out.shadow.push(so.x, so.y, so.z, l.x, l.y, l.z, dist - eps, c.x, c.y, c.z, pixel, me, li as u32);
-            }
-        }
-
-        if depth + 1 > max_depth {
-            continue;
-        }
-        /* reflection */
-        let de = m.is_dielectric().then(|| Dielectric::at(m, or.n, d, or.entering));
-        let f = de.map_or(0.0, |x| x.fresnel);
-        let w = shading::reflection_weight(m, f);
-        if w.is_nonzero() {
-            let rd = reflect(d, or.n);
-            let ro = shading::offset(sp.p, or.ng, eps, rd);
-            push_ray(out.reflection, ro, rd, weight.hadamard(w), sigma, pixel, depth + 1, me);
-        }
-        /* refraction */
-        if let Some(de) = de {
-            if !de.tir() {
-                let w = shading::refraction_weight(m, f);
-                if w.is_nonzero() {
-                    let td = shading::refracted_direction(d, or.n, &de);
-                    let to = shading::offset(sp.p, or.ng, eps, td);
-                    let s = shading::refracted_sigma(m, or.entering);
-                    push_ray(out.refraction, to, td, weight.hadamard(w), s, pixel, depth + 1, me);
+        let (at, surface) = HitPoint::on(scene, prim, ray.o, ray.d, (hit.t, hit.u, hit.v), ray.weight, ray.sigma);
+        let spawn = ray.depth < max_depth;
+        match tree.as_mut() {
+            Some(log) => shade1(scene, kind, &ray, prim, &at, &surface, spawn, out, log),
+            None => {
+                let model = surface.fresnel;
+                let g = &mut groups[model as usize];
+                g.push(&at, &surface, &ray, spawn);
+                if g.n == LANES {
+                    flush(scene, g, model, out);
                 }
             }
         }
     }
+    for (g, model) in groups.iter_mut().zip([FresnelModel::Schlick, FresnelModel::Exact]) {
+        if g.n > 0 {
+            flush(scene, g, model, out);
+        }
+    }
 }
 
+/// One hit by [`shading::scatter`] at `f32`, recording its ray-tree nodes
+/// (the tree numbers nodes in visiting order, so a recorded tree is shaded
+/// ray by ray).
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn push_ray(q: &mut RayQueue, o: Vec3, d: Vec3, w: Vec3, s: Vec3, pixel: u32, depth: u32, parent: u32) {
-    q.push(o.x, o.y, o.z, d.x, d.y, d.z, w.x, w.y, w.z, s.x, s.y, s.z, pixel, depth, parent);
+fn shade1(
+    scene: &Scene,
+    kind: RayKind,
+    ray: &RayItem,
+    prim: u32,
+    at: &HitPoint<f32>,
+    surface: &Surface<f32>,
+    spawn: bool,
+    out: &mut ShadeOut,
+    log: &mut super::Recorder,
+) {
+    let sc = shading::scatter(at, surface, scene.ambient, spawn);
+    /* ambient */
+    out.film[ray.pixel as usize].deposit(sc.ambient);
+    let me = log.push(node(kind, ray, Some(prim), at.t, sc.ambient), sc.weight);
+    /* shadow rays */
+    if sc.lit() {
+        for (li, light) in scene.lights.iter().enumerate() {
+            let s = sc.shadow_ray(light);
+            if s.mask {
+                let (o, d, t_max, contribution) = (s.o, s.d, s.t_max, s.contribution);
+                let pixel = ray.pixel;
+                out.shadow.push(ShadowItem { o, d, t_max, contribution, pixel, parent: me, light: li as u32 });
+            }
+        }
+    }
+    /* reflection, refraction */
+    for (child, q) in [(sc.reflection, &mut *out.reflection), (sc.refraction, &mut *out.refraction)] {
+        if child.mask {
+            let (o, d, weight, sigma) = (child.o, child.d, child.weight, child.sigma);
+            q.push(RayItem { o, d, weight, sigma, pixel: ray.pixel, depth: ray.depth + 1, parent: me });
+        }
+    }
 }
 
-fn node(kind: RayKind, depth: u32, parent: u32, prim: Option<u32>, t: f32, w: Vec3, c: Vec3) -> TreeNode {
+fn node(kind: RayKind, ray: &RayItem, prim: Option<u32>, t: f32, c: Vec3) -> TreeNode {
     TreeNode {
-        parent: (parent != u32::MAX).then_some(parent),
+        parent: (ray.parent != NO_PARENT).then_some(ray.parent),
         kind,
-        depth,
+        depth: ray.depth,
         light: None,
         prim,
         t,
-        weight: w,
+        weight: ray.weight,
         contribution: c,
+    }
+}
+
+/// Eight lanes of a vector field, filled lane by lane.
+#[derive(Clone, Copy, Default)]
+struct Lanes3 {
+    x: [f32; LANES],
+    y: [f32; LANES],
+    z: [f32; LANES],
+}
+
+impl Lanes3 {
+    #[inline(always)]
+    fn set(&mut self, l: usize, v: Vec3) {
+        (self.x[l], self.y[l], self.z[l]) = (v.x, v.y, v.z);
+    }
+    #[inline(always)]
+    fn load(&self) -> Vec3x8 {
+        V3::new(F8::from(self.x), F8::from(self.y), F8::from(self.z))
+    }
+}
+
+/// Hits waiting to be shaded together: up to eight, all of one Fresnel
+/// model, stored lane by lane as they come. Lanes past `n` hold stale
+/// values of earlier hits (or zeros); their masks are cleared.
+#[derive(Default)]
+struct Group {
+    n: usize,
+    p: Lanes3,
+    ng: Lanes3,
+    ns: Lanes3,
+    d: Lanes3,
+    weight: Lanes3,
+    sigma: Lanes3,
+    t: [f32; LANES],
+    eps: [f32; LANES],
+    kd: Lanes3,
+    ks: Lanes3,
+    kr: Lanes3,
+    kt: Lanes3,
+    inside: Lanes3,
+    shininess: [f32; LANES],
+    ior: [f32; LANES],
+    /// Mask lanes: dielectric, glossy, lit, within the depth cap.
+    flags: [[f32; LANES]; 4],
+    pixel: [u32; LANES],
+    depth: [u32; LANES],
+}
+
+impl Group {
+    #[inline(always)]
+    fn push(&mut self, h: &HitPoint<f32>, s: &Surface<f32>, ray: &RayItem, spawn: bool) {
+        let l = self.n;
+        self.p.set(l, h.p);
+        self.ng.set(l, h.ng);
+        self.ns.set(l, h.ns);
+        self.d.set(l, h.d);
+        self.weight.set(l, h.weight);
+        self.sigma.set(l, h.sigma);
+        (self.t[l], self.eps[l]) = (h.t, h.eps);
+        self.kd.set(l, s.kd);
+        self.ks.set(l, s.ks);
+        self.kr.set(l, s.kr);
+        self.kt.set(l, s.kt);
+        self.inside.set(l, s.sigma);
+        (self.shininess[l], self.ior[l]) = (s.shininess, s.ior);
+        for (f, b) in self.flags.iter_mut().zip([s.dielectric, s.glossy, s.lit, spawn]) {
+            f[l] = f32::from_bits(if b { u32::MAX } else { 0 });
+        }
+        (self.pixel[l], self.depth[l]) = (ray.pixel, ray.depth);
+        self.n = l + 1;
+    }
+}
+
+/// Shade the group's hits in one [`shading::scatter`] call and queue what it sends on.
+fn flush(scene: &Scene, g: &mut Group, fresnel: FresnelModel, out: &mut ShadeOut) {
+    let n = g.n;
+    g.n = 0;
+    let live = mask_first(n);
+    let [dielectric, glossy, lit, spawn] = g.flags.map(|f| live & F8::from(f));
+    let hit = HitPoint {
+        p: g.p.load(),
+        ng: g.ng.load(),
+        ns: g.ns.load(),
+        d: g.d.load(),
+        t: F8::from(g.t),
+        weight: g.weight.load(),
+        sigma: g.sigma.load(),
+        eps: F8::from(g.eps),
+    };
+    let surface = Surface {
+        kd: g.kd.load(),
+        ks: g.ks.load(),
+        shininess: F8::from(g.shininess),
+        kr: g.kr.load(),
+        kt: g.kt.load(),
+        ior: F8::from(g.ior),
+        sigma: g.inside.load(),
+        fresnel,
+        dielectric,
+        glossy,
+        lit,
+    };
+    let sc = shading::scatter::<F8>(&hit, &surface, scene.ambient, spawn);
+
+    for (&pixel, a) in g.pixel.iter().zip(sc.ambient.lanes()).take(n) {
+        out.film[pixel as usize].deposit(a);
+    }
+    if sc.lit() {
+        for (li, light) in scene.lights.iter().enumerate() {
+            let s = sc.shadow_ray(light);
+            if !s.mask.any() {
+                continue;
+            }
+            let (o, d, t_max, c) = (s.o.lanes(), s.d.lanes(), s.t_max.to_array(), s.contribution.lanes());
+            for_lanes(s.mask, |l| {
+                out.shadow.push(ShadowItem {
+                    o: o[l],
+                    d: d[l],
+                    t_max: t_max[l],
+                    contribution: c[l],
+                    pixel: g.pixel[l],
+                    parent: NO_PARENT,
+                    light: li as u32,
+                })
+            });
+        }
+    }
+    for (child, q) in [(sc.reflection, &mut *out.reflection), (sc.refraction, &mut *out.refraction)] {
+        if !child.mask.any() {
+            continue;
+        }
+        let (o, d, w, sigma) = (child.o.lanes(), child.d.lanes(), child.weight.lanes(), child.sigma.lanes());
+        for_lanes(child.mask, |l| {
+            q.push(RayItem {
+                o: o[l],
+                d: d[l],
+                weight: w[l],
+                sigma: sigma[l],
+                pixel: g.pixel[l],
+                depth: g.depth[l] + 1,
+                parent: NO_PARENT,
+            })
+        });
+    }
+}
+
+/// Calls `f` with each set lane of `m`, in lane order.
+#[inline(always)]
+fn for_lanes(m: F8, mut f: impl FnMut(usize)) {
+    let mut bits = m.move_mask() as u32;
+    while bits != 0 {
+        f(bits.trailing_zeros() as usize);
+        bits &= bits - 1;
     }
 }

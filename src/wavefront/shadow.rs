@@ -1,16 +1,23 @@
 //! Stage 4, shadow: the any-hit occlusion kernel over the shadow queue; each
-//! unblocked ray adds the contribution it carries to the film.
+//! unblocked ray adds the contribution it carries to the film. One ray at a
+//! time, the queue is walked light by light (a light's rays stay in queue
+//! order, so neighbouring pixels' rays to it come together), and each ray
+//! first tests the primitive that blocked the ray before it
+//! ([`Traverser8::occluded1_cached`]): coherent shadow rays are mostly
+//! blocked by the same primitive, and any blocker answers an any-hit query.
 
 use super::queues::{active, OcclusionQueue, ShadowQueue};
-use super::traverse::Traverser8;
+use super::traverse::{TraversalCounters, Traverser8};
 use super::{KernelStats, TreeLog};
 use crate::film::PixelSum;
+use crate::geometry::{RayHit1, MISS};
 use crate::lanes::{mask_lane, LANES};
 use crate::raytree::TreeNode;
 use crate::stats::RayKind;
-use crate::vec::{Vec3, V3};
+use crate::vec::Vec3;
 
-/// Test every shadow ray; deposit the unblocked ones.
+/// Test every shadow ray (by `kernel`); deposit the unblocked ones.
+#[allow(clippy::too_many_arguments)]
 pub fn shadow(
     tr: &Traverser8,
     q: &ShadowQueue,
@@ -18,24 +25,35 @@ pub fn shadow(
     film: &mut [PixelSum],
     stats: &mut KernelStats,
     tree: &mut TreeLog,
-    by_ray: bool,
+    tr64: &super::packet64::Traverser64,
+    kernel: super::intersect::Kernel,
 ) {
     occ.resize(q.len);
-    if by_ray {
-        // One ray at a time through the 8-wide BVH.
-        let mut stack = tr.wide_stack();
-        for i in 0..q.len {
-            let o = V3::new(q.ox.get(i), q.oy.get(i), q.oz.get(i));
-            let d = V3::new(q.dx.get(i), q.dy.get(i), q.dz.get(i));
-            let blocked = tr.occluded_by_ray(o, d, q.tmax.get(i), &mut stack, &mut stats.work);
+    let mut stack = tr.wide_stack();
+    if kernel == super::intersect::Kernel::Packet64 {
+        super::intersect::occluded64(tr64, q, occ, stats);
+    } else if kernel == super::intersect::Kernel::Ray1 {
+        // One ray at a time through the 8-wide BVH, light by light: a
+        // light's rays in queue order (neighbouring pixels), each first
+        // tested against the primitive that blocked the one before.
+        let lights = (0..q.len).map(|i| q.light.get(i) as usize + 1).max().unwrap_or(0);
+        let mut order = Vec::new();
+        super::reorder::light_order(q, lights, &mut order);
+        let mut last = MISS;
+        let mut light = u32::MAX;
+        for &i in &order {
+            let i = i as usize;
+            if q.light.get(i) != light {
+                (light, last) = (q.light.get(i), MISS);
+            }
+            let s = q.get(i);
+            let blocked = tr.occluded1_cached(s.o, s.d, s.t_max, &mut last, &mut stack, &mut stats.work);
             occ.blocked.set(i, blocked as u32);
         }
     } else {
         // Eight rays per packet.
         for b in 0..q.blocks() {
-            let o = V3::new(q.ox.load8(b), q.oy.load8(b), q.oz.load8(b));
-            let d = V3::new(q.dx.load8(b), q.dy.load8(b), q.dz.load8(b));
-            let blocked = tr.occluded8(o, d, q.tmax.load8(b), active(q.len, b), &mut stats.work);
+            let blocked = tr.occluded8(q.o.load8(b), q.d.load8(b), q.t_max.load8(b), active(q.len, b), &mut stats.work);
             for lane in 0..LANES {
                 let i = b * LANES + lane;
                 if i < q.len {
@@ -50,22 +68,20 @@ pub fn shadow(
 
     /* film: unblocked rays deposit */
     for i in 0..q.len {
-        let c = V3::new(q.cr.get(i), q.cg.get(i), q.cb.get(i));
+        let s = q.get(i);
         let blocked = occ.blocked.get(i) != 0;
         if !blocked {
-            film[q.pixel.get(i) as usize].deposit(c);
+            film[s.pixel as usize].deposit(s.contribution);
         }
         if let Some(log) = tree.as_mut() {
-            let o = V3::new(q.ox.get(i), q.oy.get(i), q.oz.get(i));
-            let d = V3::new(q.dx.get(i), q.dy.get(i), q.dz.get(i));
-            let tmax = q.tmax.get(i);
             // The nearest blocker, as the reference's tree shows it.
-            let (prim, t) = if blocked {
-                tr.closest1(o, d, tmax).map_or((None, tmax), |(p, t)| (Some(p), t))
+            let h = if blocked {
+                tr.intersect1(s.o, s.d, s.t_max, &mut stack, &mut TraversalCounters::default())
             } else {
-                (None, tmax)
+                RayHit1::miss(s.t_max)
             };
-            let parent = q.parent.get(i);
+            let (prim, t) = (h.hit(), h.t);
+            let parent = s.parent;
             let depth = log.tree.nodes[parent as usize].depth;
             let weight = log.hit_weight[parent as usize];
             log.push(
@@ -73,11 +89,11 @@ pub fn shadow(
                     parent: Some(parent),
                     kind: RayKind::Shadow,
                     depth,
-                    light: Some(q.light.get(i)),
+                    light: Some(s.light),
                     prim,
                     t,
                     weight,
-                    contribution: if blocked { Vec3::ZERO } else { c },
+                    contribution: if blocked { Vec3::ZERO } else { s.contribution },
                 },
                 weight,
             );

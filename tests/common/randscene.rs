@@ -1,51 +1,16 @@
-//! Seeded random scenes for the equivalence tests, fuzzing and benches:
-//! every primitive kind, every material kind, glass inside glass, duplicated
-//! primitives (exact-t ties), cameras inside objects, several lights.
+//! Seeded random scenes for the equivalence tests and the other tests that
+//! want many scenes: every primitive kind, every material kind, glass inside
+//! glass, duplicated primitives (exact-t ties), cameras inside objects,
+//! several lights. Test scaffolding, so it lives in the test tree
+//! (`mod common;` in a test file), not in the library.
 
-use crate::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
-use crate::optics::FresnelModel;
-use crate::rng::mix64;
-use crate::scene::{Background, Camera, Checker, Falloff, Light, Material, ProceduralSky, Scene, SceneBuilder, UpAxis};
-use crate::vec::{normalize, Vec3, V3};
-
-/// A tiny counter-based generator (SplitMix64).
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Rng(mix64(seed ^ 0x5EED))
-    }
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(1);
-        mix64(self.0)
-    }
-    /// Uniform in `[0, 1)`.
-    pub fn f(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    pub fn range(&mut self, a: f32, b: f32) -> f32 {
-        a + (b - a) * self.f()
-    }
-    pub fn below(&mut self, n: u32) -> u32 {
-        (self.next_u64() % n as u64) as u32
-    }
-    pub fn v3(&mut self, a: f32, b: f32) -> Vec3 {
-        V3::new(self.range(a, b), self.range(a, b), self.range(a, b))
-    }
-    /// A uniformly distributed unit vector (rejection sampling in the cube).
-    pub fn unit(&mut self) -> Vec3 {
-        loop {
-            let v = self.v3(-1.0, 1.0);
-            let l = crate::vec::dot(v, v);
-            if l > 1e-4 && l <= 1.0 {
-                return normalize(v);
-            }
-        }
-    }
-    pub fn color(&mut self) -> Vec3 {
-        self.v3(0.05, 1.0)
-    }
-}
+use wavetrace::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
+use wavetrace::optics::FresnelModel;
+pub use wavetrace::rng::Rng;
+use wavetrace::scene::{
+    Background, Camera, Checker, Falloff, Light, Material, ProceduralSky, Scene, SceneBuilder, UpAxis,
+};
+use wavetrace::vec::{cross, normalize, Vec3, V3};
 
 /// A random material of one of the lecture's kinds (WHITTED.md §4), plus
 /// checker, absorption and exact-Fresnel variants.
@@ -195,15 +160,22 @@ pub fn random_scene(seed: u64, w: u32, h: u32) -> Scene {
 fn random_polygon(r: &mut Rng) -> Polygon {
     let c = r.v3(-3.0, 3.0);
     let n = normalize(r.v3(-1.0, 1.0));
-    let t = normalize(crate::vec::cross(n, V3::new(0.3, 0.5, 0.7)));
-    let bt = crate::vec::cross(n, t);
+    let t = normalize(cross(n, V3::new(0.3, 0.5, 0.7)));
+    let bt = cross(n, t);
     let k = 4 + r.below(9);
     let star = r.below(2) == 0;
+    star_polygon(c, t, bt, k as usize, star, 0.4)
+}
+
+/// A polygon of `k` vertices at angles `i·2π/k` in the plane through `c`
+/// spanned by `t`, `b`: radius 1.5, or, when `star`, every odd vertex at
+/// `inner` (concave).
+pub fn star_polygon(c: Vec3, t: Vec3, b: Vec3, k: usize, star: bool, inner: f32) -> Polygon {
     let verts = (0..k)
         .map(|i| {
             let a = i as f32 / k as f32 * std::f32::consts::TAU;
-            let rad = if star && i % 2 == 1 { 0.4 } else { 1.5 };
-            c + t.scale(a.cos() * rad) + bt.scale(a.sin() * rad)
+            let rad = if star && i % 2 == 1 { inner } else { 1.5 };
+            c + t.scale(a.cos() * rad) + b.scale(a.sin() * rad)
         })
         .collect();
     Polygon::new(verts)

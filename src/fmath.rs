@@ -1,0 +1,103 @@
+//! The model's two elementary functions, `exp` and `pow` (WHITTED.md §5:
+//! Beer–Lambert absorption and the Phong lobe), written once and called by
+//! both engines at every width (through [`crate::lanes::Real::exp`] and
+//! [`crate::lanes::Real::pow`]).
+//!
+//! Why not std's `f32::exp` / `f32::powf`: they call the platform's libm,
+//! whose last bits differ between C libraries and CPUs, while the image must
+//! be the same bits on every supported build. These are plain IEEE `f64`
+//! arithmetic (`+ − × ÷`, `floor`, exponent bits; no FMA, no table), which
+//! every target rounds identically, rounded once to `f32` at the end.
+//!
+//! Accuracy: the `f64` intermediate carries a relative error below about
+//! 1e-15, far under half an `f32` ulp (6e-8), so the result is the
+//! correctly rounded one except within 1e-15 of a rounding boundary, and
+//! always within 1 ulp of it (tests/fmath.rs checks it against `f64`
+//! references: `exp` on every `f32` in [−104, 0], `pow` on every `f32` in
+//! (0, 1] for seven exponents and on 10⁶ random pairs).
+//!
+//! - `2^y`: `y = n + f`, `n = ⌊y + ½⌋`, `|f| ≤ ½` (`f = y − n` is exact);
+//!   `2^f = e^(f·ln 2)` by its Taylor polynomial of degree 12 (truncation
+//!   below 2e-16 for `|f·ln 2| ≤ 0.347`), scaled by `2^n` through the exponent bits.
+//! - `log₂ x`: `x = m·2^e` with `m ∈ (√½, √2]`, `s = (m − 1)/(m + 1)`,
+//!   `ln m = 2s·Σ_{k=0..9} s^{2k}/(2k + 1)` (`s² ≤ 0.0295`: truncation below 1e-17).
+//! - `exp(x) = 2^(x·log₂e)`, `pow(x, a) = 2^(a·log₂ x)`.
+
+use std::f64::consts::{LN_2, LOG2_E, SQRT_2};
+
+/// `2^y` for `|y| ≤ 1000` (in double precision; see the module docs).
+#[inline]
+fn exp2_f64(y: f64) -> f64 {
+    let n = (y + 0.5).floor();
+    let r = (y - n) * LN_2;
+    // e^r = Σ r^k/k!, k = 0..12, by Horner's rule: 1 + r(1 + r/2(1 + … (1 + r/12))).
+    let mut q = 1.0f64;
+    for k in (1..=12u32).rev() {
+        q = 1.0 + q * r / k as f64;
+    }
+    // n ∈ [−1000, 1000]: 2^n is a normal f64, built from its exponent bits.
+    q * f64::from_bits(((n as i64 + 1023) as u64) << 52)
+}
+
+/// `log₂ x` for a positive, finite, normal `f64` (every `f32` above 0 is one).
+#[inline]
+fn log2_f64(x: f64) -> f64 {
+    let bits = x.to_bits();
+    let mut e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let mut m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
+    if m > SQRT_2 {
+        m *= 0.5;
+        e += 1;
+    }
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    let mut sum = 1.0 / 19.0;
+    for k in (0..9).rev() {
+        sum = sum * s2 + 1.0 / (2 * k + 1) as f64;
+    }
+    e as f64 + 2.0 * s * sum * LOG2_E
+}
+
+/// `e^x`, within 1 ulp of the correctly rounded value (see the module docs).
+#[inline]
+pub fn exp(x: f32) -> f32 {
+    if x.is_nan() {
+        return x;
+    }
+    if x > 89.0 {
+        // e^88.73 already exceeds f32::MAX.
+        return f32::INFINITY;
+    }
+    if x < -104.0 {
+        // Below e^−103.97, half the smallest subnormal.
+        return 0.0;
+    }
+    exp2_f64(x as f64 * LOG2_E) as f32
+}
+
+/// `x^a`, within 1 ulp of the correctly rounded value for `x > 0` (see the
+/// module docs). The edge cases follow IEEE 754's `pow` where the model can
+/// meet them: `x^0 = 1` and `1^a = 1` (even for NaN), NaN in gives NaN,
+/// `0^a` is `0` for `a > 0` and `∞` for `a < 0`; a negative base gives NaN
+/// (the model raises only `x ∈ (0, 1]`).
+#[inline]
+pub fn pow(x: f32, a: f32) -> f32 {
+    if a == 0.0 || x == 1.0 {
+        return 1.0;
+    }
+    if x.is_nan() || a.is_nan() || x < 0.0 {
+        return f32::NAN;
+    }
+    if x == 0.0 {
+        return if a > 0.0 { 0.0 } else { f32::INFINITY };
+    }
+    let l = if x.is_infinite() { f64::INFINITY } else { log2_f64(x as f64) };
+    let y = a as f64 * l;
+    if y > 1000.0 {
+        f32::INFINITY
+    } else if y < -1000.0 {
+        0.0
+    } else {
+        exp2_f64(y) as f32
+    }
+}

@@ -1,0 +1,624 @@
+//! Large packets: up to [`PACKET`] coherent rays (eight groups of
+//! [`LANES`]) traced together through the 8-wide BVH
+//! ([`crate::accel::wide`]), for primary rays and the shadow rays of
+//! coherent packets.
+//!
+//! Per wide node the packet pays one conservative interval test of its
+//! eight child boxes (Reshetov, Soupikov and Hurley 2005), one exact slab
+//! test of its first active ray against the eight boxes, and, only for
+//! children that the interval test keeps but that ray misses, a scan of the
+//! packet's groups for the first one that enters (the first-active index of
+//! Wald et al. 2007 and Overbeck et al. 2008, at group granularity). A child
+//! is entered with that first group; groups before it stay out of the whole
+//! subtree. Leaves test each entering group, eight rays against one
+//! primitive, with the shared formula ([`crate::geometry::Shape::intersect`])
+//! and the one tie rule ([`crate::geometry::closer`], through [`RayHit8::offer`]), after each group culls the leaf's
+//! primitive boxes with its own interval bounds. When the packet loses
+//! coherence the interval test stops culling and the per-group scans take
+//! over; a packet whose directions have mixed signs on every axis (so no
+//! axis bounds anything) goes ray by ray through the 8-wide tree instead
+//! (Benthin et al. 2012). The cost degrades, never the answer.
+//!
+//! **Exactness.** A ray skips a subtree only when (a) its own slab test
+//! ([`slab`], with its own best `t`) rejected an ancestor, or (b) the
+//! interval test culled it, which implies (a) for every ray of the packet
+//! ([`PacketBounds::cull`]). Both are the pruning rule of WHITTED.md §3
+//! (a node is skipped only when entered strictly beyond the ray's best `t`,
+//! and every primitive's hits lie inside its leaf's interval), so the
+//! answer is the brute-force one, bit for bit, in any visiting order.
+
+use super::traverse::{TraversalCounters, Traverser8};
+use crate::accel::bvh::Bvh;
+use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
+use crate::geometry::slab::{box_planes, slab, slab_planes};
+use crate::geometry::{intersect_sphere_lanes, intersect_triangle_lanes, Candidate, Ray, RayHit8};
+use crate::lanes::{Real, F8, I8, LANES};
+use crate::scene::Scene;
+use crate::vec::V3;
+
+/// Rays per large packet.
+pub const PACKET: usize = 64;
+/// Groups of [`LANES`] rays per large packet.
+pub const GROUPS: usize = PACKET / LANES;
+
+/// Relative widening of the slab interval: the same 2⁻²⁰ as
+/// [`crate::geometry::slab`], applied by the same formula.
+const WIDEN: f32 = 1.0 / (1u32 << 20) as f32;
+
+/// Column of the clip boxes in [`crate::accel::wide::LeafLanes`] (`min`, then `max`).
+const CLIP: usize = 9;
+
+/// The packet's rays as intervals, per axis, for the conservative cull:
+/// origins in `[o_lo, o_hi]`, reciprocal directions in `[inv_lo, inv_hi]`.
+///
+/// An axis is *usable* when every active ray has a finite origin and a
+/// finite, non-zero `1/D` of one sign there (so every ray picks the same
+/// near plane, and no ray's plane distance is NaN); other axes limit
+/// nothing. Then per usable axis, with `x = near − o` (rounded) and
+/// `t = x · inv` (rounded), rounding is monotonic in each operand, so the
+/// smallest `t_near` of any ray is at a corner of the intervals:
+/// `min(x_lo · inv_lo, x_lo · inv_hi)` for `inv > 0`, with
+/// `x_lo = near − o_hi` (and mirrored for `inv < 0`); likewise the largest
+/// `t_far`. The packet's entry bound `E = max L_a`, exit bound `X = min U_a`,
+/// widened as [`crate::geometry::slab::slab_interval`] widens (a monotonic
+/// map), bound every ray's own `enter ≥ E`, `exit ≤ X`.
+#[derive(Clone, Copy, Debug)]
+pub struct PacketBounds {
+    usable: [bool; 3],
+    /// `1/D < 0` on the axis: the boxes' `max` planes are the near ones.
+    neg: [bool; 3],
+    /// The origin that makes `near − o` smallest in `t`: `o_hi` for
+    /// `inv > 0`, `o_lo` for `inv < 0`; and the one that makes `far − o`
+    /// largest in `t`.
+    o_enter: [f32; 3],
+    o_exit: [f32; 3],
+    inv_lo: [f32; 3],
+    inv_hi: [f32; 3],
+}
+
+impl PacketBounds {
+    /// The bounds of the active lanes (`active[g]`, a float mask per group)
+    /// of `rays`.
+    pub fn new(rays: &[Ray<F8>], active: &[F8]) -> Self {
+        let inf = F8::splat(f32::INFINITY);
+        let mut b = PacketBounds {
+            usable: [false; 3],
+            neg: [false; 3],
+            o_enter: [0.0; 3],
+            o_exit: [0.0; 3],
+            inv_lo: [0.0; 3],
+            inv_hi: [0.0; 3],
+        };
+        for a in 0..3 {
+            let (mut olo, mut ohi, mut ilo, mut ihi) = (inf, -inf, inf, -inf);
+            let (mut ok, mut any_neg, mut any_pos) = (true, false, false);
+            for (r, &act) in rays.iter().zip(active) {
+                if act.none() {
+                    continue;
+                }
+                let (o, i) = match a {
+                    0 => (r.o.x, r.inv.x),
+                    1 => (r.o.y, r.inv.y),
+                    _ => (r.o.z, r.inv.z),
+                };
+                let (oa, ia) = (o.abs(), i.abs());
+                // Finite origin, finite non-zero 1/D (NaN fails both).
+                let good = oa.lt(inf) & ia.lt(inf) & ia.gt(F8::ZERO);
+                ok &= (act & !good).none();
+                let n = i.lt(F8::ZERO);
+                any_neg |= (act & n).any();
+                any_pos |= (act & !n).any();
+                olo = F8::select(act, o, inf).min_cs(olo);
+                ohi = F8::select(act, o, -inf).max_cs(ohi);
+                ilo = F8::select(act, i, inf).min_cs(ilo);
+                ihi = F8::select(act, i, -inf).max_cs(ihi);
+            }
+            let hmin = |v: F8| v.to_array().into_iter().fold(f32::INFINITY, |m, x| x.min_cs(m));
+            let hmax = |v: F8| v.to_array().into_iter().fold(f32::NEG_INFINITY, |m, x| x.max_cs(m));
+            let (olo, ohi, ilo, ihi) = (hmin(olo), hmax(ohi), hmin(ilo), hmax(ihi));
+            b.usable[a] = ok && any_neg != any_pos;
+            b.neg[a] = any_neg;
+            (b.o_enter[a], b.o_exit[a]) = if any_neg { (olo, ohi) } else { (ohi, olo) };
+            (b.inv_lo[a], b.inv_hi[a]) = (ilo, ihi);
+        }
+        b
+    }
+
+    /// The children of `node` that some ray of the packet may enter no later
+    /// than `t_hi` (the largest best `t` of its rays), as bits, and the
+    /// packet's lower bound on the entry distance per slot. A slot whose bit
+    /// is clear is rejected by every ray's own [`slab_planes`] test.
+    #[inline(always)]
+    pub fn cull(&self, node: &WideNode, t_hi: f32) -> (u32, F8) {
+        let v = |p: &[[f32; WIDTH]; 3]| [F8::from(p[0]), F8::from(p[1]), F8::from(p[2])];
+        let (hit, enter) = self.cull_boxes(v(&node.min), v(&node.max), t_hi);
+        let used: F8 = bytemuck::cast(node.meta);
+        ((hit & used).move_mask() as u32, enter)
+    }
+
+    /// [`Self::cull`] for eight boxes given by their corners, per axis:
+    /// the mask of the boxes kept, and the entry bound.
+    #[inline(always)]
+    pub fn cull_boxes(&self, min: [F8; 3], max: [F8; 3], t_hi: f32) -> (F8, F8) {
+        let mut enter = F8::splat(f32::NEG_INFINITY);
+        let mut exit = F8::splat(f32::INFINITY);
+        for a in 0..3 {
+            if !self.usable[a] {
+                continue;
+            }
+            let (near, far) = if self.neg[a] { (max[a], min[a]) } else { (min[a], max[a]) };
+            let (ilo, ihi) = (F8::splat(self.inv_lo[a]), F8::splat(self.inv_hi[a]));
+            let xn = near - F8::splat(self.o_enter[a]);
+            let xf = far - F8::splat(self.o_exit[a]);
+            let lo = (xn * ilo).min_cs(xn * ihi);
+            let hi = (xf * ilo).max_cs(xf * ihi);
+            enter = lo.max_cs(enter);
+            exit = hi.min_cs(exit);
+        }
+        let widen = F8::splat(WIDEN);
+        let (enter, exit) = (enter - enter.abs() * widen, exit + exit.abs() * widen);
+        let hit = enter.le(exit) & exit.gt(F8::ZERO) & enter.le(F8::splat(t_hi));
+        (hit, enter)
+    }
+}
+
+/// An entry of the packet's traversal stack: a child (`child`, `meta` as
+/// in [`WideNode`]), where its box is (`parent`'s slot `slot`; the root has
+/// none), the first group that enters it, and a lower bound on any ray's
+/// entry distance.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    child: u32,
+    meta: u32,
+    parent: u32,
+    slot: u32,
+    first: u32,
+    enter: f32,
+}
+
+/// What a large-packet traversal looks for.
+trait Query64 {
+    /// Visit children near first (closest hit) or in slot order (any hit).
+    const ORDERED: bool;
+    /// Lanes of group `g` still searching.
+    fn live(&self, g: usize) -> F8;
+    /// Per lane of group `g`, the farthest box entry that can still matter.
+    fn limit(&self, g: usize) -> F8;
+    /// The largest limit of any live lane.
+    fn t_hi(&self) -> f32;
+    /// `t_max` of group `g`'s rays (the primitive tests' bound).
+    fn t_max(&self, g: usize) -> F8;
+    /// Take primitive `i`'s answer `h` for the lanes `lanes` of group `g`.
+    fn take(&mut self, i: u32, g: usize, h: &Candidate<F8>, lanes: F8);
+    /// After a leaf or an unbounded primitive: update the live lanes and
+    /// bounds; `true` when nothing is left to find.
+    fn settle(&mut self) -> bool;
+}
+
+/// Closest hits per group.
+struct Closest64<'h> {
+    best: &'h mut [RayHit8],
+    t_max: &'h [F8],
+    active: &'h [F8],
+    t_hi: f32,
+}
+
+impl Query64 for Closest64<'_> {
+    const ORDERED: bool = true;
+    #[inline(always)]
+    fn live(&self, g: usize) -> F8 {
+        self.active[g]
+    }
+    #[inline(always)]
+    fn limit(&self, g: usize) -> F8 {
+        self.best[g].t
+    }
+    #[inline(always)]
+    fn t_hi(&self) -> f32 {
+        self.t_hi
+    }
+    #[inline(always)]
+    fn t_max(&self, g: usize) -> F8 {
+        self.t_max[g]
+    }
+    #[inline(always)]
+    fn take(&mut self, i: u32, g: usize, h: &Candidate<F8>, lanes: F8) {
+        // The one tie rule, through the hit record.
+        self.best[g].offer(h, I8::splat(i as i32), lanes);
+    }
+    #[inline(always)]
+    fn settle(&mut self) -> bool {
+        let mut m = F8::splat(f32::NEG_INFINITY);
+        for (b, &a) in self.best.iter().zip(self.active) {
+            m = F8::select(a, b.t, m).max_cs(m);
+        }
+        self.t_hi = m.to_array().into_iter().fold(f32::NEG_INFINITY, |x, y| y.max_cs(x));
+        false
+    }
+}
+
+/// Any hit per group; blocked lanes stop searching.
+struct Occluded64<'h> {
+    blocked: &'h mut [F8],
+    live: [F8; GROUPS],
+    t_max: &'h [F8],
+    t_hi: f32,
+}
+
+impl Query64 for Occluded64<'_> {
+    const ORDERED: bool = false;
+    #[inline(always)]
+    fn live(&self, g: usize) -> F8 {
+        self.live[g]
+    }
+    #[inline(always)]
+    fn limit(&self, g: usize) -> F8 {
+        self.t_max[g]
+    }
+    #[inline(always)]
+    fn t_hi(&self) -> f32 {
+        self.t_hi
+    }
+    #[inline(always)]
+    fn t_max(&self, g: usize) -> F8 {
+        self.t_max[g]
+    }
+    #[inline(always)]
+    fn take(&mut self, _i: u32, g: usize, h: &Candidate<F8>, lanes: F8) {
+        let hit = h.mask & lanes;
+        self.blocked[g] |= hit;
+        self.live[g] &= !hit;
+    }
+    #[inline(always)]
+    fn settle(&mut self) -> bool {
+        self.live[..self.blocked.len()].iter().all(|l| l.none())
+    }
+}
+
+/// The large-packet traversal of one scene's 8-wide BVH.
+pub struct Traverser64<'a> {
+    scene: &'a Scene,
+    bvh: &'a Bvh,
+    /// Single rays over the same tree, for incoherent packets.
+    single: Traverser8<'a>,
+}
+
+impl<'a> Traverser64<'a> {
+    /// Traverse the structure `accel` selects (the BVH, or brute force).
+    pub fn with_accel(scene: &'a Scene, accel: crate::options::Accel) -> Self {
+        Traverser64 { scene, bvh: scene.accel(accel), single: Traverser8::with_accel(scene, accel) }
+    }
+
+    /// A packet whose directions have mixed signs on every axis has no
+    /// usable interval bounds: it goes ray by ray through the 8-wide tree
+    /// instead (Benthin et al. 2012's switch to single rays; the answer is
+    /// the same, by the same pruning rule).
+    fn incoherent(rays: &[Ray<F8>], active: &[F8]) -> bool {
+        let b = PacketBounds::new(rays, active);
+        !b.usable.iter().any(|&u| u)
+    }
+
+    /// The rays of group `g` lane by lane: `(lane, origin, direction)`.
+    fn lanes_of(ray: &Ray<F8>, active: F8) -> impl Iterator<Item = (usize, crate::vec::Vec3, crate::vec::Vec3)> {
+        let (ox, oy, oz) = (ray.o.x.to_array(), ray.o.y.to_array(), ray.o.z.to_array());
+        let (dx, dy, dz) = (ray.d.x.to_array(), ray.d.y.to_array(), ray.d.z.to_array());
+        let bits = active.move_mask();
+        (0..LANES)
+            .filter(move |l| bits & (1 << l) != 0)
+            .map(move |l| (l, V3::new(ox[l], oy[l], oz[l]), V3::new(dx[l], dy[l], dz[l])))
+    }
+
+    /// Closest hit per active lane, `0 < t < t_max`, of up to [`GROUPS`]
+    /// groups of eight rays (`rays[g]`, `t_max[g]`, `active[g]` a float
+    /// mask); `best[g]` gets group `g`'s hits (`prim = −1` on a miss).
+    pub fn intersect64(
+        &self,
+        rays: &[Ray<F8>],
+        t_max: &[F8],
+        active: &[F8],
+        best: &mut [RayHit8],
+        ctr: &mut TraversalCounters,
+    ) {
+        let n = rays.len();
+        debug_assert!(n <= GROUPS && t_max.len() == n && active.len() == n && best.len() == n);
+        for (b, &t) in best.iter_mut().zip(t_max) {
+            *b = RayHit8::miss(t);
+        }
+        if Self::incoherent(rays, active) {
+            let mut stack = self.single.wide_stack();
+            for (g, ray) in rays.iter().enumerate() {
+                let (mut t, mut u, mut v, mut p) =
+                    (best[g].t.to_array(), [0.0f32; LANES], [0.0f32; LANES], best[g].prim.to_array());
+                let tm = t_max[g].to_array();
+                for (l, o, d) in Self::lanes_of(ray, active[g]) {
+                    let h = self.single.intersect1(o, d, tm[l], &mut stack, ctr);
+                    (t[l], u[l], v[l], p[l]) = (h.t, h.u, h.v, h.prim);
+                }
+                best[g] = RayHit8 { t: F8::from(t), u: F8::from(u), v: F8::from(v), prim: I8::from(p) };
+            }
+            return;
+        }
+        let mut q = Closest64 { best, t_max, active, t_hi: 0.0 };
+        q.settle();
+        let mut c = TraversalCounters::default();
+        self.packet(&mut q, rays, &mut c);
+        ctr.add(&c);
+    }
+
+    /// Per active lane: is anything hit at `0 < t < t_max`? `blocked[g]`
+    /// gets group `g`'s answer as a float mask.
+    pub fn occluded64(
+        &self,
+        rays: &[Ray<F8>],
+        t_max: &[F8],
+        active: &[F8],
+        blocked: &mut [F8],
+        ctr: &mut TraversalCounters,
+    ) {
+        let n = rays.len();
+        debug_assert!(n <= GROUPS && t_max.len() == n && active.len() == n && blocked.len() == n);
+        let mut live = [F8::ZERO; GROUPS];
+        live[..n].copy_from_slice(active);
+        blocked.fill(F8::ZERO);
+        if Self::incoherent(rays, active) {
+            let mut stack = self.single.wide_stack();
+            for (g, ray) in rays.iter().enumerate() {
+                let tm = t_max[g].to_array();
+                let mut b = [0.0f32; LANES];
+                for (l, o, d) in Self::lanes_of(ray, active[g]) {
+                    if self.single.occluded1(o, d, tm[l], &mut stack, ctr) {
+                        b[l] = f32::from_bits(u32::MAX);
+                    }
+                }
+                blocked[g] = F8::from(b);
+            }
+            return;
+        }
+        let t_hi = t_max
+            .iter()
+            .zip(active)
+            .flat_map(|(t, &a)| F8::select(a, *t, F8::splat(f32::NEG_INFINITY)).to_array())
+            .fold(f32::NEG_INFINITY, |x, y| y.max_cs(x));
+        let mut q = Occluded64 { blocked, live, t_max, t_hi };
+        let mut c = TraversalCounters::default();
+        self.packet(&mut q, rays, &mut c);
+        ctr.add(&c);
+    }
+
+    /// The first group at or after `g` with a live lane (`n` if none).
+    #[inline(always)]
+    fn first_live<Q: Query64>(q: &Q, mut g: usize, n: usize) -> usize {
+        while g < n && q.live(g).none() {
+            g += 1;
+        }
+        g
+    }
+
+    /// Test the leaf of primitives at `first` (in `prim_ids` order; `meta`
+    /// as in [`WideNode`]) against the lanes `enter[g]` of the groups in
+    /// `groups`. Spheres and triangles come from the leaf's own copies in
+    /// [`crate::accel::wide::LeafLanes`] (the values their
+    /// [`crate::geometry::Shape`] holds, contiguous in memory, splat over
+    /// the group's rays: the formula of `Sphere::intersect` and
+    /// `Triangle::intersect`), after a cull of their eight padded boxes by
+    /// the group's interval bounds `gb[g]` (a primitive's hits lie inside its
+    /// box, so a box every ray of the group rejects holds none of its hits);
+    /// other primitives go through [`crate::geometry::Shape::intersect`].
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn leaf<Q: Query64>(
+        &self,
+        q: &mut Q,
+        first: u32,
+        meta: u32,
+        rays: &[Ray<F8>],
+        gb: &[PacketBounds; GROUPS],
+        enter: &[F8; GROUPS],
+        mut groups: u32,
+    ) -> u64 {
+        let mut tests = 0u64;
+        let lanes = &self.bvh.wide.lanes;
+        let count = meta_count(meta) as usize;
+        let k0 = first as usize;
+        let ids = &self.bvh.prim_ids[k0..k0 + count];
+        let all = (1u32 << count) - 1;
+        if meta & (SLOT_SPHERES | SLOT_TRIANGLES) == 0 {
+            while groups != 0 {
+                let g = groups.trailing_zeros() as usize;
+                groups &= groups - 1;
+                for &i in ids {
+                    let h = self.scene.prims[i as usize].intersect(&rays[g], q.t_max(g));
+                    q.take(i, g, &h, enter[g]);
+                }
+                tests += ids.len() as u64;
+            }
+            return tests;
+        }
+        let col8 = |c: usize| F8::from(<[f32; LANES]>::try_from(&lanes.cols[c][k0..k0 + LANES]).expect("padded"));
+        let (bmin, bmax) =
+            ([col8(CLIP), col8(CLIP + 1), col8(CLIP + 2)], [col8(CLIP + 3), col8(CLIP + 4), col8(CLIP + 5)]);
+        let triangles = meta & SLOT_TRIANGLES != 0;
+        while groups != 0 {
+            let g = groups.trailing_zeros() as usize;
+            groups &= groups - 1;
+            let m = enter[g];
+            let t_hi = F8::select(m, q.limit(g), F8::splat(f32::NEG_INFINITY))
+                .to_array()
+                .into_iter()
+                .fold(f32::NEG_INFINITY, |x, y| y.max_cs(x));
+            let mut keep = gb[g].cull_boxes(bmin, bmax, t_hi).0.move_mask() as u32 & all;
+            tests += keep.count_ones() as u64;
+            let ray = &rays[g];
+            while keep != 0 {
+                let j = keep.trailing_zeros() as usize;
+                keep &= keep - 1;
+                let k = k0 + j;
+                let v = |c: usize| V3::splat(V3::new(lanes.cols[c][k], lanes.cols[c + 1][k], lanes.cols[c + 2][k]));
+                let (near, far) = box_planes(v(CLIP), v(CLIP + 3), ray.inv);
+                let h = if triangles {
+                    intersect_triangle_lanes::<F8>(v(0), v(3), v(6), near, far, ray, q.t_max(g))
+                } else {
+                    intersect_sphere_lanes::<F8>(v(0), F8::splat(lanes.cols[3][k]), near, far, ray, q.t_max(g))
+                };
+                q.take(ids[j], g, &h, m);
+            }
+        }
+        tests
+    }
+
+    /// The one large-packet traversal, for either query.
+    #[inline(always)]
+    fn packet<Q: Query64>(&self, q: &mut Q, rays: &[Ray<F8>], ctr: &mut TraversalCounters) {
+        let n = rays.len();
+        for &i in &self.bvh.unbounded {
+            for (g, ray) in rays.iter().enumerate() {
+                let live = q.live(g);
+                if live.any() {
+                    let h = self.scene.prims[i as usize].intersect(ray, q.t_max(g));
+                    q.take(i, g, &h, live);
+                    ctr.prims += 1;
+                }
+            }
+            if q.settle() {
+                return;
+            }
+        }
+        let wide = &self.bvh.wide.nodes;
+        let first = Self::first_live(q, 0, n);
+        if wide.is_empty() || first == n {
+            return;
+        }
+        let mut live = [F8::ZERO; GROUPS];
+        for (g, l) in live[..n].iter_mut().enumerate() {
+            *l = q.live(g);
+        }
+        let bounds = PacketBounds::new(rays, &live[..n]);
+        let mut gb = [bounds; GROUPS];
+        for (g, b) in gb[..n].iter_mut().enumerate() {
+            *b = PacketBounds::new(&rays[g..g + 1], &live[g..g + 1]);
+        }
+        let mut stack: Vec<Entry> = Vec::with_capacity(self.bvh.wide.stack_size());
+        let mut next = Some(Entry {
+            child: 0,
+            meta: SLOT_USED,
+            parent: u32::MAX,
+            slot: 0,
+            first: first as u32,
+            enter: f32::NEG_INFINITY,
+        });
+        while let Some(e) = next.take().or_else(|| stack.pop()) {
+            if e.enter > q.t_hi() {
+                continue;
+            }
+            let first = Self::first_live(q, e.first as usize, n);
+            if first == n {
+                continue;
+            }
+            let leaf = meta_count(e.meta);
+            if leaf > 0 {
+                let parent = &wide[e.parent as usize];
+                let s = e.slot as usize;
+                let (lo, hi) = (
+                    [parent.min[0][s], parent.min[1][s], parent.min[2][s]],
+                    [parent.max[0][s], parent.max[1][s], parent.max[2][s]],
+                );
+                // The lanes of each group that enter the leaf's box.
+                let mut enter = [F8::ZERO; GROUPS];
+                let mut groups = 0u32;
+                for (g, ray) in rays.iter().enumerate().skip(first) {
+                    let live = q.live(g);
+                    if live.none() {
+                        continue;
+                    }
+                    let m = slab::<F8>(lo, hi, ray.o, ray.inv, q.limit(g)).0 & live;
+                    if m.any() {
+                        enter[g] = m;
+                        groups |= 1 << g;
+                        ctr.active_lanes += m.move_mask().count_ones() as u64;
+                    }
+                }
+                if groups != 0 {
+                    ctr.prims += self.leaf(q, e.child, e.meta, rays, &gb, &enter, groups);
+                    if q.settle() {
+                        return;
+                    }
+                }
+                continue;
+            }
+            let node = &wide[e.child as usize];
+            ctr.nodes += 1;
+            let (mut bits, enter_lo) = bounds.cull(node, q.t_hi());
+            if bits == 0 {
+                continue;
+            }
+            // The first live ray of the first live group, against all eight boxes.
+            let rep_group = &rays[first];
+            let l = q.live(first).move_mask().trailing_zeros() as usize;
+            let pick = |v: F8| F8::splat(v.to_array()[l]);
+            let (o, inv) = (
+                V3::new(pick(rep_group.o.x), pick(rep_group.o.y), pick(rep_group.o.z)),
+                V3::new(pick(rep_group.inv.x), pick(rep_group.inv.y), pick(rep_group.inv.z)),
+            );
+            let neg = [inv.x.to_array()[0] < 0.0, inv.y.to_array()[0] < 0.0, inv.z.to_array()[0] < 0.0];
+            let plane = |a: usize, near: bool| F8::from(if neg[a] == near { node.max[a] } else { node.min[a] });
+            let near = V3::new(plane(0, true), plane(1, true), plane(2, true));
+            let far = V3::new(plane(0, false), plane(1, false), plane(2, false));
+            let limit = F8::splat(q.limit(first).to_array()[l]);
+            let (rep_hit, rep_enter) = slab_planes::<F8>(near, far, o, inv, limit);
+            let rep_bits = rep_hit.move_mask() as u32;
+            let (rep_enter, enter_lo) = (rep_enter.to_array(), enter_lo.to_array());
+            let mut k = [(0usize, 0u32, 0.0f32); WIDTH];
+            let mut m = 0;
+            while bits != 0 {
+                let s = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let (g, key) = if rep_bits & (1 << s) != 0 {
+                    (first, rep_enter[s])
+                } else {
+                    // The first group at or after `first` that enters the box.
+                    let (lo, hi) = (
+                        [node.min[0][s], node.min[1][s], node.min[2][s]],
+                        [node.max[0][s], node.max[1][s], node.max[2][s]],
+                    );
+                    let mut g = first;
+                    while g < n {
+                        let live = q.live(g);
+                        if live.any() && (slab::<F8>(lo, hi, rays[g].o, rays[g].inv, q.limit(g)).0 & live).any() {
+                            break;
+                        }
+                        g += 1;
+                    }
+                    if g == n {
+                        continue;
+                    }
+                    (g, enter_lo[s])
+                };
+                let item = (s, g as u32, key);
+                let mut j = m;
+                if Q::ORDERED {
+                    while j > 0 && k[j - 1].2 < item.2 {
+                        k[j] = k[j - 1];
+                        j -= 1;
+                    }
+                }
+                k[j] = item;
+                m += 1;
+            }
+            for (idx, &(s, g, _)) in k[..m].iter().enumerate() {
+                let entry = Entry {
+                    child: node.child[s],
+                    meta: node.meta[s],
+                    parent: e.child,
+                    slot: s as u32,
+                    first: g,
+                    enter: enter_lo[s],
+                };
+                if idx + 1 == m {
+                    next = Some(entry);
+                } else {
+                    stack.push(entry);
+                }
+            }
+        }
+    }
+}
