@@ -6,9 +6,9 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use wavetrace::geometry::Ray;
 use wavetrace::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
-use wavetrace::lanes::{F8, LANES};
-use wavetrace::rng::Rng;
-use wavetrace::vec::{normalize, Vec3, Vec3x8, V3};
+use wavetrace::math::lanes::{F8, LANES};
+use wavetrace::math::rng::Rng;
+use wavetrace::math::vec::{normalize, Vec3, Vec3x8, V3};
 
 const N: usize = 4096;
 

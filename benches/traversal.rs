@@ -10,13 +10,13 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
-use wavetrace::camera::PrimaryRays;
 use wavetrace::geometry::{Ray, RayHit8};
-use wavetrace::lanes::{mask_first, F8, LANES};
+use wavetrace::math::lanes::{mask_first, F8, LANES};
+use wavetrace::math::rng::Rng;
+use wavetrace::math::vec::{normalize, Vec3, Vec3x8, V3};
 use wavetrace::reference::Traverser;
-use wavetrace::rng::Rng;
 use wavetrace::scene::nff;
-use wavetrace::vec::{normalize, Vec3, Vec3x8, V3};
+use wavetrace::transport::camera::PrimaryRays;
 use wavetrace::wavefront::packet64::{Traverser64, GROUPS};
 use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
 use wavetrace::Scene;
@@ -96,7 +96,10 @@ fn bench_scene(c: &mut Criterion, name: &str, scene: &Scene) {
                     let i = (c * GROUPS + g) * LANES + l;
                     let r = t1.intersect1(rays.o[i], rays.d[i], f32::INFINITY);
                     assert_eq!(r.to_bits(), best[g].lane(l).to_bits());
-                    assert_eq!(t1.occluded1(rays.o[i], rays.d[i], 10.0), wavetrace::lanes::mask_lane(blocked[g], l));
+                    assert_eq!(
+                        t1.occluded1(rays.o[i], rays.d[i], 10.0),
+                        wavetrace::math::lanes::mask_lane(blocked[g], l)
+                    );
                 }
             }
         }
@@ -200,9 +203,9 @@ fn bench_scene(c: &mut Criterion, name: &str, scene: &Scene) {
 }
 
 fn traversal(c: &mut Criterion) {
-    let flake = nff::parse(&wavetrace::gen::sphereflake(4), Path::new("sphereflake4.nff")).expect("sphereflake");
+    let flake = nff::parse(&wavetrace::tools::gen::sphereflake(4), Path::new("sphereflake4.nff")).expect("sphereflake");
     bench_scene(c, "sphereflake4", &flake);
-    let terrain = nff::parse(&wavetrace::gen::terrain(6, 1), Path::new("terrain6.nff")).expect("terrain");
+    let terrain = nff::parse(&wavetrace::tools::gen::terrain(6, 1), Path::new("terrain6.nff")).expect("terrain");
     bench_scene(c, "terrain6", &terrain);
 }
 

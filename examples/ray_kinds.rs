@@ -14,10 +14,10 @@
 
 use std::path::PathBuf;
 use std::time::Instant;
-use wavetrace::lanes::{mask_first, F8, LANES};
+use wavetrace::frame::stats::RayKind;
+use wavetrace::math::lanes::{mask_first, F8, LANES};
+use wavetrace::math::vec::{Vec3x8, V3};
 use wavetrace::reference::Traverser;
-use wavetrace::stats::RayKind;
-use wavetrace::vec::{Vec3x8, V3};
 use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
 use wavetrace::wavefront::{capture_rays, CapturedRay};
 use wavetrace::{RenderOptions, Scene};

@@ -1,5 +1,5 @@
 //! How render time per ray grows with scene size, for both engines: the
-//! sphereflake at levels 1–5 (10 to 66,430 spheres, made by `wavetrace::gen`,
+//! sphereflake at levels 1–5 (10 to 66,430 spheres, made by `wavetrace::tools::gen`,
 //! identical to SPD's balls_s1–s5) and the Stanford dragon ladder (11k to
 //! 871k triangles, from data/mesh; the 203k and 871k ones are skipped until
 //! `scripts/fetch_data.sh` has fetched them). One thread, SIZE×SIZE (513 by
@@ -131,7 +131,7 @@ fn main() {
         println!("| {name} | {} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} |", m.0, m.1, m.2, m.1 / m.2, m.3, m.4);
     };
     for level in 1..=5 {
-        let text = wavetrace::gen::sphereflake(level);
+        let text = wavetrace::tools::gen::sphereflake(level);
         let scene = wavetrace::scene::nff::parse(&text, Path::new("sphereflake.nff")).expect("sphereflake");
         let m = measure(&scene, runs, size);
         row(&format!("sphereflake level {level}"), m);

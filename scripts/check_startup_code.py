@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Check that the CPU check (src/cpu.rs) runs on any x86-64 CPU.
+"""Check that the CPU check (src/math/cpu.rs) runs on any x86-64 CPU.
 
 The binary is compiled for AVX2 (.cargo/config.toml), so the compiler may
 use AVX, AVX2, BMI and LZCNT instructions anywhere in it. The start-up
@@ -81,7 +81,7 @@ def main():
         return 2
     roots = [slots[a] for a in range(init[0], init[0] + init[1], 8) if slots.get(a)]
     if not any("require_compiled_features" in funcs.get(r, ("",))[0] for r in roots):
-        print("error: the CPU check (wavetrace::cpu::require_compiled_features) is not an .init_array entry",
+        print("error: the CPU check (wavetrace::math::cpu::require_compiled_features) is not an .init_array entry",
               file=sys.stderr)
         return 1
 

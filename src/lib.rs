@@ -9,12 +9,12 @@
 //! ([`RenderOptions`], checked by [`RenderOptions::validate`]), render with
 //! either engine ([`try_render`]), compare the engines bit for bit
 //! ([`compare()`]), benchmark ([`bench::measure`]) and read what a render did
-//! as structs ([`report::Stats`], whose serialization is the `--stats` JSON).
+//! as structs ([`Stats`], whose serialization is the `--stats` JSON).
 //! Without the default `cli` feature (`default-features = false`) the crate
 //! builds without the command line's dependencies (clap, indicatif, plotters).
 //!
 //! ```
-//! use wavetrace::{report::Stats, Engine, RenderOptions, Scene};
+//! use wavetrace::{tools::report::Stats, Engine, RenderOptions, Scene};
 //!
 //! let path = std::path::Path::new("scenes/whitted1980.toml");
 //! let scene = Scene::load(path)?;
@@ -41,34 +41,20 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod accel;
-pub mod aov;
-pub mod assemble;
 pub mod bench;
-pub mod camera;
-pub mod compare;
-pub mod cpu;
-pub mod film;
-pub mod fmath;
-pub mod gen;
+pub mod frame;
 pub mod geometry;
 pub mod io;
-pub mod lanes;
-pub mod optics;
-pub mod options;
-pub mod overlay;
-pub mod raytree;
+pub mod math;
 pub mod reference;
 pub mod render;
-pub mod report;
-pub mod rng;
 pub mod scene;
-pub mod shading;
-pub mod stats;
-pub mod vec;
+pub mod tools;
+pub mod transport;
 pub mod wavefront;
 
-pub use compare::{compare, Comparison};
-pub use options::OptionsError;
+pub use frame::options::OptionsError;
 pub use render::{render, try_render, Crop, Engine, RenderOptions, RenderResult};
-pub use report::Stats;
 pub use scene::Scene;
+pub use tools::compare::{compare, Comparison};
+pub use tools::report::Stats;

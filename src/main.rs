@@ -3,20 +3,20 @@
 
 mod cli;
 
-/// The CPU check (src/cpu.rs), run by the C runtime before std's start-up
+/// The CPU check (src/math/cpu.rs), run by the C runtime before std's start-up
 /// and `main`, both of which contain code compiled for the pinned
 /// instruction set (.cargo/config.toml: AVX2, ...): a CPU without it gets
 /// one error line and exit status 2 instead of SIGILL.
 #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
 #[used]
 #[link_section = ".init_array"]
-static CPU_CHECK: extern "C" fn() = wavetrace::cpu::require_compiled_features;
+static CPU_CHECK: extern "C" fn() = wavetrace::math::cpu::require_compiled_features;
 
 fn main() {
     // Elsewhere (not Linux) the C runtime's constructors are not used: the
     // check runs first thing here instead (on Linux it already ran, and
     // running it again costs a few bit tests).
-    wavetrace::cpu::require_compiled_features();
+    wavetrace::math::cpu::require_compiled_features();
     real_main()
 }
 

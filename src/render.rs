@@ -1,11 +1,11 @@
 //! The engine dispatch: render a scene with either engine. It sits above
-//! both engines; the options they share live in [`crate::options`]
+//! both engines; the options they share live in [`crate::frame::options`]
 //! (re-exported here).
 
-use crate::film::Image;
-pub use crate::options::{Accel, Control, Crop, Engine, OptionsError, RenderOptions, Traversal};
+use crate::frame::film::Image;
+pub use crate::frame::options::{Accel, Control, Crop, Engine, OptionsError, RenderOptions, Traversal};
+use crate::frame::stats::RayCounts;
 use crate::scene::Scene;
-use crate::stats::RayCounts;
 use std::sync::{Arc, Mutex};
 
 /// An image and what it took.

@@ -5,12 +5,12 @@
 
 mod common;
 
-use wavetrace::film::Image;
+use wavetrace::frame::film::Image;
+use wavetrace::frame::stats::RayCounts;
 use wavetrace::geometry::{Plane, Shape, Sphere};
-use wavetrace::optics::FresnelModel;
+use wavetrace::math::optics::FresnelModel;
+use wavetrace::math::vec::{Vec3, V3};
 use wavetrace::scene::{Background, Camera, Falloff, Light, Material, Scene, SceneBuilder};
-use wavetrace::stats::RayCounts;
-use wavetrace::vec::{Vec3, V3};
 use wavetrace::RenderOptions;
 
 const RES: u32 = 33;
@@ -150,7 +150,7 @@ fn kr_sky() -> [f32; 3] {
 /// Whether the primary ray of pixel (x, y) meets the sphere, in f64, and
 /// how safely (|Δ| relative to r²).
 fn primary_meets_sphere(s: &Scene, x: u32, y: u32, radius: f64) -> (bool, f64) {
-    let cam = wavetrace::camera::PrimaryRays::new(s.camera.frame(), RES, RES, 1, 0);
+    let cam = wavetrace::transport::camera::PrimaryRays::new(s.camera.frame(), RES, RES, 1, 0);
     let (o, d) = cam.ray(x, y, 0);
     let (o, d) = ([o.x as f64, o.y as f64, o.z as f64], [d.x as f64, d.y as f64, d.z as f64]);
     let a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
@@ -212,7 +212,7 @@ fn mirror_plane_constant_sky_returns_kr_times_sky_exactly() {
     // A light is present, but a pure mirror neither casts shadow rays nor reflects it.
     let s = mirror_floor(true, Vec3::ZERO);
     let (img, counts) = render_both(&s, &opts(&s, 5));
-    let cam = wavetrace::camera::PrimaryRays::new(s.camera.frame(), RES, RES, 1, 0);
+    let cam = wavetrace::transport::camera::PrimaryRays::new(s.camera.frame(), RES, RES, 1, 0);
     let (mut on, mut off) = (0, 0);
     for y in 0..RES {
         for x in 0..RES {

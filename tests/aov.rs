@@ -1,4 +1,4 @@
-//! Profiling AOVs (`wavetrace::aov`) and the chart maker
+//! Profiling AOVs (`wavetrace::tools::aov`) and the chart maker
 //! (`wavetrace::io::plot`): the counting traversal finds the reference's hits,
 //! the ray-tree AOVs count what the reference traces, and both writers give
 //! decodable PNGs of the documented size.
@@ -8,14 +8,14 @@ mod common;
 use common::randscene::{random_scene, Rng};
 use std::path::Path;
 use wavetrace::accel::bvh::Bvh;
-use wavetrace::aov::{self, intersect1_counted, AovKind};
-use wavetrace::camera::PrimaryRays;
 use wavetrace::io::heatmap_layout;
 use wavetrace::io::plot::{self, Axis, BarChart, Chart, LineChart, Series};
+use wavetrace::math::vec::{normalize, Vec3, V3};
 use wavetrace::reference::{self, Traverser};
 use wavetrace::render::{Accel, Crop, RenderOptions};
 use wavetrace::scene::Scene;
-use wavetrace::vec::{normalize, Vec3, V3};
+use wavetrace::tools::aov::{self, intersect1_counted, AovKind};
+use wavetrace::transport::camera::PrimaryRays;
 
 fn opts(scene: &Scene, spp: u32, max_depth: u32) -> RenderOptions {
     RenderOptions { spp, max_depth, ..RenderOptions::for_scene(scene) }

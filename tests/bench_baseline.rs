@@ -45,7 +45,7 @@ fn save_then_baseline_reports_a_verdict_per_scene_and_provenance() {
     assert_eq!(p.threads, vec![1, 2]);
     assert!(p.rustc.starts_with("rustc "), "{p:?}");
     assert!(!p.cpu.is_empty() && !p.commit.is_empty() && p.date.starts_with("20"), "{p:?}");
-    assert_eq!(p.target_features, wavetrace::cpu::compiled_features());
+    assert_eq!(p.target_features, wavetrace::math::cpu::compiled_features());
     // The sweep reports scaling.
     assert!(text(&o).contains("Thread scaling"), "{}", text(&o));
 

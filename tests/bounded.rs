@@ -23,7 +23,7 @@ fn many_light_scene(seed: u64) -> Scene {
     let mut k = 0;
     while s.lights.len() < 9 + seed as usize % 4 {
         let l = base[k % base.len()].clone();
-        let shift = wavetrace::vec::V3::new(0.5 * k as f32, 0.25, -0.5);
+        let shift = wavetrace::math::vec::V3::new(0.5 * k as f32, 0.25, -0.5);
         s.lights.push(Light { position: l.position + shift, ..l });
         k += 1;
     }

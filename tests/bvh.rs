@@ -10,10 +10,10 @@ use wavetrace::accel::bvh::{Bvh, MAX_LEAF, STACK};
 use wavetrace::accel::wide::{LeafBlock, WideBvh, WIDTH};
 use wavetrace::geometry::{Aabb, Cone, Plane, Polygon, Shape, Sphere, Triangle};
 use wavetrace::geometry::{Ray, RayHit1, MISS};
-use wavetrace::lanes::{mask_first, mask_lane, F8, LANES};
+use wavetrace::math::lanes::{mask_first, mask_lane, F8, LANES};
+use wavetrace::math::vec::{normalize, Vec3, Vec3x8, V3};
 use wavetrace::reference::Traverser;
 use wavetrace::scene::{Material, Scene, SceneBuilder};
-use wavetrace::vec::{normalize, Vec3, Vec3x8, V3};
 use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
 
 // ---------------------------------------------------------------- scenes
@@ -335,9 +335,9 @@ fn bvh_large_sets_structure_invariants_hold() {
     check_bvh(&many_spheres(5, 2), "5 spheres");
     check_bvh(&many_spheres(1, 3), "1 sphere");
     check_bvh(&triangle_soup(6_000, 4), "6k triangles");
-    check_bvh(&nff(&wavetrace::gen::sphereflake(3), "sf3.nff"), "sphereflake 3");
-    check_bvh(&nff(&wavetrace::gen::terrain(5, 7), "t5.nff"), "terrain 5");
-    check_bvh(&nff(&wavetrace::gen::random_spheres(500, 9), "rs.nff"), "random_spheres 500");
+    check_bvh(&nff(&wavetrace::tools::gen::sphereflake(3), "sf3.nff"), "sphereflake 3");
+    check_bvh(&nff(&wavetrace::tools::gen::terrain(5, 7), "t5.nff"), "terrain 5");
+    check_bvh(&nff(&wavetrace::tools::gen::random_spheres(500, 9), "rs.nff"), "random_spheres 500");
     for s in awkward_scenes() {
         let name = s.name.clone();
         check_bvh(&s, &name);
@@ -570,8 +570,8 @@ fn traversal_large_sets_equal_brute_force_exactly() {
     let scenes = [
         (many_spheres(3_000, 21), 3000),
         (triangle_soup(2_000, 22), 3000),
-        (nff(&wavetrace::gen::sphereflake(2), "sf2.nff"), 3000),
-        (nff(&wavetrace::gen::terrain(4, 3), "t4.nff"), 3000),
+        (nff(&wavetrace::tools::gen::sphereflake(2), "sf2.nff"), 3000),
+        (nff(&wavetrace::tools::gen::terrain(4, 3), "t4.nff"), 3000),
     ];
     for (i, (s, n)) in scenes.iter().enumerate() {
         let (h, _) = check_traversal(s, &format!("large set {i} ({})", s.name), *n, 77 + i as u64);
@@ -694,11 +694,11 @@ fn traversal_distant_origin_small_sphere_equals_brute_force() {
 /// through a grid of pixels, traversal against brute force.
 #[test]
 fn traversal_random_spheres_field_primary_rays_equal_brute_force() {
-    let s = nff(&wavetrace::gen::random_spheres(40_000, 3), "field.nff");
+    let s = nff(&wavetrace::tools::gen::random_spheres(40_000, 3), "field.nff");
     let tr = Traverser::new(&s);
     let t8 = Traverser8::new(&s);
     let (w, h) = (320u32, 240u32);
-    let cam = wavetrace::camera::PrimaryRays::new(s.camera.frame(), w, h, 1, 0);
+    let cam = wavetrace::transport::camera::PrimaryRays::new(s.camera.frame(), w, h, 1, 0);
     let mut ctr = TraversalCounters::default();
     let mut failures = Vec::new();
     let mut rays = 0;
@@ -787,7 +787,7 @@ fn traversal_small_spheres_far_packets_equal_single_ray() {
                 let mut best = centres[0];
                 let probe = r.v3(-0.3, 0.3);
                 for &k in &centres {
-                    if wavetrace::vec::length(k - probe) < wavetrace::vec::length(best - probe) {
+                    if wavetrace::math::vec::length(k - probe) < wavetrace::math::vec::length(best - probe) {
                         best = k;
                     }
                 }

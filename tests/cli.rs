@@ -451,7 +451,7 @@ fn traversal_modes_write_identical_images_and_report_the_mode() {
 
 #[test]
 fn a_cpu_without_the_compiled_instruction_set_gets_one_error_line_and_exit_2() {
-    // WAVETRACE_PRETEND_NO_AVX2=1 (src/cpu.rs) makes the start-up check act
+    // WAVETRACE_PRETEND_NO_AVX2=1 (src/math/cpu.rs) makes the start-up check act
     // as if this CPU lacked AVX2; only a binary compiled to use AVX2 (the
     // default build, .cargo/config.toml) refuses. The check runs before
     // `main`, so even `--version` is refused.

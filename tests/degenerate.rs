@@ -4,8 +4,8 @@
 //! these checks would see one.)
 
 use wavetrace::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
+use wavetrace::math::vec::{Vec3, V3};
 use wavetrace::scene::{Background, Camera, Falloff, Light, Material, SceneBuilder};
-use wavetrace::vec::{Vec3, V3};
 use wavetrace::{render, Engine, RenderOptions, Scene};
 
 fn v(x: f32, y: f32, z: f32) -> Vec3 {

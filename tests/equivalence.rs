@@ -5,10 +5,10 @@ mod common;
 
 use common::randscene::random_scene;
 use std::collections::BTreeSet;
+use wavetrace::frame::stats::RayKind;
 use wavetrace::geometry::Kind;
 use wavetrace::geometry::Ray;
 use wavetrace::render::Traversal;
-use wavetrace::stats::RayKind;
 use wavetrace::{render, Engine, RenderOptions, Scene};
 
 /// Render with both engines and demand identical bits and counts; on failure
@@ -34,12 +34,12 @@ fn survey(scene: &Scene, opts: &RenderOptions, cov: &mut Coverage) {
     for (i, p) in scene.prims.iter().enumerate() {
         if let wavetrace::geometry::Shape::Sphere(s) = p {
             let d = f - s.center;
-            if scene.material_of(i as u32).is_dielectric() && wavetrace::vec::dot(d, d) < s.radius2 {
+            if scene.material_of(i as u32).is_dielectric() && wavetrace::math::vec::dot(d, d) < s.radius2 {
                 cov.camera_in_glass += 1;
             }
         }
     }
-    let cam = wavetrace::camera::PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, 1, 0);
+    let cam = wavetrace::transport::camera::PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, 1, 0);
     for y in (0..opts.height).step_by(3) {
         for x in (0..opts.width).step_by(3) {
             let (tree, _) = wavetrace::reference::ray_tree(scene, opts, x, y, None);
@@ -140,9 +140,9 @@ fn random_scenes_long_sweep_wavefront_equals_reference() {
 
 use common::randscene::{random_material, Rng};
 use wavetrace::geometry::{Cone, Polygon, Shape, Sphere, Triangle};
+use wavetrace::math::vec::{cross, normalize, V3};
 use wavetrace::render::Accel;
 use wavetrace::scene::{Light, SceneBuilder};
-use wavetrace::vec::{cross, normalize, V3};
 
 #[derive(Default, Debug)]
 struct TargetedCoverage {
@@ -251,7 +251,7 @@ fn targeted_scenes_camera_in_planes_and_on_cone_generators_every_mode_identical(
         opts.threads = 1 + (seed % 2) as usize;
         opts.tile = 4;
         // Grazing primary hits on the grid, found by the reference's rays.
-        let cam = wavetrace::camera::PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, 1, 0);
+        let cam = wavetrace::transport::camera::PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, 1, 0);
         let tr = wavetrace::reference::Traverser::new(&scene);
         for y in 0..opts.height {
             for x in 0..opts.width {
@@ -259,7 +259,7 @@ fn targeted_scenes_camera_in_planes_and_on_cone_generators_every_mode_identical(
                 let h = tr.intersect1(o, d, f32::INFINITY);
                 if let Some(prim) = h.hit() {
                     let sp = scene.prims[prim as usize].surface_at(o, d, h.t, h.u, h.v);
-                    cov.grazing_primary_hits += (wavetrace::vec::dot(sp.ng, d).abs() < 1e-2) as u32;
+                    cov.grazing_primary_hits += (wavetrace::math::vec::dot(sp.ng, d).abs() < 1e-2) as u32;
                 }
             }
         }

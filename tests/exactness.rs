@@ -33,11 +33,11 @@ use wavetrace::accel::bvh::Bvh;
 use wavetrace::geometry::slab::{box_planes, pad, slab_interval};
 use wavetrace::geometry::{Cone, Polygon, Ray, Shape, Sphere, Triangle};
 use wavetrace::geometry::{RayHit1, MISS};
-use wavetrace::lanes::{mask_first, F8, LANES};
+use wavetrace::math::lanes::{mask_first, F8, LANES};
+use wavetrace::math::rng::Rng;
+use wavetrace::math::vec::{normalize, Vec3, Vec3x8, V3};
 use wavetrace::reference::Traverser;
-use wavetrace::rng::Rng;
 use wavetrace::scene::{Material, Scene, SceneBuilder};
-use wavetrace::vec::{normalize, Vec3, Vec3x8, V3};
 use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
 
 const PER_KIND: usize = 1_000_000;
@@ -289,8 +289,8 @@ fn random_polygon(r: &mut Rng) -> Polygon {
     } else {
         r.unit()
     };
-    let t = normalize(wavetrace::vec::cross(n, r.unit()));
-    let b = wavetrace::vec::cross(n, t);
+    let t = normalize(wavetrace::math::vec::cross(n, r.unit()));
+    let b = wavetrace::math::vec::cross(n, t);
     let k = 4 + r.below(8) as usize;
     let star = r.below(2) == 0;
     let verts = (0..k)
@@ -346,13 +346,13 @@ fn surface_sample(shape: &Shape, r: &mut Rng) -> (Vec3, Vec3, Vec3) {
             let i = r.below(pg.vertices.len() as u32) as usize;
             let c = pg.vertices.iter().fold(Vec3::ZERO, |s, &p| s + p).scale(1.0 / pg.vertices.len() as f32);
             let p = c + (pg.vertices[i] - c).scale(r.range(0.0, 1.2));
-            let tan = normalize(wavetrace::vec::cross(pg.ng, r.unit()));
+            let tan = normalize(wavetrace::math::vec::cross(pg.ng, r.unit()));
             (p, tan, pg.ng)
         }
         Shape::Sphere(s) => {
             let n = r.unit();
             let p = s.center + n.scale(s.radius);
-            (p, normalize(wavetrace::vec::cross(n, r.unit())), n)
+            (p, normalize(wavetrace::math::vec::cross(n, r.unit())), n)
         }
         Shape::Cone(c) => {
             let (g0, g1) = generator(c, r);
@@ -366,8 +366,8 @@ fn surface_sample(shape: &Shape, r: &mut Rng) -> (Vec3, Vec3, Vec3) {
 
 /// A generator line of the cone: its points on the base and apex rims.
 fn generator(c: &Cone, r: &mut Rng) -> (Vec3, Vec3) {
-    let u = normalize(wavetrace::vec::cross(c.axis, r.unit()));
-    let v = wavetrace::vec::cross(c.axis, u);
+    let u = normalize(wavetrace::math::vec::cross(c.axis, r.unit()));
+    let v = wavetrace::math::vec::cross(c.axis, u);
     let a = r.range(0.0, std::f32::consts::TAU);
     let radial = u.scale(a.cos()) + v.scale(a.sin());
     (c.base + radial.scale(c.r0), c.apex + radial.scale(c.r1))
@@ -636,7 +636,7 @@ fn closed_meshes_have_no_holes_at_shared_edges_and_vertices() {
         let outward: Vec<Vec3> = tris.iter().map(|t| t.ng).collect();
         for t in &tris {
             let centre = (t.v[0] + t.v[1] + t.v[2]).scale(1.0 / 3.0);
-            assert!(wavetrace::vec::dot(t.ng, centre - c) > 0.0, "mesh {mesh_no} folds");
+            assert!(wavetrace::math::vec::dot(t.ng, centre - c) > 0.0, "mesh {mesh_no} folds");
         }
         for _ in 0..20_000 {
             let (target, around): (Vec3, &[usize]) = if r.below(2) == 0 {
@@ -649,14 +649,14 @@ fn closed_meshes_have_no_holes_at_shared_edges_and_vertices() {
             };
             let dist = s * log_uniform(&mut r, 0.3, 4.0);
             let (o, d) = towards(target + r.unit().scale(dist), target);
-            if wavetrace::vec::length(o - c) < 1.5 * s {
+            if wavetrace::math::vec::length(o - c) < 1.5 * s {
                 continue;
             }
             // Every triangle touching those around the point faces the ray:
             // no silhouette (not even of a bump of the jitter) is near.
             let near: Vec<usize> =
                 around.iter().flat_map(|&k| mesh.tris[k]).flat_map(|v| around_vertex[v].iter().copied()).collect();
-            if !near.iter().all(|&k| wavetrace::vec::dot(outward[k], d) <= -0.05) {
+            if !near.iter().all(|&k| wavetrace::math::vec::dot(outward[k], d) <= -0.05) {
                 continue;
             }
             checked += 1;
@@ -665,7 +665,7 @@ fn closed_meshes_have_no_holes_at_shared_edges_and_vertices() {
             let h = tr.intersect1(o, d, f32::INFINITY);
             assert!(h.hit().is_some(), "{}: misses the closed mesh", what());
             assert!(
-                wavetrace::vec::dot(outward[h.prim as usize], d) < 0.0,
+                wavetrace::math::vec::dot(outward[h.prim as usize], d) < 0.0,
                 "{}: the first hit (triangle {}, t = {}) is an exit: the ray got in through a crack",
                 what(),
                 h.prim,
@@ -732,8 +732,8 @@ fn targeted_scene(kind: usize, r: &mut Rng) -> (Scene, Vec<(Vec3, Vec3)>) {
         (V3::new(0.0, 0.0, 1.0), V3::new(1.0, 0.0, 0.0), V3::new(0.0, 1.0, 0.0))
     } else {
         let n = r.unit();
-        let t = normalize(wavetrace::vec::cross(n, r.unit()));
-        (n, t, wavetrace::vec::cross(n, t))
+        let t = normalize(wavetrace::math::vec::cross(n, r.unit()));
+        (n, t, wavetrace::math::vec::cross(n, t))
     };
     let c = r.v3(-5.0, 5.0);
     let mut shapes = match kind {
@@ -816,7 +816,7 @@ fn check_traversals_kind(kind: usize, seed: u64) -> usize {
                     "(d) reference wide tree vs brute force: {}",
                     what()
                 );
-                let binary = wavetrace::aov::intersect1_counted(&scene, bvh, o, d, t_max).hit;
+                let binary = wavetrace::tools::aov::intersect1_counted(&scene, bvh, o, d, t_max).hit;
                 assert_eq!(bits(binary), brute, "(d) binary tree vs brute force: {}", what());
                 let wide = bits(t8.intersect1(o, d, t_max, &mut stack, &mut ctr));
                 assert_eq!(wide, brute, "(d) wavefront wide tree vs brute force: {}", what());
@@ -837,7 +837,11 @@ fn check_traversals_kind(kind: usize, seed: u64) -> usize {
             for i in 0..LANES {
                 let got = bits(h8.lane(i));
                 assert_eq!(got, want[i], "(d) packets vs brute force: {} o={:?} d={:?}", KINDS[kind], os[i], ds[i]);
-                assert_eq!(wavetrace::lanes::mask_lane(occ, i), want[i].0 != MISS, "(d) occluded8 vs brute force");
+                assert_eq!(
+                    wavetrace::math::lanes::mask_lane(occ, i),
+                    want[i].0 != MISS,
+                    "(d) occluded8 vs brute force"
+                );
             }
         }
     }
@@ -875,7 +879,7 @@ fn load(name: &str) -> Scene {
 }
 
 fn primary(scene: &Scene) -> (Vec3, Vec3) {
-    let cam = wavetrace::camera::PrimaryRays::new(scene.camera.frame(), 1, 1, 1, 0);
+    let cam = wavetrace::transport::camera::PrimaryRays::new(scene.camera.frame(), 1, 1, 1, 0);
     cam.ray(0, 0, 0)
 }
 

@@ -2,9 +2,9 @@
 //! rounding at the end, checked against an independent rational computation.
 
 use std::cmp::Ordering;
-use wavetrace::film::{fixed_to_f32, to_fixed, PixelSum, FRAC_BITS};
-use wavetrace::rng::Rng;
-use wavetrace::vec::{Vec3, V3};
+use wavetrace::frame::film::{fixed_to_f32, to_fixed, PixelSum, FRAC_BITS};
+use wavetrace::math::rng::Rng;
+use wavetrace::math::vec::{Vec3, V3};
 
 const ONE: i128 = 1i128 << 32;
 
@@ -318,7 +318,7 @@ fn fixed_roundtrip_multiples_of_resolution_exact() {
 }
 
 /// WHITTED.md §7: the integer must have "room for the brightest sky times
-/// spp"; film.rs documents that deposits are clamped to ±2^94 in fixed point
+/// spp"; frame/film.rs documents that deposits are clamped to ±2^94 in fixed point
 /// so that no sum can overflow an i128.
 #[test]
 fn to_fixed_huge_values_clamped_to_documented_2pow94() {
@@ -418,7 +418,7 @@ fn a_sum_past_the_i128_range_saturates_instead_of_wrapping() {
     n.deposit(V3::new(-1.0, 0.0, 0.0));
     assert_eq!(n.resolve(1).x, f32::NEG_INFINITY);
     // The image of such a pixel is reported by the finite check.
-    let mut img = wavetrace::film::Image::new(2, 1);
+    let mut img = wavetrace::frame::film::Image::new(2, 1);
     img.set(1, 0, fits.resolve(1));
     assert_eq!(img.first_non_finite().map(|p| (p.0, p.1)), Some((1, 0)));
 }

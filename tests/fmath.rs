@@ -1,10 +1,10 @@
-//! The model's `exp` and `pow` (src/fmath.rs) against `f64` references:
+//! The model's `exp` and `pow` (src/math/fmath.rs) against `f64` references:
 //! within 1 ulp of the correctly rounded result. The exhaustive sweeps run in
 //! CI (`cargo test --release --test fmath -- --ignored`, a few minutes on two
 //! cores); the default run takes every 997th value of the same sweeps.
 
 use rayon::prelude::*;
-use wavetrace::fmath::{exp, pow};
+use wavetrace::math::fmath::{exp, pow};
 
 /// Distance in ulps between two non-negative finite-or-infinite f32 values.
 fn ulps(a: f32, b: f32) -> u32 {
@@ -80,7 +80,7 @@ fn exp_within_one_ulp_on_every_f32_in_minus104_0() {
 
 #[test]
 fn pow_within_one_ulp_on_a_million_random_pairs() {
-    let mut rng = wavetrace::rng::SplitMix64(0x5eed_f00d);
+    let mut rng = wavetrace::math::rng::SplitMix64(0x5eed_f00d);
     for _ in 0..1_000_000 {
         // x uniform over the bit patterns of (0, 1]; α uniform in [0.5, 10⁴].
         let x = f32::from_bits(1 + (rng.next_u64() % 1.0f32.to_bits() as u64) as u32);

@@ -15,9 +15,9 @@
 use wavetrace::accel::wide::{WideNode, SLOT_USED, WIDTH};
 use wavetrace::geometry::slab::slab;
 use wavetrace::geometry::Ray;
-use wavetrace::lanes::{mask_lane, Real, F8, LANES};
-use wavetrace::rng::Rng;
-use wavetrace::vec::{normalize, Vec3, V3};
+use wavetrace::math::lanes::{mask_lane, Real, F8, LANES};
+use wavetrace::math::rng::Rng;
+use wavetrace::math::vec::{normalize, Vec3, V3};
 use wavetrace::wavefront::packet64::{PacketBounds, GROUPS};
 
 /// One packet of scalar rays with per-ray limits, and its lane form.

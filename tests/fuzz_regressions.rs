@@ -159,9 +159,9 @@ fn render_compare_inputs() {
 /// the vertices lifted onto the plane; every traversal equals brute force.
 #[test]
 fn nonplanar_polygon_bvh_equals_brute_force() {
+    use wavetrace::math::rng::Rng;
+    use wavetrace::math::vec::normalize;
     use wavetrace::reference::Traverser;
-    use wavetrace::rng::Rng;
-    use wavetrace::vec::normalize;
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_inputs/render_compare/nonplanar_polygon_bounds.nff");
     let scene = nff::parse(&text_of(&path), &path).unwrap();
@@ -188,7 +188,7 @@ fn nonplanar_polygon_bvh_equals_brute_force() {
 #[test]
 fn cylinder_rejects_far_misses() {
     use wavetrace::geometry::Cone;
-    use wavetrace::vec::V3;
+    use wavetrace::math::vec::V3;
     let base = V3::new(0.930995f32, 2.61313, 0.0);
     let apex = V3::new(0.287693f32, 1.7277, 0.0);
     let c = Cone::new(base, 0.07412, apex, 0.07412);
@@ -237,8 +237,8 @@ fn open_render_compare_inputs() {
 #[test]
 fn long_cone_hits_stay_in_its_box() {
     use wavetrace::geometry::Cone;
-    use wavetrace::rng::Rng;
-    use wavetrace::vec::{normalize, V3};
+    use wavetrace::math::rng::Rng;
+    use wavetrace::math::vec::{normalize, V3};
     let c = Cone::new(V3::new(1.0, 1.0, 0.24), 0.0625, V3::new(1.0, 18.0, 7625.0), 0.0);
     let b = c.bounds();
     let slack = 0.01;

@@ -42,7 +42,7 @@ fn scenes() -> Vec<(String, PathBuf)> {
     v
 }
 
-fn render_at_gallery_size(path: &Path) -> wavetrace::film::Image {
+fn render_at_gallery_size(path: &Path) -> wavetrace::frame::film::Image {
     let scene = Scene::load(path).unwrap_or_else(|e| panic!("{e}"));
     let mut o = RenderOptions::for_scene(&scene);
     o.width = WIDTH;

@@ -3,7 +3,7 @@
 //! Haines' SPD `balls` files (in `data/spd`).
 
 use std::path::PathBuf;
-use wavetrace::gen::{random_spheres, sphereflake, terrain};
+use wavetrace::tools::gen::{random_spheres, sphereflake, terrain};
 
 /// Primitive counts of an NFF text, checked token by token: every entity has
 /// the right number of numeric arguments, every number is finite, and the

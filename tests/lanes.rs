@@ -9,10 +9,12 @@ mod common;
 use wavetrace::accel::slab;
 use wavetrace::geometry::Ray as GRay;
 use wavetrace::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
-use wavetrace::lanes::{mask_lane, F8, LANES};
-use wavetrace::optics::{fresnel_exact, fresnel_exact_parts, fresnel_schlick, reflect, refract, refract_discriminant};
-use wavetrace::rng::Rng;
-use wavetrace::vec::{cross, dot, normalize, Vec3, Vec3x8, V3};
+use wavetrace::math::lanes::{mask_lane, F8, LANES};
+use wavetrace::math::optics::{
+    fresnel_exact, fresnel_exact_parts, fresnel_schlick, reflect, refract, refract_discriminant,
+};
+use wavetrace::math::rng::Rng;
+use wavetrace::math::vec::{cross, dot, normalize, Vec3, Vec3x8, V3};
 
 type Ray = (Vec3, Vec3, f32);
 

@@ -8,10 +8,10 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use wavetrace::geometry::{Kind, Shape};
-use wavetrace::optics::FresnelModel;
+use wavetrace::math::optics::FresnelModel;
+use wavetrace::math::vec::{Vec3, V3};
 use wavetrace::scene::obj::{self, MeshMaterial, MeshTransform};
 use wavetrace::scene::{format, nff, Background, Falloff, Material, Scene, SceneBuilder, UpAxis};
-use wavetrace::vec::{Vec3, V3};
 
 use common::data;
 

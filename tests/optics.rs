@@ -3,13 +3,13 @@
 //! Textbook optics: the shared formulas of `optics` and `shading::Dielectric`
 //! against values any optics book gives for glass (η = 1.5) in air.
 
-use wavetrace::optics::{
+use wavetrace::math::optics::{
     fresnel_exact, fresnel_exact_parts, fresnel_schlick, phong, reflect, refract, refract_discriminant, FresnelModel,
 };
-use wavetrace::rng::Rng;
+use wavetrace::math::rng::Rng;
+use wavetrace::math::vec::{cross, dot, length, normalize, Vec3, V3};
 use wavetrace::scene::Material;
-use wavetrace::shading::Dielectric;
-use wavetrace::vec::{cross, dot, length, normalize, Vec3, V3};
+use wavetrace::transport::shading::Dielectric;
 
 const ETA: f32 = 1.5;
 
@@ -305,7 +305,7 @@ fn phong_nonpositive_is_zero_positive_is_the_models_pow() {
         if x <= 0.0 {
             continue;
         }
-        assert_eq!(phong(x, a).to_bits(), wavetrace::fmath::pow(x, a).to_bits(), "phong({x}, {a})");
+        assert_eq!(phong(x, a).to_bits(), wavetrace::math::fmath::pow(x, a).to_bits(), "phong({x}, {a})");
     }
     assert_eq!(phong(1.0, 37.0), 1.0);
     assert_eq!(phong(0.5, 2.0), 0.25);
@@ -314,16 +314,16 @@ fn phong_nonpositive_is_zero_positive_is_the_models_pow() {
 #[test]
 fn phong_of_a_dot_rounded_above_one_stays_finite_for_huge_exponents() {
     let x = f32::from_bits(1.0f32.to_bits() + 1);
-    assert_eq!(wavetrace::optics::phong(x, 1e6), 1.0);
-    assert_eq!(wavetrace::optics::phong(0.5, 2.0), 0.25);
+    assert_eq!(wavetrace::math::optics::phong(x, 1e6), 1.0);
+    assert_eq!(wavetrace::math::optics::phong(0.5, 2.0), 0.25);
 }
 
 #[test]
 fn fresnel_stays_in_unit_range_for_huge_ior_and_rounded_cosines() {
+    use wavetrace::math::vec::V3;
     use wavetrace::scene::Material;
-    use wavetrace::shading::Dielectric;
-    use wavetrace::vec::V3;
-    for fresnel in [wavetrace::optics::FresnelModel::Schlick, wavetrace::optics::FresnelModel::Exact] {
+    use wavetrace::transport::shading::Dielectric;
+    for fresnel in [wavetrace::math::optics::FresnelModel::Schlick, wavetrace::math::optics::FresnelModel::Exact] {
         let m = Material {
             kd: V3::new(0.0, 0.0, 0.0),
             kt: V3::new(1.0, 1.0, 1.0),
@@ -332,7 +332,7 @@ fn fresnel_stays_in_unit_range_for_huge_ior_and_rounded_cosines() {
             ..Material::default()
         };
         // D = −N, but with components whose dot product rounds above 1.
-        let n = wavetrace::vec::normalize(V3::new(0.3f32, 0.4, 0.866));
+        let n = wavetrace::math::vec::normalize(V3::new(0.3f32, 0.4, 0.866));
         let d = n.neg();
         for entering in [true, false] {
             let de = Dielectric::of(&m, n, d, entering);

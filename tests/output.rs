@@ -10,7 +10,7 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use wavetrace::film::Image;
+use wavetrace::frame::film::Image;
 use wavetrace::io::*;
 
 fn opts() -> PngOptions {

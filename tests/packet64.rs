@@ -10,13 +10,13 @@
 mod common;
 
 use common::randscene::{random_scene, Rng};
-use wavetrace::camera::PrimaryRays;
 use wavetrace::geometry::Ray;
 use wavetrace::geometry::RayHit8;
-use wavetrace::lanes::{mask_lane, F8, I8, LANES};
+use wavetrace::math::lanes::{mask_lane, F8, I8, LANES};
+use wavetrace::math::vec::{normalize, Vec3, V3};
 use wavetrace::reference::Traverser;
 use wavetrace::render::{Engine, RenderOptions, Traversal};
-use wavetrace::vec::{normalize, Vec3, V3};
+use wavetrace::transport::camera::PrimaryRays;
 use wavetrace::wavefront::packet64::{Traverser64, GROUPS, PACKET};
 use wavetrace::wavefront::traverse::TraversalCounters;
 use wavetrace::Scene;

@@ -10,9 +10,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use wavetrace::geometry::Shape;
+use wavetrace::math::vec::{Vec3, V3};
 use wavetrace::scene::obj::{self, MeshMaterial, MeshTransform};
 use wavetrace::scene::{ply, Material, Scene, SceneBuilder};
-use wavetrace::vec::{Vec3, V3};
 
 fn data(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("data").join(rel)

@@ -5,9 +5,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use wavetrace::overlay::{segments, Projection};
-use wavetrace::stats::RayKind;
-use wavetrace::vec::{dot, Vec3};
+use wavetrace::frame::stats::RayKind;
+use wavetrace::math::vec::{dot, Vec3};
+use wavetrace::tools::overlay::{segments, Projection};
 use wavetrace::{RenderOptions, Scene};
 
 fn scene(name: &str) -> PathBuf {

@@ -64,7 +64,7 @@ fn spp4_and_crops_match_between_engines_and_assemble_to_the_full_frame() {
     let full = render(&scene, &o, Engine::Wavefront);
     assert!(full.image.bits_equal(&render(&scene, &o, Engine::Recursive).image));
     // Four crops of uneven sizes tile the frame.
-    let mut assembled = wavetrace::film::Image::new(64, 48);
+    let mut assembled = wavetrace::frame::film::Image::new(64, 48);
     for (x0, y0, x1, y1) in [(0, 0, 37, 20), (37, 0, 64, 20), (0, 20, 11, 48), (11, 20, 64, 48)] {
         o.crop = Some(wavetrace::Crop { x0, y0, x1, y1 });
         for engine in [Engine::Wavefront, Engine::Recursive] {
@@ -72,7 +72,7 @@ fn spp4_and_crops_match_between_engines_and_assemble_to_the_full_frame() {
             assert_eq!((part.image.width, part.image.height), (x1 - x0, y1 - y0));
             for y in 0..part.image.height {
                 for x in 0..part.image.width {
-                    assembled.set(x0 + x, y0 + y, wavetrace::vec::Vec3::from_array(part.image.get(x, y)));
+                    assembled.set(x0 + x, y0 + y, wavetrace::math::vec::Vec3::from_array(part.image.get(x, y)));
                 }
             }
         }

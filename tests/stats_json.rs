@@ -46,7 +46,7 @@ fn stats_json_by_hand(
 
 fn wave_json(w: &WaveStats) -> Value {
     let k = |s: &KernelStats| {
-        let lanes = wavetrace::lanes::LANES as f64;
+        let lanes = wavetrace::math::lanes::LANES as f64;
         json!({
             "kernel_calls": s.calls,
             "rays": s.rays,

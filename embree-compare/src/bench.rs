@@ -8,17 +8,17 @@ use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use wavetrace::camera::PrimaryRays;
+use wavetrace::frame::stats::RayKind;
 use wavetrace::geometry::RayHit8;
 use wavetrace::geometry::{Ray, Shape, Triangle};
-use wavetrace::lanes::{mask_first, Real, F8, LANES};
+use wavetrace::math::lanes::{mask_first, Real, F8, LANES};
+use wavetrace::math::rng::Rng;
+use wavetrace::math::vec::{cross, dot, normalize, Vec3, Vec3x8, V3};
 use wavetrace::reference::Traverser;
 use wavetrace::render::RenderOptions;
-use wavetrace::rng::Rng;
 use wavetrace::scene::obj::{load_mesh, MeshMaterial, MeshTransform};
 use wavetrace::scene::{Camera, Falloff, Light, Material, SceneBuilder};
-use wavetrace::stats::RayKind;
-use wavetrace::vec::{cross, dot, normalize, Vec3, Vec3x8, V3};
+use wavetrace::transport::camera::PrimaryRays;
 use wavetrace::wavefront::packet64::{Traverser64, GROUPS};
 use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
 use wavetrace::Scene;
@@ -707,7 +707,7 @@ fn run_wavetrace_occ8(tr: &Traverser8, packets: &[Packet], out: &mut [bool], ctr
         let d: Vec3x8 = V3::new(F8::from(p.d[0]), F8::from(p.d[1]), F8::from(p.d[2]));
         let b = tr.occluded8(o, d, F8::from(p.tmax), mask_first(p.n), ctr);
         for l in 0..p.n {
-            out[pi * LANES + l] = wavetrace::lanes::mask_lane(b, l);
+            out[pi * LANES + l] = wavetrace::math::lanes::mask_lane(b, l);
         }
     }
 }
@@ -720,7 +720,7 @@ fn run_wavetrace_occ64(tr: &Traverser64, packets: &[Packet], out: &mut [bool], c
         tr.occluded64(&r[..n], &tmax[..n], &act[..n], &mut blocked[..n], ctr);
         for (g, p) in group.iter().enumerate() {
             for l in 0..p.n {
-                out[(ci * GROUPS + g) * LANES + l] = wavetrace::lanes::mask_lane(blocked[g], l);
+                out[(ci * GROUPS + g) * LANES + l] = wavetrace::math::lanes::mask_lane(blocked[g], l);
             }
         }
     }

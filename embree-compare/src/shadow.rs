@@ -9,7 +9,7 @@
 use crate::embree;
 use std::time::Instant;
 use wavetrace::geometry::{Shape, MISS};
-use wavetrace::vec::{dot, length, normalize, Vec3};
+use wavetrace::math::vec::{dot, length, normalize, Vec3};
 use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
 use wavetrace::Scene;
 

@@ -12,7 +12,7 @@
 use super::wide::WideBvh;
 use crate::geometry::Aabb;
 use crate::geometry::Shape;
-use crate::vec::Vec3;
+use crate::math::vec::Vec3;
 use bytemuck::{Pod, Zeroable};
 
 /// One BVH node, 32 bytes. `count == 0`: interior, children at `first` and

@@ -4,7 +4,7 @@
 //! wavefront engine in 8-ray packets over the binary tree, or one ray at a
 //! time testing eight child boxes at once). What they share is the node
 //! layouts and the box test [`slab`] / [`slab_planes`], written once over
-//! [`Real`](crate::lanes::Real).
+//! [`Real`](crate::math::lanes::Real).
 
 pub mod bvh;
 pub mod wide;

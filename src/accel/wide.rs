@@ -14,11 +14,11 @@
 
 use super::bvh::{Bvh, Node};
 use crate::geometry::Shape;
-use crate::lanes::{F8, LANES};
-use crate::vec::V3;
+use crate::math::lanes::{F8, LANES};
+use crate::math::vec::V3;
 use bytemuck::{Pod, Zeroable};
 
-/// Children per node: one ray against [`crate::lanes::LANES`] boxes.
+/// Children per node: one ray against [`crate::math::lanes::LANES`] boxes.
 pub const WIDTH: usize = LANES;
 
 /// `meta` of a used slot has this bit; the low 16 bits are the leaf's

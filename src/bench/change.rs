@@ -26,7 +26,7 @@
 //! ```
 
 use super::median;
-use crate::rng::SplitMix64;
+use crate::math::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
 
 /// Bootstrap resamples per comparison.

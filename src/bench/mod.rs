@@ -25,7 +25,7 @@ pub mod record;
 pub mod report;
 pub mod suite;
 
-use crate::options::{Engine, OptionsError, RenderOptions};
+use crate::frame::options::{Engine, OptionsError, RenderOptions};
 use crate::render::{render, RenderResult};
 use crate::scene::Scene;
 

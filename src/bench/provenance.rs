@@ -15,7 +15,7 @@ pub struct Provenance {
     /// `rustc --version` of the compiler that built this binary (recorded at build time).
     pub rustc: String,
     /// The target features this binary was compiled to use (of those
-    /// [`crate::cpu`] knows).
+    /// [`crate::math::cpu`] knows).
     pub target_features: Vec<String>,
     /// `model name` from /proc/cpuinfo, or `unknown`.
     pub cpu: String,
@@ -39,7 +39,7 @@ impl Provenance {
         Provenance {
             commit: commit(),
             rustc: RUSTC_VERSION.to_string(),
-            target_features: crate::cpu::compiled_features().into_iter().map(String::from).collect(),
+            target_features: crate::math::cpu::compiled_features().into_iter().map(String::from).collect(),
             cpu: cpu_model(),
             cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
             threads,

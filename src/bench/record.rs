@@ -6,7 +6,7 @@
 use super::change::{change, Change};
 use super::provenance::Provenance;
 use super::{ConfigBench, EngineSamples};
-use crate::report::{KindRates, RayTotals};
+use crate::tools::report::{KindRates, RayTotals};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -51,7 +51,7 @@ impl Record {
                 .warm
                 .wave
                 .as_ref()
-                .map(|w| crate::report::WaveSummary::new(w).kernel_mrays_per_second),
+                .map(|w| crate::tools::report::WaveSummary::new(w).kernel_mrays_per_second),
         }
     }
 

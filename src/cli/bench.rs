@@ -268,7 +268,7 @@ fn print_engine(r: &Record, e: &wavetrace::bench::EngineSamples, runs: u32) -> R
         };
         // Lane occupancy is a property of packets; single rays fill every lane of a box test.
         let occ = |by_ray: bool, o: f64| if by_ray { "-".to_string() } else { format!("{:.0}%", o * 100.0) };
-        use wavetrace::report::lane_occupancy;
+        use wavetrace::tools::report::lane_occupancy;
         outln!(
             "          traversal kernels (warm-up run, stage timers): primary {:.2}, reflection {:.2}, refraction {:.2}, shadow {:.2} Mrays/s; primary in {}, secondary and shadow in {}; packet lane occupancy primary {}, secondary {}, shadow {}",
             per(w.primary.rays, st.intersect_primary),

@@ -12,11 +12,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
-use wavetrace::film::Image;
+use wavetrace::frame::film::Image;
 use wavetrace::io::{self as output, PngOptions};
-use wavetrace::raytree::MAX_TREE_NODES;
 use wavetrace::render::Control;
 use wavetrace::scene::LoadLimits;
+use wavetrace::transport::raytree::MAX_TREE_NODES;
 use wavetrace::{Comparison, Crop, Engine, OptionsError, RenderOptions, RenderResult, Scene, Stats};
 
 /// `println!` that fails the command (exit 2, one line) instead of
@@ -283,7 +283,7 @@ fn report_non_finite(img: &Image, scene: &Scene, opts: &RenderOptions) -> bool {
     eprintln!("non-finite pixel at ({fx}, {fy}): {v:?}");
     if v.iter().all(|c| !c.is_nan()) {
         // A non-finite deposit makes the pixel NaN; ±∞ alone is the film's
-        // saturation (film.rs), and the ray trees below hold only finite values.
+        // saturation (frame/film.rs), and the ray trees below hold only finite values.
         eprintln!(
             "  saturated: the exact sum of the pixel's deposits exceeds the film's range (2^95 over all samples)"
         );
@@ -314,7 +314,7 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
     let aovs = a
         .aov
         .iter()
-        .map(|k| k.parse::<wavetrace::aov::AovKind>().map_err(|e| format!("--aov: {e}")))
+        .map(|k| k.parse::<wavetrace::tools::aov::AovKind>().map_err(|e| format!("--aov: {e}")))
         .collect::<Result<Vec<_>, _>>()?;
     if out.is_dir() {
         return Err(directory_output("-o", &out, "png"));
@@ -363,16 +363,16 @@ pub fn render(a: &RenderArgs) -> Result<i32, String> {
     }
     output::write_image(&r.image, &out, &png).map_err(|e| e.to_string())?;
     if o.crop.is_some() && format != output::Format::Png {
-        let info = wavetrace::assemble::CropInfo::of_render(&scene, &a.scene, &o)?;
-        wavetrace::assemble::write_sidecar(&out, &info).map_err(|e| e.to_string())?;
+        let info = wavetrace::tools::assemble::CropInfo::of_render(&scene, &a.scene, &o)?;
+        wavetrace::tools::assemble::write_sidecar(&out, &info).map_err(|e| e.to_string())?;
     }
     if let Some(s) = &a.stats {
         write_json(s, &Stats::new(&a.scene, engine, &o, load_s, &r, &scene))?;
     }
     for kind in aovs {
         let path = aov_path(&out, kind);
-        let values = wavetrace::aov::compute(&scene, &o, kind);
-        wavetrace::aov::write(&values, w, h, kind, &path).map_err(|e| e.to_string())?;
+        let values = wavetrace::tools::aov::compute(&scene, &o, kind);
+        wavetrace::tools::aov::write(&values, w, h, kind, &path).map_err(|e| e.to_string())?;
         if !a.job.trace_opts.quiet {
             eprintln!("{}: {}", path.display(), kind.label());
         }
@@ -409,7 +409,7 @@ fn partial_path(out: &Path) -> PathBuf {
 }
 
 /// `OUTPUT-stem.aov-KIND.png`.
-fn aov_path(out: &Path, kind: wavetrace::aov::AovKind) -> PathBuf {
+fn aov_path(out: &Path, kind: wavetrace::tools::aov::AovKind) -> PathBuf {
     let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
     out.with_file_name(format!("{stem}.aov-{}.png", kind.name()))
 }
@@ -417,7 +417,7 @@ fn aov_path(out: &Path, kind: wavetrace::aov::AovKind) -> PathBuf {
 /// Every file `render` may write, with the option that names it, and
 /// whether it must be writable before rendering (the partial image is
 /// written only on an interrupt, and a failure then is reported, not fatal).
-fn render_outputs(a: &RenderArgs, out: &Path, aovs: &[wavetrace::aov::AovKind]) -> Vec<(String, PathBuf, bool)> {
+fn render_outputs(a: &RenderArgs, out: &Path, aovs: &[wavetrace::tools::aov::AovKind]) -> Vec<(String, PathBuf, bool)> {
     let mut v = vec![("-o".to_string(), out.to_path_buf(), true)];
     if let Some(p) = &a.stats {
         v.push(("--stats".into(), p.clone(), true));
@@ -432,7 +432,7 @@ fn render_outputs(a: &RenderArgs, out: &Path, aovs: &[wavetrace::aov::AovKind]) 
         v.push(("--save-partial".into(), partial_path(out), false));
     }
     if a.job.trace_opts.crop.is_some() && output::format_for(out).is_ok_and(|f| f != output::Format::Png) {
-        v.push(("the crop record of -o".into(), wavetrace::assemble::sidecar_path(out), true));
+        v.push(("the crop record of -o".into(), wavetrace::tools::assemble::sidecar_path(out), true));
     }
     v
 }
@@ -515,7 +515,7 @@ fn compare_outputs(a: &CompareArgs) -> Vec<(String, PathBuf, bool)> {
     v
 }
 
-fn counts_line(engine: &str, c: &wavetrace::stats::RayCounts) -> String {
+fn counts_line(engine: &str, c: &wavetrace::frame::stats::RayCounts) -> String {
     format!(
         "rays    {engine}: primary {} (hits {}), shadow {}, reflection {}, refraction {}, total {}",
         c.primary,
@@ -656,13 +656,13 @@ pub fn raytree(a: &RaytreeArgs) -> Result<i32, String> {
         output::write_bytes_atomic(p, tree.render_svg((x, y), &title).as_bytes()).map_err(|e| e.to_string())?;
     }
     if let Some(p) = &a.overlay {
-        let img = wavetrace::overlay::overlay_image(&scene, &o, x, y, a.sample.unwrap_or(0));
-        wavetrace::overlay::write_png(&img, p).map_err(|e| e.to_string())?;
+        let img = wavetrace::tools::overlay::overlay_image(&scene, &o, x, y, a.sample.unwrap_or(0));
+        wavetrace::tools::overlay::write_png(&img, p).map_err(|e| e.to_string())?;
     }
     Ok(EXIT_OK)
 }
 
-/// `assemble`: the full frame from its crops ([`wavetrace::assemble`]).
+/// `assemble`: the full frame from its crops ([`wavetrace::tools::assemble`]).
 pub fn assemble(a: &AssembleArgs) -> Result<i32, String> {
     output::check_output(&a.output).map_err(|e| e.to_string())?;
     if let Some(c) = a.crops.iter().find(|c| same_file(c, &a.output)) {
@@ -673,7 +673,7 @@ pub fn assemble(a: &AssembleArgs) -> Result<i32, String> {
         ));
     }
     let max_bytes = memory_limit(a.max_memory).map(|(b, _)| b).unwrap_or(u64::MAX);
-    let img = wavetrace::assemble::assemble(&a.crops, max_bytes)?;
+    let img = wavetrace::tools::assemble::assemble(&a.crops, max_bytes)?;
     output::write_image(&img, &a.output, &PngOptions::default()).map_err(|e| e.to_string())?;
     Ok(EXIT_OK)
 }
@@ -723,19 +723,19 @@ pub fn gen(a: &GenArgs) -> Result<i32, String> {
             if a.level > 7 {
                 return Err(format!("--level {} is too deep for a sphereflake: use 0 to 7", a.level));
             }
-            wavetrace::gen::sphereflake(a.level)
+            wavetrace::tools::gen::sphereflake(a.level)
         }
         "spheres" => {
             if a.count == 0 || a.count > 10_000_000 {
                 return Err(format!("--count {} is out of range: use 1 to 10000000", a.count));
             }
-            wavetrace::gen::random_spheres(a.count, a.seed)
+            wavetrace::tools::gen::random_spheres(a.count, a.seed)
         }
         "terrain" => {
             if a.level > 10 {
                 return Err(format!("--level {} is too deep for a terrain: use 0 to 10", a.level));
             }
-            wavetrace::gen::terrain(a.level, a.seed)
+            wavetrace::tools::gen::terrain(a.level, a.seed)
         }
         k => return Err(format!("unknown generator '{k}': use sphereflake, spheres or terrain")),
     };

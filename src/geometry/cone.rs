@@ -1,7 +1,7 @@
 use super::slab::{box_planes, clip, pad};
 use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
-use crate::lanes::Real;
-use crate::vec::{dot, length, Vec3, V3};
+use crate::math::lanes::Real;
+use crate::math::vec::{dot, length, Vec3, V3};
 
 /// An open cone (or cylinder, `r0 = r1`) from `base` (radius `r0`) to
 /// `base + h·axis` (radius `r1`), no end caps.

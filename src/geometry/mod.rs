@@ -20,8 +20,8 @@ pub use sphere::{intersect_sphere_lanes, Sphere};
 pub use triangle::intersect_triangle_lanes;
 pub use triangle::Triangle;
 
-use crate::lanes::Real;
-use crate::vec::{Vec3, V3};
+use crate::math::lanes::Real;
+use crate::math::vec::{Vec3, V3};
 
 /// A primitive's candidate hit for some rays, before the tie rule: hit
 /// mask, distance, surface parameters. It becomes a [`RayHit`] through
@@ -52,7 +52,7 @@ pub struct RayHit<T: Real> {
 /// The closest hit of one ray.
 pub type RayHit1 = RayHit<f32>;
 /// The closest hits of eight rays, one per lane.
-pub type RayHit8 = RayHit<crate::lanes::F8>;
+pub type RayHit8 = RayHit<crate::math::lanes::F8>;
 
 impl<T: Real> RayHit<T> {
     /// Nothing hit yet: `t = t_max`, index [`MISS`].
@@ -104,15 +104,15 @@ impl RayHit8 {
 
     /// Every lane as a single-ray hit.
     #[inline(always)]
-    pub fn lanes(&self) -> [RayHit1; crate::lanes::LANES] {
+    pub fn lanes(&self) -> [RayHit1; crate::math::lanes::LANES] {
         let (t, u, v, prim) = (self.t.to_array(), self.u.to_array(), self.v.to_array(), self.prim.to_array());
         std::array::from_fn(|l| RayHit { t: t[l], u: u[l], v: v[l], prim: prim[l] })
     }
 
     /// Eight single-ray hits as one.
     #[inline(always)]
-    pub fn from_lanes(h: [RayHit1; crate::lanes::LANES]) -> Self {
-        use crate::lanes::{F8, I8};
+    pub fn from_lanes(h: [RayHit1; crate::math::lanes::LANES]) -> Self {
+        use crate::math::lanes::{F8, I8};
         RayHit {
             t: F8::from(h.map(|h| h.t)),
             u: F8::from(h.map(|h| h.u)),
@@ -162,7 +162,7 @@ impl Aabb {
         if self.is_empty() {
             return 0.0;
         }
-        crate::vec::length(self.max - self.min)
+        crate::math::vec::length(self.max - self.min)
     }
     pub fn center(&self) -> Vec3 {
         (self.min + self.max).scale(0.5)
@@ -324,7 +324,7 @@ pub(crate) fn in_range<T: Real>(t: T, t_max: T) -> T::Mask {
 /// A unit normal, or a fallback axis if the vector is degenerate (zero or
 /// not finite), so no NaN normal ever reaches shading.
 pub(crate) fn safe_normalize(v: Vec3) -> Vec3 {
-    let l = crate::vec::length(v);
+    let l = crate::math::vec::length(v);
     if l > 0.0 && l.is_finite() {
         V3::new(v.x / l, v.y / l, v.z / l)
     } else {

@@ -1,6 +1,6 @@
 use super::{in_range, Candidate, Ray};
-use crate::lanes::Real;
-use crate::vec::{dot, Vec3, V3};
+use crate::math::lanes::Real;
+use crate::math::vec::{dot, Vec3, V3};
 
 /// The infinite plane `N·X = d`, `N` unit length.
 #[derive(Clone, Debug)]

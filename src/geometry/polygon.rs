@@ -1,7 +1,7 @@
 use super::slab::{box_planes, clip, pad};
 use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
-use crate::lanes::Real;
-use crate::vec::{cross, dot, Vec3, V3};
+use crate::math::lanes::Real;
+use crate::math::vec::{cross, dot, Vec3, V3};
 
 /// A planar polygon of more than three vertices, possibly concave. Its plane
 /// comes from the first three vertices (NFF's rule); inside-ness is the

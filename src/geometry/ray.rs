@@ -1,8 +1,8 @@
 //! A ray as the primitive tests take it: origin, direction, and the per-ray
 //! constants that every test of the same ray shares, computed once.
 
-use crate::lanes::{Real, F8};
-use crate::vec::{Vec3, V3};
+use crate::math::lanes::{Real, F8};
+use crate::math::vec::{Vec3, V3};
 
 /// A ray `O + t·D` (one per lane) with `inv = 1/D` per component (exact
 /// division, for the box test of [`super::slab`]) and the shear of the
@@ -112,11 +112,11 @@ impl Ray<F8> {
             o: v(self.o),
             d: v(self.d),
             inv: v(self.inv),
-            kz_x: crate::lanes::mask_lane(self.kz_x, i),
-            kz_y: crate::lanes::mask_lane(self.kz_y, i),
-            k: if crate::lanes::mask_lane(self.kz_x, i) {
+            kz_x: crate::math::lanes::mask_lane(self.kz_x, i),
+            kz_y: crate::math::lanes::mask_lane(self.kz_y, i),
+            k: if crate::math::lanes::mask_lane(self.kz_x, i) {
                 0
-            } else if crate::lanes::mask_lane(self.kz_y, i) {
+            } else if crate::math::lanes::mask_lane(self.kz_y, i) {
                 1
             } else {
                 2

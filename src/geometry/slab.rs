@@ -19,8 +19,8 @@
 //! tree, packets and the 8-wide tree all return the same hit.
 
 use super::Aabb;
-use crate::lanes::Real;
-use crate::vec::V3;
+use crate::math::lanes::Real;
+use crate::math::vec::V3;
 
 /// Relative widening of the slab interval, 2⁻²⁰.
 const WIDEN: f32 = 1.0 / (1u32 << 20) as f32;

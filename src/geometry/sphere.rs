@@ -1,7 +1,7 @@
 use super::slab::{box_planes, clip, pad};
 use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
-use crate::lanes::Real;
-use crate::vec::{dot, Vec3, V3};
+use crate::math::lanes::Real;
+use crate::math::vec::{dot, Vec3, V3};
 
 /// A sphere `|X − C|² = r²`.
 #[derive(Clone, Debug)]

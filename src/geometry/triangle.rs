@@ -1,7 +1,7 @@
 use super::slab::{box_planes, clip, pad};
 use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
-use crate::lanes::Real;
-use crate::vec::{cross, Vec3, V3};
+use crate::math::lanes::Real;
+use crate::math::vec::{cross, Vec3, V3};
 
 /// A triangle `a, b, c`, optionally with vertex normals (a smooth triangle).
 #[derive(Clone, Debug)]
@@ -41,7 +41,7 @@ impl Triangle {
             Some(n) => {
                 let w = 1.0 - u - v;
                 let s = n[0].scale(w) + n[1].scale(u) + n[2].scale(v);
-                let l = crate::vec::length(s);
+                let l = crate::math::vec::length(s);
                 if l > 0.0 && l.is_finite() {
                     V3::new(s.x / l, s.y / l, s.z / l)
                 } else {

@@ -5,7 +5,7 @@
 //!   with the encoder's fast settings (a 513² image in a few milliseconds;
 //!   the pixels are the same whatever the compression).
 
-use crate::film::Image;
+use crate::frame::film::Image;
 use crate::io::atomic::{check_writable, write_atomic_with, WriteSeek};
 use crate::io::error::{encode_err, OutputError};
 use crate::io::tonemap::{to_srgb8_image, PngOptions};

@@ -1,7 +1,7 @@
 //! Reading linear images back (`.pfm`, `.exr`), bit for bit: for tests and
 //! tools that compare renders.
 
-use crate::film::Image;
+use crate::frame::film::Image;
 use crate::io::encode::{format_for, Format};
 use crate::io::error::{decode_err, OutputError};
 use std::fs;

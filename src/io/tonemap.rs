@@ -1,7 +1,7 @@
 //! From linear radiance to 8-bit sRGB for `.png` (WHITTED.md §8):
 //! `round(255 · srgb(clamp(tonemap(exposure · L), 0, 1)))` ([`to_srgb8`]).
 
-use crate::film::Image;
+use crate::frame::film::Image;
 use std::sync::OnceLock;
 
 /// Optional tone map for `.png`, applied to `exposure · L` before the clamp.

@@ -3,21 +3,21 @@
 //!
 //! It shares with the wavefront engine only the scene, the per-primitive
 //! formulas ([`crate::geometry`]), the optics and local shading formulas
-//! ([`crate::optics`], [`crate::shading`]), the camera and the film; it
+//! ([`crate::math::optics`], [`crate::transport::shading`]), the camera and the film; it
 //! imports nothing of [`crate::wavefront`]. It passes the throughput `T`
 //! down its recursion and deposits every contribution into the exact film
 //! (WHITTED.md §7), which is why the wavefront engine can match it bit for bit.
 
 mod traverse;
 
-use crate::camera::PrimaryRays;
-use crate::film::{Image, PixelSum};
-use crate::options::RenderOptions;
-use crate::raytree::{RayTree, TreeNode};
+use crate::frame::film::{Image, PixelSum};
+use crate::frame::options::RenderOptions;
+use crate::frame::stats::{RayCounts, RayKind};
+use crate::math::vec::Vec3;
 use crate::scene::Scene;
-use crate::shading::{self, HitPoint, Scatter};
-use crate::stats::{RayCounts, RayKind};
-use crate::vec::Vec3;
+use crate::transport::camera::PrimaryRays;
+use crate::transport::raytree::{RayTree, TreeNode};
+use crate::transport::shading::{self, HitPoint, Scatter};
 use rayon::prelude::*;
 pub use traverse::Traverser;
 

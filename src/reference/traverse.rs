@@ -10,8 +10,8 @@
 use crate::accel::bvh::{slab_planes, Bvh};
 use crate::accel::wide::{meta_count, WideNode, SLOT_USED, WIDTH};
 use crate::geometry::{Ray, RayHit1};
+use crate::math::vec::{Vec3, V3};
 use crate::scene::Scene;
-use crate::vec::{Vec3, V3};
 use std::cell::RefCell;
 
 pub struct Traverser<'a> {
@@ -46,7 +46,7 @@ impl<'a> Traverser<'a> {
     }
 
     /// Traverse the structure `accel` selects (the BVH, or brute force).
-    pub fn with_accel(scene: &'a Scene, accel: crate::options::Accel) -> Self {
+    pub fn with_accel(scene: &'a Scene, accel: crate::frame::options::Accel) -> Self {
         Traverser { scene, bvh: scene.accel(accel) }
     }
 

@@ -2,7 +2,7 @@
 //! in scalar by both engines through [`Background::eval`].
 
 use super::EnvMap;
-use crate::vec::{dot, Vec3, V3};
+use crate::math::vec::{dot, Vec3, V3};
 use std::sync::Arc;
 
 /// Which world axis is "up" for a sky dome or procedural sky.

@@ -3,7 +3,7 @@
 //! the dome's forward axis (−z with y up). Negative texels (DWA ringing) are
 //! clamped to 0; non-finite ones are refused.
 
-use crate::vec::{Vec3, V3};
+use crate::math::vec::{Vec3, V3};
 use std::path::Path;
 
 #[derive(Clone, Debug)]

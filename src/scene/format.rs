@@ -11,8 +11,8 @@ use super::{
     UpAxis,
 };
 use crate::geometry::{Plane, Polygon, Shape, Sphere, Triangle};
-use crate::optics::FresnelModel;
-use crate::vec::{dot, Vec3, V3};
+use crate::math::optics::FresnelModel;
+use crate::math::vec::{dot, Vec3, V3};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::ops::Range;

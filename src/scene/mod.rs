@@ -15,8 +15,8 @@ pub use envmap::EnvMap;
 pub use error::SceneError;
 
 use crate::geometry::{Aabb, Kind, Shape};
-use crate::optics::FresnelModel;
-use crate::vec::{cross, normalize, Vec3, V3};
+use crate::math::optics::FresnelModel;
+use crate::math::vec::{cross, normalize, Vec3, V3};
 use std::path::Path;
 
 /// Pinhole camera (WHITTED.md §1). `fov_deg` is the vertical field of view,
@@ -242,10 +242,10 @@ impl Scene {
     }
 
     /// The acceleration structure for `accel`.
-    pub fn accel(&self, accel: crate::options::Accel) -> &crate::accel::Bvh {
+    pub fn accel(&self, accel: crate::frame::options::Accel) -> &crate::accel::Bvh {
         match accel {
-            crate::options::Accel::Bvh => self.bvh(),
-            crate::options::Accel::None => self.flat.get_or_init(|| crate::accel::Bvh::flat(&self.prims)),
+            crate::frame::options::Accel::Bvh => self.bvh(),
+            crate::frame::options::Accel::None => self.flat.get_or_init(|| crate::accel::Bvh::flat(&self.prims)),
         }
     }
 
@@ -366,8 +366,8 @@ impl SceneBuilder {
     }
 }
 
-impl crate::options::RenderOptions {
-    /// The defaults ([`RenderOptions::at_size`](crate::options::RenderOptions::at_size)) at the scene's own resolution.
+impl crate::frame::options::RenderOptions {
+    /// The defaults ([`RenderOptions::at_size`](crate::frame::options::RenderOptions::at_size)) at the scene's own resolution.
     pub fn for_scene(scene: &Scene) -> Self {
         Self::at_size(scene.width, scene.height)
     }

@@ -17,7 +17,7 @@
 
 use super::{Background, Falloff, Light, Material, Scene, SceneBuilder, SceneError, MAX_TEXT_FILE_BYTES};
 use crate::geometry::{Cone, Polygon, Shape, Sphere, Triangle};
-use crate::vec::{cross, dot, Vec3, V3};
+use crate::math::vec::{cross, dot, Vec3, V3};
 use std::path::Path;
 
 /// The most lights a scene may hold (NFF or TOML): each costs a shadow ray

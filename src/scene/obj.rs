@@ -21,7 +21,7 @@
 use super::nff::shown;
 use super::{Material, SceneBuilder, SceneError};
 use crate::geometry::{Shape, Triangle};
-use crate::vec::{cross, dot, Vec3, V3};
+use crate::math::vec::{cross, dot, Vec3, V3};
 use glam::{DMat3, DVec3};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

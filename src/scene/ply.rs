@@ -25,7 +25,7 @@
 use super::nff::shown;
 use super::obj::{push_triangles, MeshMaterial, MeshStats, MeshTransform};
 use super::{SceneBuilder, SceneError, MAX_TEXT_FILE_BYTES};
-use crate::vec::Vec3;
+use crate::math::vec::Vec3;
 use std::io::Read;
 use std::path::Path;
 

@@ -4,7 +4,7 @@
 
 use super::queues::{RayItem, RayQueue};
 use super::Tile;
-use crate::camera::PrimaryRays;
+use crate::transport::camera::PrimaryRays;
 
 /// Eye rays go out in blocks of 8 × 8 pixels (every sample of a pixel in
 /// turn, rows of eight within a block), so at one sample per pixel a large

@@ -6,11 +6,11 @@ use super::packet64::{Traverser64, GROUPS};
 use super::queues::{active, HitQueue, OcclusionQueue, RayQueue, ShadowQueue};
 use super::traverse::Traverser8;
 use super::KernelStats;
+use crate::frame::options::Traversal;
 use crate::geometry::Ray;
 use crate::geometry::{RayHit1, RayHit8, MISS};
-use crate::lanes::{mask_lane, F8, I8, LANES};
-use crate::options::Traversal;
-use crate::vec::V3;
+use crate::math::lanes::{mask_lane, F8, I8, LANES};
+use crate::math::vec::V3;
 
 /// How a queue's rays are traversed. The answers are the same bit for bit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

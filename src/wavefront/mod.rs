@@ -27,7 +27,7 @@
 //!
 //! Why its image is bit for bit the reference's: every value a ray carries is
 //! computed by the same shared formula from the same inputs (the camera, the
-//! per-primitive tests evaluated 8-wide over [`crate::lanes::Real`], the
+//! per-primitive tests evaluated 8-wide over [`crate::math::lanes::Real`], the
 //! shading formulas, `T_child = T ⊙ w`); the closest hit is the same whatever
 //! the visiting order thanks to the tie rule of WHITTED.md §3; and the film
 //! sums deposits as integers (§7), so the order in which waves deliver them
@@ -43,13 +43,13 @@ pub mod shade;
 pub mod shadow;
 pub mod traverse;
 
-use crate::camera::PrimaryRays;
-use crate::film::{Image, PixelSum};
-use crate::options::{Crop, RenderOptions, Traversal};
-use crate::raytree::{RayTree, TreeNode};
+use crate::frame::film::{Image, PixelSum};
+use crate::frame::options::{Crop, RenderOptions, Traversal};
+use crate::frame::stats::{RayCounts, RayKind};
+use crate::math::vec::Vec3;
 use crate::scene::Scene;
-use crate::stats::{RayCounts, RayKind};
-use crate::vec::Vec3;
+use crate::transport::camera::PrimaryRays;
+use crate::transport::raytree::{RayTree, TreeNode};
 use profile::Stage;
 use queues::{HitQueue, OcclusionQueue, RayQueue, ShadowQueue};
 use rayon::prelude::*;
@@ -569,7 +569,7 @@ impl QueueBounds {
     /// Bytes one worker holds at most for its queues, reordering buffers and
     /// tile film: what [`WaveStats::queue_bytes`] measures.
     pub fn worker_bytes(&self) -> u64 {
-        let round = |n: usize| n.div_ceil(crate::lanes::LANES) as u64 * crate::lanes::LANES as u64;
+        let round = |n: usize| n.div_ceil(crate::math::lanes::LANES) as u64 * crate::math::lanes::LANES as u64;
         let (rays, shadows) = (round(self.rays), round(self.shadows));
         // A ray is 15 four-byte columns, a hit 4, a shadow ray 13, an occlusion
         // result 1; four working ray queues (the chunk's three kinds and the

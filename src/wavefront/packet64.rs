@@ -32,9 +32,9 @@ use crate::accel::bvh::Bvh;
 use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
 use crate::geometry::slab::{box_planes, slab, slab_planes};
 use crate::geometry::{intersect_sphere_lanes, intersect_triangle_lanes, Candidate, Ray, RayHit8};
-use crate::lanes::{Real, F8, I8, LANES};
+use crate::math::lanes::{Real, F8, I8, LANES};
+use crate::math::vec::V3;
 use crate::scene::Scene;
-use crate::vec::V3;
 
 /// Rays per large packet.
 pub const PACKET: usize = 64;
@@ -285,7 +285,7 @@ pub struct Traverser64<'a> {
 
 impl<'a> Traverser64<'a> {
     /// Traverse the structure `accel` selects (the BVH, or brute force).
-    pub fn with_accel(scene: &'a Scene, accel: crate::options::Accel) -> Self {
+    pub fn with_accel(scene: &'a Scene, accel: crate::frame::options::Accel) -> Self {
         Traverser64 { scene, bvh: scene.accel(accel), single: Traverser8::with_accel(scene, accel) }
     }
 
@@ -299,7 +299,10 @@ impl<'a> Traverser64<'a> {
     }
 
     /// The rays of group `g` lane by lane: `(lane, origin, direction)`.
-    fn lanes_of(ray: &Ray<F8>, active: F8) -> impl Iterator<Item = (usize, crate::vec::Vec3, crate::vec::Vec3)> {
+    fn lanes_of(
+        ray: &Ray<F8>,
+        active: F8,
+    ) -> impl Iterator<Item = (usize, crate::math::vec::Vec3, crate::math::vec::Vec3)> {
         let (ox, oy, oz) = (ray.o.x.to_array(), ray.o.y.to_array(), ray.o.z.to_array());
         let (dx, dy, dz) = (ray.d.x.to_array(), ray.d.y.to_array(), ray.d.z.to_array());
         let bits = active.move_mask();

@@ -11,8 +11,8 @@
 //! kernels load lane blocks of single columns.
 
 use crate::geometry::RayHit1;
-use crate::lanes::{mask_first, F8, I8, LANES};
-use crate::vec::{Vec3, Vec3x8, V3};
+use crate::math::lanes::{mask_first, F8, I8, LANES};
+use crate::math::vec::{Vec3, Vec3x8, V3};
 use bytemuck::{Pod, Zeroable};
 
 /// One lane block of a column: `LANES` values, 32-byte aligned.
@@ -222,7 +222,7 @@ macro_rules! soa_queue {
             #[inline(always)]
             pub fn push(&mut self, item: $item) {
                 let i = self.len;
-                if i % $crate::lanes::LANES == 0 {
+                if i % $crate::math::lanes::LANES == 0 {
                     $(<$ty as $crate::wavefront::queues::Field>::resize(&mut self.$field, i + 1);)*
                 }
                 self.set(i, item);
@@ -246,7 +246,7 @@ macro_rules! soa_queue {
             /// Lane blocks in use.
             #[inline(always)]
             pub fn blocks(&self) -> usize {
-                self.len.div_ceil($crate::lanes::LANES)
+                self.len.div_ceil($crate::math::lanes::LANES)
             }
             pub fn is_empty(&self) -> bool {
                 self.len == 0

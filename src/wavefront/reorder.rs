@@ -52,7 +52,7 @@ impl Reorder {
 
     /// Sort `q` by (direction octant, origin Morton code), via `scratch`.
     pub fn rays(&mut self, q: &mut RayQueue, scratch: &mut RayQueue, bounds: &Aabb) {
-        if q.len <= crate::lanes::LANES {
+        if q.len <= crate::math::lanes::LANES {
             return;
         }
         self.keys.clear();
@@ -76,7 +76,7 @@ impl Reorder {
     /// Group `q` by light, keeping the hit order within a light (a stable
     /// counting sort, [`light_order`]), via `scratch`.
     pub fn shadows(&mut self, q: &mut ShadowQueue, scratch: &mut ShadowQueue, lights: usize) {
-        if lights <= 1 || q.len <= crate::lanes::LANES {
+        if lights <= 1 || q.len <= crate::math::lanes::LANES {
             return;
         }
         light_order(q, lights, &mut self.order);

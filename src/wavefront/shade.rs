@@ -4,7 +4,7 @@
 //! contribution it would add), a reflection ray with weight `T ⊙ (kr + kt·F)`
 //! and a refraction ray with weight `T ⊙ kt·(1 − F)`.
 //!
-//! By [`crate::shading::scatter`], the function the reference calls at each
+//! By [`crate::transport::shading::scatter`], the function the reference calls at each
 //! hit: here its result is queued, there it is recursed on. Hits are shaded
 //! eight at a time (a `Group`): each lane's surface point and material are
 //! looked up per ray (a primitive's `surface_at` and the material table are
@@ -16,14 +16,14 @@
 
 use super::queues::{HitQueue, RayItem, RayQueue, ShadowItem, ShadowQueue, NO_PARENT};
 use super::TreeLog;
-use crate::film::PixelSum;
-use crate::lanes::{mask_first, F8, LANES};
-use crate::optics::FresnelModel;
-use crate::raytree::TreeNode;
+use crate::frame::film::PixelSum;
+use crate::frame::stats::{RayCounts, RayKind};
+use crate::math::lanes::{mask_first, F8, LANES};
+use crate::math::optics::FresnelModel;
+use crate::math::vec::{Vec3, Vec3x8, V3};
 use crate::scene::Scene;
-use crate::shading::{self, HitPoint, Surface};
-use crate::stats::{RayCounts, RayKind};
-use crate::vec::{Vec3, Vec3x8, V3};
+use crate::transport::raytree::TreeNode;
+use crate::transport::shading::{self, HitPoint, Surface};
 
 /// Where shading writes: the film, and the queues of the next stages.
 pub struct ShadeOut<'q> {

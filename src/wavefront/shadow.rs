@@ -9,12 +9,12 @@
 use super::queues::{active, OcclusionQueue, ShadowQueue};
 use super::traverse::{TraversalCounters, Traverser8};
 use super::{KernelStats, TreeLog};
-use crate::film::PixelSum;
+use crate::frame::film::PixelSum;
+use crate::frame::stats::RayKind;
 use crate::geometry::{RayHit1, MISS};
-use crate::lanes::{mask_lane, LANES};
-use crate::raytree::TreeNode;
-use crate::stats::RayKind;
-use crate::vec::Vec3;
+use crate::math::lanes::{mask_lane, LANES};
+use crate::math::vec::Vec3;
+use crate::transport::raytree::TreeNode;
 
 /// Test every shadow ray (by `kernel`); deposit the unblocked ones.
 #[allow(clippy::too_many_arguments)]

@@ -8,7 +8,7 @@
 //! - Single rays (the 8-wide tree, [`crate::accel::wide`]): one ray is
 //!   tested against a node's eight child boxes, and against a leaf's spheres
 //!   or triangles, eight at a time. This suits incoherent rays in large
-//!   trees, where packets keep few lanes busy (see [`crate::options::Traversal`]).
+//!   trees, where packets keep few lanes busy (see [`crate::frame::options::Traversal`]).
 //!
 //! Names follow the crate's grammar: `intersect` (closest hit) and
 //! `occluded` (any hit), with the rays per call as a suffix:
@@ -28,9 +28,9 @@ use crate::accel::wide::{clip_rows, meta_count, ClipRows, WideNode, SLOT_SPHERES
 use crate::geometry::{
     intersect_sphere_lanes, intersect_triangle_lanes, Candidate, Ray, RayHit, RayHit1, RayHit8, MISS,
 };
-use crate::lanes::{F8, I8, LANES};
+use crate::math::lanes::{F8, I8, LANES};
+use crate::math::vec::{Vec3, Vec3x8, V3};
 use crate::scene::Scene;
-use crate::vec::{Vec3, Vec3x8, V3};
 
 /// Work counters of the traversal kernels (for profiling).
 #[derive(Clone, Copy, Debug, Default, serde::Serialize)]
@@ -109,7 +109,7 @@ impl<'a> Traverser8<'a> {
     }
 
     /// Traverse the structure `accel` selects (the BVH, or brute force).
-    pub fn with_accel(scene: &'a Scene, accel: crate::options::Accel) -> Self {
+    pub fn with_accel(scene: &'a Scene, accel: crate::frame::options::Accel) -> Self {
         Traverser8 { scene, bvh: scene.accel(accel) }
     }
 

@@ -7,7 +7,7 @@
 pub mod randscene;
 
 use std::path::{Path, PathBuf};
-use wavetrace::film::Image;
+use wavetrace::frame::film::Image;
 use wavetrace::{render, Engine, RenderOptions, RenderResult, Scene};
 
 /// `rel` inside the repository (an absolute `rel` is itself).
@@ -50,7 +50,7 @@ pub fn assert_same_image(want: &Image, got: &Image, label: &str) {
     let Some(&(x, y)) = diffs.first() else { return };
     let mut diff = Image::new(want.width, want.height);
     for &(dx, dy) in &diffs {
-        diff.set(dx, dy, wavetrace::vec::Vec3::ONE);
+        diff.set(dx, dy, wavetrace::math::vec::Vec3::ONE);
     }
     let name = label.replace(|c: char| !c.is_ascii_alphanumeric(), "_");
     let path = std::env::temp_dir().join(format!("wavetrace-diff-{name}.pfm"));

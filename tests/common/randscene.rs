@@ -5,12 +5,12 @@
 //! (`mod common;` in a test file), not in the library.
 
 use wavetrace::geometry::{Cone, Plane, Polygon, Shape, Sphere, Triangle};
-use wavetrace::optics::FresnelModel;
-pub use wavetrace::rng::Rng;
+use wavetrace::math::optics::FresnelModel;
+pub use wavetrace::math::rng::Rng;
+use wavetrace::math::vec::{cross, normalize, Vec3, V3};
 use wavetrace::scene::{
     Background, Camera, Checker, Falloff, Light, Material, ProceduralSky, Scene, SceneBuilder, UpAxis,
 };
-use wavetrace::vec::{cross, normalize, Vec3, V3};
 
 /// A random material of one of the lecture's kinds (WHITTED.md §4), plus
 /// checker, absorption and exact-Fresnel variants.

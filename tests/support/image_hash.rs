@@ -1,7 +1,7 @@
 //! Shared by tests/golden.rs and tests/gallery.rs: the platform an image
 //! hash holds for, and the hash itself.
 
-use wavetrace::film::Image;
+use wavetrace::frame::film::Image;
 
 /// The platform the hashes hold for: target, C library (std's `powf` and
 /// `exp` come from it) and the instruction set the lanes are built for.

@@ -4,7 +4,7 @@
 //! in shared formulas (clippy.toml): glam normalizes by a reciprocal, and its
 //! reductions need not keep this order.
 
-use crate::lanes::{Real, F8};
+use crate::math::lanes::{Real, F8};
 use std::ops::{Add, Mul, Sub};
 
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -130,7 +130,7 @@ impl Vec3x8 {
     }
     /// Every lane as a scalar vector (one store per component).
     #[inline(always)]
-    pub fn lanes(&self) -> [Vec3; crate::lanes::LANES] {
+    pub fn lanes(&self) -> [Vec3; crate::math::lanes::LANES] {
         let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
         std::array::from_fn(|i| V3::new(x[i], y[i], z[i]))
     }

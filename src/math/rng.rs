@@ -4,7 +4,7 @@
 //! hashes a stepped counter into f32 values and vectors (the tests' random
 //! scenes and rays, the benches). All give the same numbers on every machine.
 
-use crate::vec::{dot, normalize, Vec3, V3};
+use crate::math::vec::{dot, normalize, Vec3, V3};
 
 const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
 

@@ -1,21 +1,21 @@
 //! One pixel's ray tree drawn over the rendered image: every ray of the
 //! tree as a line from its origin to its hit point (a miss: a length `2S`
 //! towards the sky; a shadow ray: to its light or its blocker), projected
-//! through the scene's camera and coloured by kind ([`crate::raytree::svg::kind_colour`]).
+//! through the scene's camera and coloured by kind ([`crate::transport::raytree::svg::kind_colour`]).
 //!
-//! A [`crate::raytree::TreeNode`] holds no positions, so [`segments`] walks the
-//! reference's tree again (the closest hit and [`crate::shading::scatter`],
+//! A [`crate::transport::raytree::TreeNode`] holds no positions, so [`segments`] walks the
+//! reference's tree again (the closest hit and [`crate::transport::shading::scatter`],
 //! as the engines do), in the order the reference records its nodes; each segment's kind, primitive and `t` are
 //! those of the node at the same index of [`crate::reference::ray_tree`]
 //! (`tests/raytree_pictures.rs` checks it).
 
-use crate::camera::PrimaryRays;
-use crate::options::RenderOptions;
+use crate::frame::options::RenderOptions;
+use crate::frame::stats::RayKind;
+use crate::math::vec::{dot, Vec3};
 use crate::reference::Traverser;
 use crate::scene::{CameraFrame, Scene};
-use crate::shading::{self, HitPoint};
-use crate::stats::RayKind;
-use crate::vec::{dot, Vec3};
+use crate::transport::camera::PrimaryRays;
+use crate::transport::shading::{self, HitPoint};
 
 /// One ray of the tree in world space.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,7 +131,7 @@ impl Projection {
 /// ray, and a 3×3 dot at each hit point.
 pub fn draw(img: &mut image::RgbImage, proj: &Projection, segs: &[Segment], near: f32) {
     for s in segs {
-        let c = image::Rgb(crate::raytree::svg::kind_colour(s.kind, s.blocked()));
+        let c = image::Rgb(crate::transport::raytree::svg::kind_colour(s.kind, s.blocked()));
         let Some((a, b)) = proj.segment(s.a, s.b, near) else { continue };
         line(img, a, b, c);
         if s.prim.is_some() && proj.depth(s.b) >= near {
@@ -192,7 +192,7 @@ fn line(img: &mut image::RgbImage, a: (f32, f32), b: (f32, f32), c: image::Rgb<u
 pub fn overlay_image(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: u32) -> image::RgbImage {
     let mut full = opts.clone();
     full.crop = None;
-    let r = crate::render::render(scene, &full, crate::options::Engine::Wavefront);
+    let r = crate::render::render(scene, &full, crate::frame::options::Engine::Wavefront);
     let rgb = crate::io::to_srgb8_image(&r.image, &crate::io::PngOptions::default());
     let mut img = image::RgbImage::from_raw(full.width, full.height, rgb).expect("one RGB triple a pixel");
     let segs = segments(scene, &full, x, y, sample);

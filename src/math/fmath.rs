@@ -1,7 +1,7 @@
 //! The model's two elementary functions, `exp` and `pow` (WHITTED.md §5:
 //! Beer–Lambert absorption and the Phong lobe), written once and called by
-//! both engines at every width (through [`crate::lanes::Real::exp`] and
-//! [`crate::lanes::Real::pow`]).
+//! both engines at every width (through [`crate::math::lanes::Real::exp`] and
+//! [`crate::math::lanes::Real::pow`]).
 //!
 //! Why not std's `f32::exp` / `f32::powf`: they call the platform's libm,
 //! whose last bits differ between C libraries and CPUs, while the image must

@@ -17,13 +17,13 @@
 //! (`tests/aov.rs`).
 
 use crate::accel::bvh::{slab, Bvh, STACK};
-use crate::camera::PrimaryRays;
+use crate::frame::options::RenderOptions;
 use crate::geometry::{Ray, RayHit1};
 use crate::io::{self, OutputError};
-use crate::options::RenderOptions;
+use crate::math::vec::Vec3;
 use crate::reference;
 use crate::scene::Scene;
-use crate::vec::Vec3;
+use crate::transport::camera::PrimaryRays;
 use rayon::prelude::*;
 use std::fmt;
 use std::path::Path;

@@ -10,7 +10,7 @@
 //! `KIND` is `primary`, `reflection`, `refraction` or `shadow`.
 
 use super::RayTree;
-use crate::stats::RayKind;
+use crate::frame::stats::RayKind;
 use std::fmt::Write;
 
 /// Horizontal and vertical spacing, margin, node radius (SVG user units).

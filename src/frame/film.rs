@@ -17,7 +17,7 @@
 //! value is the sum divided by `spp`, rounded once (to nearest, ties to
 //! even) to f32 by [`fixed_to_f32`].
 
-use crate::vec::{Vec3, V3};
+use crate::math::vec::{Vec3, V3};
 
 /// Fractional bits of the fixed-point film.
 pub const FRAC_BITS: u32 = 32;

@@ -11,8 +11,8 @@
 //! assert!(c.identical(), "{} pixels differ", c.differing.len());
 //! ```
 
-use crate::film::Image;
-use crate::options::{Engine, OptionsError, RenderOptions};
+use crate::frame::film::Image;
+use crate::frame::options::{Engine, OptionsError, RenderOptions};
 use crate::render::{try_render, RenderResult};
 use crate::scene::Scene;
 

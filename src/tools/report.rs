@@ -3,7 +3,7 @@
 //! `--stats` file and each element of `bench --json`'s `results`).
 //!
 //! ```
-//! use wavetrace::{report::Stats, Engine, RenderOptions, Scene};
+//! use wavetrace::{tools::report::Stats, Engine, RenderOptions, Scene};
 //! let path = std::path::Path::new("scenes/spheres_mirror.toml");
 //! let scene = Scene::load(path).unwrap();
 //! let mut opts = RenderOptions::for_scene(&scene);
@@ -16,10 +16,10 @@
 //! assert_eq!(json["rays"]["primary"], 768);
 //! ```
 
-use crate::options::{Engine, RenderOptions};
+use crate::frame::options::{Engine, RenderOptions};
+use crate::frame::stats::RayCounts;
 use crate::render::RenderResult;
 use crate::scene::Scene;
-use crate::stats::RayCounts;
 use crate::wavefront::{KernelStats, WaveStats};
 use serde::{Deserialize, Serialize, Serializer};
 use std::path::Path;
@@ -117,7 +117,7 @@ pub struct KernelSummary {
 
 impl KernelSummary {
     pub fn new(s: &KernelStats) -> Self {
-        let lanes = crate::lanes::LANES as f64;
+        let lanes = crate::math::lanes::LANES as f64;
         let per_ray = |n: u64| n as f64 / s.rays.max(1) as f64;
         KernelSummary {
             kernel_calls: s.calls,
@@ -139,7 +139,7 @@ impl KernelSummary {
 pub fn lane_occupancy(kernels: &[&KernelStats]) -> f64 {
     let lanes: u64 = kernels.iter().map(|s| s.work.active_lanes).sum();
     let nodes: u64 = kernels.iter().map(|s| s.work.nodes).sum();
-    lanes as f64 / (nodes.max(1) as f64 * crate::lanes::LANES as f64)
+    lanes as f64 / (nodes.max(1) as f64 * crate::math::lanes::LANES as f64)
 }
 
 /// `packet` or `ray`: how each kind of queue was traversed.

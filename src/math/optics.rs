@@ -1,10 +1,10 @@
 //! The optics of WHITTED.md §5, each formula written once over [`Real`], so
 //! the reference and the wavefront engine evaluate it in the same order
-//! (through [`crate::shading::scatter`]: the reference at `f32`, the
+//! (through [`crate::transport::shading::scatter`]: the reference at `f32`, the
 //! wavefront shade stage at either width).
 
-use crate::lanes::Real;
-use crate::vec::{dot, V3};
+use crate::math::lanes::Real;
+use crate::math::vec::{dot, V3};
 
 /// Mirror reflection `R = D − 2·dot(D, N)·N`. `N` must be unit length;
 /// the angle to `N` is preserved.

@@ -40,9 +40,9 @@ pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     /// Correctly rounded square root; NaN for negative input.
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
-    /// `e^x` by [`crate::fmath::exp`] in every lane (the same bits at every width).
+    /// `e^x` by [`crate::math::fmath::exp`] in every lane (the same bits at every width).
     fn exp(self) -> Self;
-    /// `x^y` by [`crate::fmath::pow`] in every lane (the same bits at every width).
+    /// `x^y` by [`crate::math::fmath::pow`] in every lane (the same bits at every width).
     fn pow(self, y: Self) -> Self;
     fn lt(self, o: Self) -> Self::Mask;
     fn le(self, o: Self) -> Self::Mask;
@@ -105,11 +105,11 @@ impl Real for f32 {
     }
     #[inline(always)]
     fn exp(self) -> Self {
-        crate::fmath::exp(self)
+        crate::math::fmath::exp(self)
     }
     #[inline(always)]
     fn pow(self, y: Self) -> Self {
-        crate::fmath::pow(self, y)
+        crate::math::fmath::pow(self, y)
     }
     #[inline(always)]
     fn lt(self, o: Self) -> bool {
@@ -194,12 +194,12 @@ impl Real for F8 {
     }
     #[inline(always)]
     fn exp(self) -> Self {
-        F8::from(self.to_array().map(crate::fmath::exp))
+        F8::from(self.to_array().map(crate::math::fmath::exp))
     }
     #[inline(always)]
     fn pow(self, y: Self) -> Self {
         let (x, y) = (self.to_array(), y.to_array());
-        F8::from(std::array::from_fn::<f32, LANES, _>(|i| crate::fmath::pow(x[i], y[i])))
+        F8::from(std::array::from_fn::<f32, LANES, _>(|i| crate::math::fmath::pow(x[i], y[i])))
     }
     #[inline(always)]
     fn lt(self, o: Self) -> F8 {

@@ -11,10 +11,10 @@
 //! one of its inputs unchanged, so the one-lane form gives exactly the bits
 //! of the branchy scalar code, and so does each lane of the eight-lane form.
 
-use crate::lanes::Real;
-use crate::optics::{fresnel, phong, reflect, refract_discriminant, refract_from, FresnelModel};
+use crate::math::lanes::Real;
+use crate::math::optics::{fresnel, phong, reflect, refract_discriminant, refract_from, FresnelModel};
+use crate::math::vec::{dot, normalize, Vec3, V3};
 use crate::scene::{Falloff, Light, Material, Scene};
-use crate::vec::{dot, normalize, Vec3, V3};
 
 /// `v ≠ 0` in any component (a NaN component counts as non-zero), per lane.
 #[inline(always)]

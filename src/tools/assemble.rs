@@ -15,9 +15,9 @@
 //! size, traversal and acceleration structure are left out: they never
 //! change a pixel (the golden and equivalence tests check it).
 
-use crate::film::Image;
+use crate::frame::film::Image;
+use crate::frame::options::{Crop, RenderOptions};
 use crate::io::{self as output, OutputError};
-use crate::options::{Crop, RenderOptions};
 use crate::Scene;
 use serde::{Deserialize, Serialize};
 use std::io::Read;

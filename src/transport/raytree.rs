@@ -3,12 +3,12 @@
 //! engines can record one; [`RayTree::render_text`] prints it in a canonical
 //! order (children by kind, shadow rays by light), so the two engines'
 //! trees print identically when they agree. [`svg`] draws it as a diagram,
-//! [`crate::overlay`] over the rendered image.
+//! [`crate::tools::overlay`] over the rendered image.
 
 pub mod svg;
 
-use crate::stats::RayKind;
-use crate::vec::Vec3;
+use crate::frame::stats::RayKind;
+use crate::math::vec::Vec3;
 use std::fmt::Write;
 
 /// The most rays a ray tree may have to be stored and printed (`raytree`,

@@ -6,10 +6,10 @@
 //! counter-based hash of (seed, pixel, sample), identical for every engine,
 //! thread count, tile and crop.
 
+use crate::math::vec::{normalize, Vec3};
 use crate::scene::CameraFrame;
-use crate::vec::{normalize, Vec3};
 
-pub use crate::rng::mix64;
+pub use crate::math::rng::mix64;
 
 /// The sample offset `(sx, sy) ∈ [0,1)²` of sample `k` of pixel `(x, y)`;
 /// pixel coordinates are those of the full frame, never of a crop.

@@ -10,7 +10,7 @@
 //!   `2·4^level` triangles with four glass spheres, after SPD `mount`.
 //!
 //! Every generator is deterministic: the same arguments give the same bytes
-//! on every machine (the project's SplitMix64, [`crate::rng`]; numbers
+//! on every machine (the project's SplitMix64, [`crate::math::rng`]; numbers
 //! printed like C's `%g`, 6 significant digits, as the SPD programs print
 //! them). The set-up geometry (the sphereflake's rotations) is glam's `f64`
 //! types, with the Rodrigues matrix and the normalization written out so
@@ -25,7 +25,7 @@ use std::fmt::Write;
 /// A point or direction as printed.
 type V = [f64; 3];
 
-use crate::rng::SplitMix64;
+use crate::math::rng::SplitMix64;
 
 /// A number as C's `%g` prints it: 6 significant digits, trailing zeros
 /// dropped, exponent form below 1e-4 and from 1e6.

@@ -1,5 +1,5 @@
 //! Ray counts by kind, which both engines keep identical. The statistics of
-//! a whole render, as structs and as JSON, are [`crate::report`].
+//! a whole render, as structs and as JSON, are [`crate::tools::report`].
 
 use serde::Serialize;
 use std::ops::AddAssign;
