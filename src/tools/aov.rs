@@ -12,18 +12,19 @@
 //! ([`crate::reference::tree_size`], which counts a tree's rays and depth
 //! without storing it, so a pixel of 2^24 rays costs no memory), so they
 //! count exactly the rays both engines trace. The node count comes from
-//! [`intersect1_counted`], a plain scalar walk of the binary tree that
-//! counts; its hits equal [`crate::reference::Traverser::intersect1`]'s
+//! [`intersect1_counted`], the wavefront engine's single-ray walk of the
+//! binary tree with a counting query; its hits equal [`crate::reference::Traverser::intersect1`]'s
 //! (`tests/aov.rs`).
 
-use crate::accel::bvh::{slab, Bvh, STACK};
+use crate::accel::bvh::Bvh;
 use crate::frame::options::RenderOptions;
-use crate::geometry::{Ray, RayHit1};
+use crate::geometry::RayHit1;
 use crate::io::{self, OutputError};
 use crate::math::vec::Vec3;
 use crate::reference;
 use crate::scene::Scene;
 use crate::transport::camera::PrimaryRays;
+use crate::wavefront::traverse::Traverser8;
 use rayon::prelude::*;
 use std::fmt;
 use std::path::Path;
@@ -102,60 +103,20 @@ pub struct Counted {
     pub prim_tests: u32,
 }
 
-#[inline(always)]
-fn test(scene: &Scene, i: u32, ray: &Ray<f32>, t_max: f32, best: &mut RayHit1) {
-    best.offer(&scene.prims[i as usize].intersect(ray, t_max), i as i32, true);
-}
-
 /// The closest hit with `0 < t < t_max` of the ray `o + t·d` against
 /// `scene`'s primitives through `bvh` (the scene's own BVH, or
 /// [`Bvh::flat`]), counting node visits and primitive tests.
 ///
-/// A plain scalar walk of the *binary* tree (the reference walks the 8-wide
-/// one): the unbounded primitives first, then a stack traversal from the
-/// root, near child first (by the sign of `d` on the node's split axis), a
-/// node pruned when the shared [`slab`] test against the best `t` so far
-/// fails, ties by [`crate::geometry::closer`]. Its hit is the same as every other traversal's.
+/// The walk of the *binary* tree one box at a time that the wavefront
+/// engine finishes sparse packets with
+/// ([`Traverser8::intersect1_binary_counted`]; the reference walks the
+/// 8-wide tree): the unbounded primitives first, then near child first (by
+/// the sign of `d` on the node's split axis), a node pruned when the shared
+/// slab test against the best `t` so far fails, ties by
+/// [`crate::geometry::closer`]. Its hit is the same as every other traversal's.
 pub fn intersect1_counted(scene: &Scene, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f32) -> Counted {
-    let mut best = RayHit1::miss(t_max);
-    let mut nodes = 0u32;
-    let mut prim_tests = 0u32;
-    let ray = Ray::new(o, d);
-    for &i in &bvh.unbounded {
-        test(scene, i, &ray, t_max, &mut best);
-        prim_tests += 1;
-    }
-    if bvh.nodes.is_empty() {
-        return Counted { hit: best, nodes, prim_tests };
-    }
-    let inv = ray.inv;
-    let neg = [d.x < 0.0, d.y < 0.0, d.z < 0.0];
-    let mut stack = [0u32; STACK];
-    let mut sp = 1;
-    while sp > 0 {
-        sp -= 1;
-        let node = &bvh.nodes[stack[sp] as usize];
-        nodes += 1;
-        let t_best = best.t;
-        let (hit, _) = slab::<f32>(node.min, node.max, o, inv, t_best);
-        if !hit {
-            continue;
-        }
-        if node.is_leaf() {
-            let f = node.first as usize;
-            for &i in &bvh.prim_ids[f..f + node.count() as usize] {
-                test(scene, i, &ray, t_max, &mut best);
-                prim_tests += 1;
-            }
-        } else {
-            let (near, far) =
-                if neg[node.axis()] { (node.first + 1, node.first) } else { (node.first, node.first + 1) };
-            stack[sp] = far;
-            stack[sp + 1] = near;
-            sp += 2;
-        }
-    }
-    Counted { hit: best, nodes, prim_tests }
+    let (hit, nodes, prim_tests) = Traverser8::with_bvh(scene, bvh).intersect1_binary_counted(o, d, t_max);
+    Counted { hit, nodes: nodes as u32, prim_tests: prim_tests as u32 }
 }
 
 /// The AOV of one full-frame pixel `(x, y)`.

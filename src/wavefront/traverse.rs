@@ -113,6 +113,27 @@ impl<'a> Traverser8<'a> {
         Traverser8 { scene, bvh: scene.accel(accel) }
     }
 
+    /// Traverse `bvh`, a tree built over `scene`'s primitives (its own, or
+    /// [`Bvh::flat`] for brute force).
+    pub fn with_bvh(scene: &'a Scene, bvh: &'a Bvh) -> Self {
+        Traverser8 { scene, bvh }
+    }
+
+    /// One ray's closest hit with `0 < t < t_max` through the *binary*
+    /// tree, one box at a time (the unbounded primitives, then
+    /// [`Self::finish1`] from the root, the walk that sparse packets finish
+    /// with), and the node visits and primitive tests it took: the counted
+    /// query of the heat maps (`tools::aov`).
+    pub fn intersect1_binary_counted(&self, o: Vec3, d: Vec3, t_max: f32) -> (RayHit1, u64, u64) {
+        let ray = Ray::new(o, d);
+        let mut q = Counting { query: Intersect1 { best: RayHit1::miss(t_max), t_max }, tests: 0 };
+        for &i in &self.bvh.unbounded {
+            q.test(self, i, &ray);
+        }
+        let nodes = if self.bvh.nodes.is_empty() { 0 } else { self.finish1(0, &ray, &mut q) };
+        (q.query.best, nodes, q.tests)
+    }
+
     /// Closest hit per active lane, `0 < t < t_max`.
     #[inline(always)]
     pub fn intersect8(&self, o: Vec3x8, d: Vec3x8, t_max: F8, active: F8, out: &mut TraversalCounters) -> RayHit8 {
@@ -613,6 +634,30 @@ impl RayQuery for Intersect1 {
             self.best.offer(&Candidate { mask: true, t: t[l], u: u[l], v: v[l] }, ids[l] as i32, true);
         }
         false
+    }
+}
+
+/// A query that also counts the primitive tests it is asked for.
+struct Counting<Q> {
+    query: Q,
+    tests: u64,
+}
+
+impl<Q: RayQuery> RayQuery for Counting<Q> {
+    const ORDERED: bool = Q::ORDERED;
+    #[inline(always)]
+    fn limit(&self) -> f32 {
+        self.query.limit()
+    }
+    #[inline(always)]
+    fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<f32>) -> bool {
+        self.tests += 1;
+        self.query.test(tr, i, ray)
+    }
+    #[inline(always)]
+    fn leaf8(&mut self, h: &Candidate<F8>, ids: &[u32]) -> bool {
+        self.tests += ids.len() as u64;
+        self.query.leaf8(h, ids)
     }
 }
 
