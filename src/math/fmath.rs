@@ -18,22 +18,48 @@
 //!
 //! - `2^y`: `y = n + f`, `n = ⌊y + ½⌋`, `|f| ≤ ½` (`f = y − n` is exact);
 //!   `2^f = e^(f·ln 2)` by its Taylor polynomial of degree 12 (truncation
-//!   below 2e-16 for `|f·ln 2| ≤ 0.347`), scaled by `2^n` through the exponent bits.
+//!   below 2e-16 for `|f·ln 2| ≤ 0.347`; coefficients `1/k!` rounded to
+//!   `f64`, Horner's rule), scaled by `2^n` through the exponent bits.
 //! - `log₂ x`: `x = m·2^e` with `m ∈ (√½, √2]`, `s = (m − 1)/(m + 1)`,
 //!   `ln m = 2s·Σ_{k=0..9} s^{2k}/(2k + 1)` (`s² ≤ 0.0295`: truncation below 1e-17).
 //! - `exp(x) = 2^(x·log₂e)`, `pow(x, a) = 2^(a·log₂ x)`.
 
 use std::f64::consts::{LN_2, LOG2_E, SQRT_2};
 
+/// `1/k!` for `k = 0..=12`, each rounded once to `f64` (constant
+/// evaluation, the same on every target).
+const INV_FACTORIAL: [f64; 13] = {
+    let mut c = [1.0f64; 13];
+    let mut k = 1;
+    while k < 13 {
+        c[k] = c[k - 1] / k as f64;
+        k += 1;
+    }
+    c
+};
+
+/// `1/(2k + 1)` for `k = 0..=9`, each rounded once to `f64`.
+const INV_ODD: [f64; 10] = {
+    let mut c = [1.0f64; 10];
+    let mut k = 1;
+    while k < 10 {
+        c[k] = 1.0 / (2 * k + 1) as f64;
+        k += 1;
+    }
+    c
+};
+
 /// `2^y` for `|y| ≤ 1000` (in double precision; see the module docs).
 #[inline]
 fn exp2_f64(y: f64) -> f64 {
     let n = (y + 0.5).floor();
     let r = (y - n) * LN_2;
-    // e^r = Σ r^k/k!, k = 0..12, by Horner's rule: 1 + r(1 + r/2(1 + … (1 + r/12))).
-    let mut q = 1.0f64;
-    for k in (1..=12u32).rev() {
-        q = 1.0 + q * r / k as f64;
+    // e^r = Σ r^k/k!, k = 0..12, by Horner's rule on the coefficients 1/k!
+    // (multiplications only: a division per term was the cost of the
+    // Phong lobe, PERF.md §13).
+    let mut q = INV_FACTORIAL[12];
+    for k in (0..12).rev() {
+        q = q * r + INV_FACTORIAL[k];
     }
     // n ∈ [−1000, 1000]: 2^n is a normal f64, built from its exponent bits.
     q * f64::from_bits(((n as i64 + 1023) as u64) << 52)
@@ -51,9 +77,9 @@ fn log2_f64(x: f64) -> f64 {
     }
     let s = (m - 1.0) / (m + 1.0);
     let s2 = s * s;
-    let mut sum = 1.0 / 19.0;
+    let mut sum = INV_ODD[9];
     for k in (0..9).rev() {
-        sum = sum * s2 + 1.0 / (2 * k + 1) as f64;
+        sum = sum * s2 + INV_ODD[k];
     }
     e as f64 + 2.0 * s * sum * LOG2_E
 }
