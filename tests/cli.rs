@@ -429,11 +429,11 @@ fn traversal_modes_write_identical_images_and_report_the_mode() {
         let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
         let t = &v["wavefront"]["traversal"];
         // A handful of spheres: auto traces primary rays in 64-ray packets
-        // and keeps 8-ray packets for the secondary rays.
+        // and secondary rays by the per-block switch (packets or single rays).
         let want = match mode {
             "ray" => ("ray", "ray"),
             "packet64" => ("packet64", "packet64"),
-            "auto" => ("packet64", "packet"),
+            "auto" => ("packet64", "switch"),
             _ => ("packet", "packet"),
         };
         assert_eq!((t["primary"].as_str().unwrap(), t["secondary"].as_str().unwrap()), want, "{mode}: {t}");

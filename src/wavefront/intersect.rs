@@ -9,7 +9,7 @@ use super::KernelStats;
 use crate::frame::options::Traversal;
 use crate::geometry::Ray;
 use crate::geometry::{RayHit1, RayHit8, MISS};
-use crate::math::lanes::{mask_lane, F8, I8, LANES};
+use crate::math::lanes::{mask_lane, Real, F8, I8, LANES};
 use crate::math::vec::V3;
 
 /// How a queue's rays are traversed. The answers are the same bit for bit.
@@ -21,6 +21,10 @@ pub enum Kernel {
     Ray1,
     /// Up to 64-ray packets over the 8-wide BVH ([`Traverser64::intersect64`]).
     Packet64,
+    /// Per 8-ray block: a packet over the binary BVH when the block's rays
+    /// are [`coherent`], else each ray alone over the 8-wide BVH (the switch
+    /// of Benthin et al. 2012, decided per block).
+    Switch8,
 }
 
 impl Kernel {
@@ -30,6 +34,7 @@ impl Kernel {
             Kernel::Packet8 => "packet",
             Kernel::Ray1 => "ray",
             Kernel::Packet64 => "packet64",
+            Kernel::Switch8 => "switch",
         }
     }
 }
@@ -57,7 +62,8 @@ pub fn intersect(
                 hits.set(i, h);
             }
         }
-        Kernel::Packet8 => packets(tr, rays, hits, stats),
+        Kernel::Packet8 => packets(tr, rays, hits, stats, false),
+        Kernel::Switch8 => packets(tr, rays, hits, stats, true),
         Kernel::Packet64 => packets64(tr64, rays, hits, stats),
     }
     stats.calls += 1;
@@ -65,11 +71,48 @@ pub fn intersect(
     stats.blocks += rays.blocks() as u64;
 }
 
-/// Eight rays per traversal: packets.
-fn packets(tr: &Traverser8, rays: &RayQueue, hits: &mut HitQueue, stats: &mut KernelStats) {
+/// Largest extent, on any axis, of the unit directions of a block that
+/// [`coherent`] still sends as a packet. Measured on the SPD scenes
+/// (PERF.md §13): reflections off flat facets (gears_s4) stay well inside
+/// it and are fastest as packets; off curved spheres (balls_s4) they spread
+/// past it and are fastest ray by ray.
+pub const PACKET_SPREAD: f32 = 0.6;
+
+/// Whether the active lanes (`act`) of the unit directions `d` are
+/// coherent enough for a packet: on each axis their signs are alike and
+/// their components lie within [`PACKET_SPREAD`] of each other. A packet
+/// whose rays part ways soon keeps only a lane or two busy per node.
+#[inline(always)]
+pub fn coherent(d: &V3<F8>, act: F8) -> bool {
+    let a = act.move_mask();
+    [d.x, d.y, d.z].iter().all(|c| {
+        let neg = c.move_mask() & a;
+        let hi = act
+            .blend(*c, F8::splat(f32::NEG_INFINITY))
+            .to_array()
+            .into_iter()
+            .fold(f32::NEG_INFINITY, |x, y| y.max_cs(x));
+        let lo = act.blend(*c, F8::splat(f32::INFINITY)).to_array().into_iter().fold(f32::INFINITY, |x, y| y.min_cs(x));
+        (neg == 0 || neg == a) && hi - lo <= PACKET_SPREAD
+    })
+}
+
+/// Eight rays per traversal: packets; with `switch`, blocks that are not
+/// [`coherent`] go ray by ray through the 8-wide BVH instead.
+fn packets(tr: &Traverser8, rays: &RayQueue, hits: &mut HitQueue, stats: &mut KernelStats, switch: bool) {
+    let mut stack = tr.wide_stack();
     for b in 0..rays.blocks() {
         let act = active(rays.len, b);
-        let h = tr.intersect8(rays.o.load8(b), rays.d.load8(b), F8::splat(f32::INFINITY), act, &mut stats.work);
+        let d = rays.d.load8(b);
+        if switch && !coherent(&d, act) {
+            stats.switched_blocks += 1;
+            for i in b * LANES..((b + 1) * LANES).min(rays.len) {
+                let r = rays.get(i);
+                hits.set(i, tr.intersect1(r.o, r.d, f32::INFINITY, &mut stack, &mut stats.work));
+            }
+            continue;
+        }
+        let h = tr.intersect8(rays.o.load8(b), d, F8::splat(f32::INFINITY), act, &mut stats.work);
         hits.t.store8(b, h.t);
         hits.u.store8(b, h.u);
         hits.v.store8(b, h.v);
@@ -146,8 +189,9 @@ pub struct Kernels {
 impl Kernels {
     /// `Auto`: large packets for primary rays and their shadow rays (as
     /// coherent as their eye rays), and for secondary and shadow rays of
-    /// secondary hits 8-ray packets, or single rays where
-    /// `secondary_by_ray` (large trees).
+    /// secondary hits 8-ray packets where a block's rays are coherent and
+    /// single rays where they are not ([`Kernel::Switch8`]), or single rays
+    /// throughout where `secondary_by_ray` (large trees).
     pub fn new(traversal: Traversal, secondary_by_ray: bool) -> Self {
         let all = |k| Kernels { primary: k, secondary: k, primary_shadow: k, secondary_shadow: k };
         match traversal {
@@ -155,7 +199,7 @@ impl Kernels {
             Traversal::Ray => all(Kernel::Ray1),
             Traversal::Packet64 => all(Kernel::Packet64),
             Traversal::Auto => {
-                let secondary = if secondary_by_ray { Kernel::Ray1 } else { Kernel::Packet8 };
+                let secondary = if secondary_by_ray { Kernel::Ray1 } else { Kernel::Switch8 };
                 Kernels {
                     primary: Kernel::Packet64,
                     secondary,

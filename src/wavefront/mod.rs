@@ -75,6 +75,9 @@ pub struct KernelStats {
     pub blocks: u64,
     /// Nodes visited and primitives tested, per packet.
     pub work: traverse::TraversalCounters,
+    /// Lane blocks that [`intersect::Kernel::Switch8`] found incoherent and
+    /// traced ray by ray.
+    pub switched_blocks: u64,
 }
 
 impl KernelStats {
@@ -82,6 +85,7 @@ impl KernelStats {
         self.calls += o.calls;
         self.rays += o.rays;
         self.blocks += o.blocks;
+        self.switched_blocks += o.switched_blocks;
         self.work.add(&o.work);
     }
 }

@@ -51,9 +51,23 @@ pub fn shadow(
             occ.blocked.set(i, blocked as u32);
         }
     } else {
-        // Eight rays per packet.
+        // Eight rays per packet; with the switch, blocks that are not
+        // coherent go ray by ray through the 8-wide BVH (testing the last
+        // blocker first, as the light-by-light walk above does, measured
+        // slower here: PERF.md §13).
+        let switch = kernel == super::intersect::Kernel::Switch8;
         for b in 0..q.blocks() {
-            let blocked = tr.occluded8(q.o.load8(b), q.d.load8(b), q.t_max.load8(b), active(q.len, b), &mut stats.work);
+            let (act, d) = (active(q.len, b), q.d.load8(b));
+            if switch && !super::intersect::coherent(&d, act) {
+                stats.switched_blocks += 1;
+                for i in b * LANES..((b + 1) * LANES).min(q.len) {
+                    let s = q.get(i);
+                    let blocked = tr.occluded1(s.o, s.d, s.t_max, &mut stack, &mut stats.work);
+                    occ.blocked.set(i, blocked as u32);
+                }
+                continue;
+            }
+            let blocked = tr.occluded8(q.o.load8(b), d, q.t_max.load8(b), act, &mut stats.work);
             for lane in 0..LANES {
                 let i = b * LANES + lane;
                 if i < q.len {

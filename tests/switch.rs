@@ -1,0 +1,62 @@
+//! The per-block switch of `--traversal auto` (`Kernel::Switch8`): a block
+//! of secondary or shadow rays goes as an 8-ray packet when its directions
+//! are coherent and ray by ray otherwise. Which way a block goes must never
+//! change a bit (the equivalence and golden tests render with `auto`); here:
+//! the coherence test itself on targeted blocks, and that both ways are
+//! taken on a scene of curved and flat mirrors.
+
+mod common;
+
+use wavetrace::math::lanes::{F8, LANES};
+use wavetrace::math::vec::V3;
+use wavetrace::wavefront::intersect::{coherent, PACKET_SPREAD};
+use wavetrace::{Engine, RenderOptions};
+
+fn block(d: [[f32; 3]; LANES]) -> V3<F8> {
+    V3::new(F8::from(d.map(|v| v[0])), F8::from(d.map(|v| v[1])), F8::from(d.map(|v| v[2])))
+}
+
+fn lanes(n: usize) -> F8 {
+    F8::from(std::array::from_fn::<f32, LANES, _>(|i| if i < n { f32::from_bits(u32::MAX) } else { 0.0 }))
+}
+
+#[test]
+fn coherence_is_one_octant_and_a_bounded_spread_over_the_active_lanes() {
+    let same = [[0.3, -0.5, 0.81]; LANES];
+    assert!(coherent(&block(same), lanes(LANES)));
+    // One lane with another sign on one axis, however small.
+    let mut flip = same;
+    flip[5][0] = -1e-30;
+    assert!(!coherent(&block(flip), lanes(LANES)));
+    // ...unless that lane is inactive (the padding of a queue's last block).
+    assert!(coherent(&block(flip), lanes(5)));
+    // -0.0 counts as negative: a heuristic only, but a deterministic one.
+    let mut zero = same;
+    zero[2][0] = -0.0;
+    assert!(!coherent(&block(zero), lanes(LANES)));
+    // The spread: exactly PACKET_SPREAD is still coherent, past it not.
+    let mut wide = same;
+    wide[7][2] = 0.81 - PACKET_SPREAD;
+    wide[0][2] = 0.81;
+    assert!(coherent(&block(wide), lanes(LANES)), "{}", 0.81 - (0.81 - PACKET_SPREAD));
+    wide[7][2] = (0.81 - PACKET_SPREAD) - 0.01;
+    assert!(!coherent(&block(wide), lanes(LANES)));
+    assert!(coherent(&block(wide), lanes(7)));
+}
+
+#[test]
+fn auto_switches_both_ways_on_curved_and_flat_mirrors_with_the_same_image() {
+    // balls_s2: mirror spheres on a mirror-free floor; reflections off the
+    // spheres part ways, shadow rays towards a light stay together.
+    let scene = common::load_scene("data/spd/balls_s2.nff");
+    let mut opts = RenderOptions::for_scene(&scene);
+    (opts.width, opts.height, opts.max_depth) = (96, 96, 5);
+    let (img, counts, stats, _) = wavetrace::wavefront::render_with_stats(&scene, &opts);
+    assert_eq!(stats.secondary_kernel, "switch");
+    let refl = stats.reflection;
+    assert!(refl.switched_blocks > 0 && refl.switched_blocks < refl.blocks, "{refl:?}");
+    assert!(refl.work.nodes > 0, "some reflection blocks went as packets: {refl:?}");
+    let reference = wavetrace::render(&scene, &opts, Engine::Recursive);
+    common::assert_same_image(&reference.image, &img, "balls_s2 auto vs recursive");
+    assert_eq!(reference.counts, counts);
+}
