@@ -73,6 +73,7 @@ struct Item {
     id: u32,
     bounds: Aabb,
     centroid: Vec3,
+    triangle: bool,
 }
 
 fn comp(v: Vec3, a: usize) -> f32 {
@@ -97,7 +98,12 @@ impl Bvh {
                     // The primitive's own clip box (its padded bounds), so a
                     // leaf's box holds every box its primitives clip hits to.
                     let b = p.clip_box().expect("bounded");
-                    items.push(Item { id: i as u32, bounds: b, centroid: b.center() })
+                    items.push(Item {
+                        id: i as u32,
+                        bounds: b,
+                        centroid: b.center(),
+                        triangle: matches!(p, Shape::Triangle(_)),
+                    })
                 }
                 _ => unbounded.push(i as u32),
             }
@@ -198,28 +204,43 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
     if items.len() <= MAX_LEAF.min(2) {
         return leaf(items);
     }
-    /* binned SAH over the centroid box's longest axis (trying all three cut
-    node visits on triangle scenes by 10–30% but raised them on sphere
-    scenes by 10–20% and tripled the binning; measured 2026-12-16) */
+    /* Binned SAH. Nodes of mostly triangles try all three axes; others only
+    the centroid box's longest (trying all three cut node visits on
+    triangle scenes but raised them on the sphere scenes by 10–20%; measured
+    2026-12-16, PERF.md §13). */
     let ext = cb.max - cb.min;
-    let axis = if ext.x >= ext.y && ext.x >= ext.z {
+    let longest = if ext.x >= ext.y && ext.x >= ext.z {
         0
     } else if ext.y >= ext.z {
         1
     } else {
         2
     };
-    let (lo, span) = (comp(cb.min, axis), comp(ext, axis));
+    let triangles = items.iter().filter(|it| it.triangle).count();
+    let axes: &[usize] = if 2 * triangles > items.len() { &[0, 1, 2] } else { std::slice::from_ref(&longest) };
+    let mut axis = longest;
     let mut mid = items.len() / 2;
     let mut split_found = false;
     // Past a depth of 48, object-median splits bound the depth (and the traversal stacks).
-    if span > 0.0 && span.is_finite() && depth < 48 {
-        let (cost, s) = best_split(items, &bounds, axis, lo, span);
+    if depth < 48 {
+        let mut best = (f32::INFINITY, 0, longest);
+        for &a in axes {
+            let (lo, span) = (comp(cb.min, a), comp(ext, a));
+            if span > 0.0 && span.is_finite() {
+                let (cost, s) = best_split(items, &bounds, a, lo, span);
+                if cost < best.0 {
+                    best = (cost, s, a);
+                }
+            }
+        }
+        let (cost, s, a) = best;
         let leaf_cost = bounds.surface_area() * items.len() as f32;
         if cost.is_finite() {
             if items.len() <= MAX_LEAF && cost >= leaf_cost {
                 return leaf(items);
             }
+            axis = a;
+            let (lo, span) = (comp(cb.min, a), comp(ext, a));
             // Partition by bin.
             let mut i = 0;
             for j in 0..items.len() {
