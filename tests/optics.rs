@@ -341,3 +341,22 @@ fn fresnel_stays_in_unit_range_for_huge_ior_and_rounded_cosines() {
         }
     }
 }
+
+#[test]
+fn phong_where_is_phong_in_its_lanes_and_zero_elsewhere_at_both_widths() {
+    use wavetrace::math::lanes::{F8, LANES};
+    use wavetrace::math::optics::phong_where;
+    let mut r = Rng::new(77);
+    for _ in 0..20_000 {
+        let x: [f32; LANES] = std::array::from_fn(|_| r.range(-1.2, 1.2));
+        let a: [f32; LANES] = std::array::from_fn(|_| r.range(0.5, 200.0));
+        let m: [bool; LANES] = std::array::from_fn(|_| r.range(0.0, 1.0) < 0.5);
+        let mask = F8::from(m.map(|b| if b { f32::from_bits(u32::MAX) } else { 0.0 }));
+        let got = phong_where(F8::from(x), F8::from(a), mask).to_array();
+        for l in 0..LANES {
+            let want = if m[l] { phong(x[l], a[l]) } else { 0.0 };
+            assert_eq!(got[l].to_bits(), want.to_bits(), "lane {l}: x {} a {} m {}", x[l], a[l], m[l]);
+            assert_eq!(phong_where(x[l], a[l], m[l]).to_bits(), want.to_bits());
+        }
+    }
+}

@@ -44,6 +44,9 @@ pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn exp(self) -> Self;
     /// `x^y` by [`crate::math::fmath::pow`] in every lane (the same bits at every width).
     fn pow(self, y: Self) -> Self;
+    /// [`Real::pow`] in the lanes of `m`, `0` in the others (which are not
+    /// computed: a caller that discards a lane does not pay for its pow).
+    fn pow_where(self, y: Self, m: Self::Mask) -> Self;
     fn lt(self, o: Self) -> Self::Mask;
     fn le(self, o: Self) -> Self::Mask;
     fn gt(self, o: Self) -> Self::Mask;
@@ -110,6 +113,14 @@ impl Real for f32 {
     #[inline(always)]
     fn pow(self, y: Self) -> Self {
         crate::math::fmath::pow(self, y)
+    }
+    #[inline(always)]
+    fn pow_where(self, y: Self, m: bool) -> Self {
+        if m {
+            crate::math::fmath::pow(self, y)
+        } else {
+            0.0
+        }
     }
     #[inline(always)]
     fn lt(self, o: Self) -> bool {
@@ -200,6 +211,17 @@ impl Real for F8 {
     fn pow(self, y: Self) -> Self {
         let (x, y) = (self.to_array(), y.to_array());
         F8::from(std::array::from_fn::<f32, LANES, _>(|i| crate::math::fmath::pow(x[i], y[i])))
+    }
+    #[inline(always)]
+    fn pow_where(self, y: Self, m: F8) -> Self {
+        let (x, y, bits) = (self.to_array(), y.to_array(), m.move_mask());
+        F8::from(std::array::from_fn::<f32, LANES, _>(|i| {
+            if bits & (1 << i) != 0 {
+                crate::math::fmath::pow(x[i], y[i])
+            } else {
+                0.0
+            }
+        }))
     }
     #[inline(always)]
     fn lt(self, o: Self) -> F8 {

@@ -94,17 +94,24 @@ pub fn fresnel<T: Real>(model: FresnelModel, n1: T, n2: T, c1: T, k: T) -> T {
     }
 }
 
-/// Phong's lobe: `0` when `x ≤ 0`, else `x^α` by [`Real::pow`] (std's
-/// `f32::powf` in every lane, never a SIMD approximation).
+/// Phong's lobe: `0` when `x ≤ 0`, else `x^α` by [`Real::pow`] (the
+/// model's own `pow`, [`crate::math::fmath::pow`], in every lane).
 /// `x = R·V` of unit vectors is at most 1; rounding can put it a hair above,
 /// where a huge `α` would give `∞`, so `x` is clamped to 1 first (no effect
 /// on any `x` in range).
 #[inline(always)]
 pub fn phong<T: Real>(x: T, alpha: T) -> T {
-    let off = x.le(T::zero());
-    if T::mask_all(off) {
+    phong_where(x, alpha, T::mask_splat(true))
+}
+
+/// [`phong`] in the lanes of `m`, `0` in the others, whose `pow` is not
+/// computed (the 8-wide shade stage asks only for its glossy lanes).
+#[inline(always)]
+pub fn phong_where<T: Real>(x: T, alpha: T, m: T::Mask) -> T {
+    let on = !x.le(T::zero()) & m;
+    if !T::mask_any(on) {
         return T::zero();
     }
     let x = T::select(x.gt(T::one()), T::one(), x);
-    T::select(off, T::zero(), x.pow(alpha))
+    x.pow_where(alpha, on)
 }

@@ -12,7 +12,7 @@
 //! of the branchy scalar code, and so does each lane of the eight-lane form.
 
 use crate::math::lanes::Real;
-use crate::math::optics::{fresnel, phong, reflect, refract_discriminant, refract_from, FresnelModel};
+use crate::math::optics::{fresnel, phong_where, reflect, refract_discriminant, refract_from, FresnelModel};
 use crate::math::vec::{dot, normalize, Vec3, V3};
 use crate::scene::{Falloff, Light, Material, Scene};
 
@@ -118,7 +118,7 @@ pub fn light_contribution<T: Real>(s: &Surface<T>, n: V3<T>, l: V3<T>, ndl: T, d
     // (kd·(N·L) + 0·phong = kd·(N·L) + 0, the same bits either way.)
     let ph = if T::mask_any(s.glossy) {
         let r = n.scale(T::splat(2.0) * ndl) - l;
-        T::select(s.glossy, phong(dot(r, d.neg()), s.shininess), T::zero())
+        phong_where(dot(r, d.neg()), s.shininess, s.glossy)
     } else {
         T::zero()
     };
