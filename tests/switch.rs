@@ -1,6 +1,6 @@
-//! The per-block switch of `--traversal auto` (`Kernel::Switch8`): a block
-//! of secondary or shadow rays goes as an 8-ray packet when its directions
-//! are coherent and ray by ray otherwise. Which way a block goes must never
+//! The per-block switch of `--traversal auto` (`Kernel::Switch`): a block
+//! of secondary or shadow rays joins a large packet over the 8-wide BVH when
+//! its directions are coherent and goes ray by ray otherwise. Which way a block goes must never
 //! change a bit (the equivalence and golden tests render with `auto`); here:
 //! the coherence test itself on targeted blocks, and that both ways are
 //! taken on a scene of curved and flat mirrors.

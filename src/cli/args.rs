@@ -81,7 +81,8 @@ pub enum AccelArg {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum TraversalArg {
     /// 64-ray packets for primary rays and their shadow rays; secondary rays one at a time
-    /// through the 8-wide BVH in large trees, in 8-ray packets in small ones.
+    /// through the 8-wide BVH in large trees; in small ones per 8-ray block, coherent blocks in
+    /// 64-ray packets and the others one at a time.
     Auto,
     /// Every queue in 8-ray packets (hybrid: sparse packets finish ray by ray).
     Packet,
@@ -132,8 +133,10 @@ pub struct TraceArgs {
     #[arg(long, value_enum, default_value = "bvh")]
     pub accel: AccelArg,
     /// How the wavefront engine traverses the BVH: 8-ray packets, single rays
-    /// through the 8-wide BVH, or auto (packets for primary rays; single rays
-    /// for secondary and shadow rays from 16384 BVH nodes on). Same image.
+    /// through the 8-wide BVH, 64-ray packets, or auto (64-ray packets for
+    /// primary rays; for secondary and shadow rays a switch per 8-ray block
+    /// between 64-ray packets and single rays, and single rays from 16384 BVH
+    /// nodes on). Same image.
     #[arg(long, value_enum, default_value = "auto")]
     pub traversal: TraversalArg,
     /// Do not sort the wavefront queues traversed in packets (for profiling

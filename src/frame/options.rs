@@ -39,9 +39,11 @@ pub enum Accel {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Traversal {
     /// 64-ray packets for primary rays and their shadow rays; for secondary
-    /// rays and their shadow rays 8-ray packets in
-    /// small trees and one ray at a time through the 8-wide BVH in large
-    /// ones (from [`crate::wavefront::BY_RAY_MIN_NODES`] binary nodes on).
+    /// rays and their shadow rays, in small trees, a switch per 8-ray block
+    /// (blocks of coherent directions gathered into packets of up to 64
+    /// rays over the 8-wide BVH, the others one ray at a time), and in large
+    /// ones (from [`crate::wavefront::BY_RAY_MIN_NODES`] binary nodes on)
+    /// one ray at a time through the 8-wide BVH.
     #[default]
     Auto,
     /// Every queue in 8-ray packets over the binary BVH (hybrid: sparse

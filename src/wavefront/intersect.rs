@@ -21,10 +21,11 @@ pub enum Kernel {
     Ray1,
     /// Up to 64-ray packets over the 8-wide BVH ([`Traverser64::intersect64`]).
     Packet64,
-    /// Per 8-ray block: a packet over the binary BVH when the block's rays
-    /// are [`coherent`], else each ray alone over the 8-wide BVH (the switch
-    /// of Benthin et al. 2012, decided per block).
-    Switch8,
+    /// Per 8-ray block: the blocks whose rays are [`coherent`] gathered,
+    /// up to [`GROUPS`] at a time in queue order, into packets over the
+    /// 8-wide BVH ([`Traverser64::intersect64`]); the others ray by ray over
+    /// the 8-wide BVH (the switch of Benthin et al. 2012, decided per block).
+    Switch,
 }
 
 impl Kernel {
@@ -34,7 +35,7 @@ impl Kernel {
             Kernel::Packet8 => "packet",
             Kernel::Ray1 => "ray",
             Kernel::Packet64 => "packet64",
-            Kernel::Switch8 => "switch",
+            Kernel::Switch => "switch",
         }
     }
 }
@@ -62,8 +63,8 @@ pub fn intersect(
                 hits.set(i, h);
             }
         }
-        Kernel::Packet8 => packets(tr, rays, hits, stats, false),
-        Kernel::Switch8 => packets(tr, rays, hits, stats, true),
+        Kernel::Packet8 => packets(tr, rays, hits, stats),
+        Kernel::Switch => switch(tr, tr64, rays, hits, stats),
         Kernel::Packet64 => packets64(tr64, rays, hits, stats),
     }
     stats.calls += 1;
@@ -97,26 +98,55 @@ pub fn coherent(d: &V3<F8>, act: F8) -> bool {
     })
 }
 
-/// Eight rays per traversal: packets; with `switch`, blocks that are not
-/// [`coherent`] go ray by ray through the 8-wide BVH instead.
-fn packets(tr: &Traverser8, rays: &RayQueue, hits: &mut HitQueue, stats: &mut KernelStats, switch: bool) {
-    let mut stack = tr.wide_stack();
+/// Eight rays per traversal: packets.
+fn packets(tr: &Traverser8, rays: &RayQueue, hits: &mut HitQueue, stats: &mut KernelStats) {
     for b in 0..rays.blocks() {
         let act = active(rays.len, b);
-        let d = rays.d.load8(b);
-        if switch && !coherent(&d, act) {
-            stats.switched_blocks += 1;
-            for i in b * LANES..((b + 1) * LANES).min(rays.len) {
-                let r = rays.get(i);
-                hits.set(i, tr.intersect1(r.o, r.d, f32::INFINITY, &mut stack, &mut stats.work));
-            }
-            continue;
-        }
-        let h = tr.intersect8(rays.o.load8(b), d, F8::splat(f32::INFINITY), act, &mut stats.work);
+        let h = tr.intersect8(rays.o.load8(b), rays.d.load8(b), F8::splat(f32::INFINITY), act, &mut stats.work);
         hits.t.store8(b, h.t);
         hits.u.store8(b, h.u);
         hits.v.store8(b, h.v);
         hits.prim.store8(b, h.prim);
+    }
+}
+
+/// [`Kernel::Switch`]: incoherent blocks ray by ray over the 8-wide
+/// BVH, coherent ones gathered into packets of up to [`GROUPS`] blocks.
+fn switch(tr: &Traverser8, tr64: &Traverser64, rays: &RayQueue, hits: &mut HitQueue, stats: &mut KernelStats) {
+    let mut stack = tr.wide_stack();
+    let zero = Ray::new(V3::new(F8::ZERO, F8::ZERO, F8::ZERO), V3::new(F8::ONE, F8::ONE, F8::ONE));
+    let mut r = [zero; GROUPS];
+    let mut act = [F8::ZERO; GROUPS];
+    let mut at = [0usize; GROUPS];
+    let t_max = [F8::splat(f32::INFINITY); GROUPS];
+    let miss = RayHit8 { t: F8::ZERO, u: F8::ZERO, v: F8::ZERO, prim: I8::splat(MISS) };
+    let mut best = [miss; GROUPS];
+    let mut n = 0;
+    let blocks = rays.blocks();
+    for b in 0..=blocks {
+        if b < blocks {
+            let (a, d) = (active(rays.len, b), rays.d.load8(b));
+            if !coherent(&d, a) {
+                stats.switched_blocks += 1;
+                for i in b * LANES..((b + 1) * LANES).min(rays.len) {
+                    let q = rays.get(i);
+                    hits.set(i, tr.intersect1(q.o, q.d, f32::INFINITY, &mut stack, &mut stats.work));
+                }
+                continue;
+            }
+            (r[n], act[n], at[n]) = (Ray::new(rays.o.load8(b), d), a, b);
+            n += 1;
+        }
+        if n == GROUPS || (b == blocks && n > 0) {
+            tr64.intersect64(&r[..n], &t_max[..n], &act[..n], &mut best[..n], &mut stats.work);
+            for (h, &b) in best[..n].iter().zip(&at[..n]) {
+                hits.t.store8(b, h.t);
+                hits.u.store8(b, h.u);
+                hits.v.store8(b, h.v);
+                hits.prim.store8(b, h.prim);
+            }
+            n = 0;
+        }
     }
 }
 
@@ -189,8 +219,8 @@ pub struct Kernels {
 impl Kernels {
     /// `Auto`: large packets for primary rays and their shadow rays (as
     /// coherent as their eye rays), and for secondary and shadow rays of
-    /// secondary hits 8-ray packets where a block's rays are coherent and
-    /// single rays where they are not ([`Kernel::Switch8`]), or single rays
+    /// secondary hits large packets of the blocks whose rays are coherent
+    /// and single rays for the others ([`Kernel::Switch`]), or single rays
     /// throughout where `secondary_by_ray` (large trees).
     pub fn new(traversal: Traversal, secondary_by_ray: bool) -> Self {
         let all = |k| Kernels { primary: k, secondary: k, primary_shadow: k, secondary_shadow: k };
@@ -199,7 +229,7 @@ impl Kernels {
             Traversal::Ray => all(Kernel::Ray1),
             Traversal::Packet64 => all(Kernel::Packet64),
             Traversal::Auto => {
-                let secondary = if secondary_by_ray { Kernel::Ray1 } else { Kernel::Switch8 };
+                let secondary = if secondary_by_ray { Kernel::Ray1 } else { Kernel::Switch };
                 Kernels {
                     primary: Kernel::Packet64,
                     secondary,

@@ -75,7 +75,7 @@ pub struct KernelStats {
     pub blocks: u64,
     /// Nodes visited and primitives tested, per packet.
     pub work: traverse::TraversalCounters,
-    /// Lane blocks that [`intersect::Kernel::Switch8`] found incoherent and
+    /// Lane blocks that [`intersect::Kernel::Switch`] found incoherent and
     /// traced ray by ray.
     pub switched_blocks: u64,
 }

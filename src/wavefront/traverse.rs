@@ -121,7 +121,7 @@ impl<'a> Traverser8<'a> {
 
     /// One ray's closest hit with `0 < t < t_max` through the *binary*
     /// tree, one box at a time (the unbounded primitives, then
-    /// [`Self::finish1`] from the root, the walk that sparse packets finish
+    /// `finish1` from the root, the walk that sparse packets finish
     /// with), and the node visits and primitive tests it took: the counted
     /// query of the heat maps (`tools::aov`).
     pub fn intersect1_binary_counted(&self, o: Vec3, d: Vec3, t_max: f32) -> (RayHit1, u64, u64) {
