@@ -64,8 +64,8 @@ pub fn intersect(
             }
         }
         Kernel::Packet8 => packets(tr, rays, hits, stats),
-        Kernel::Switch => switch(tr, tr64, rays, hits, stats),
-        Kernel::Packet64 => packets64(tr64, rays, hits, stats),
+        Kernel::Switch => grouped(tr, tr64, rays, hits, stats, true),
+        Kernel::Packet64 => grouped(tr, tr64, rays, hits, stats, false),
     }
     stats.calls += 1;
     stats.rays += rays.len as u64;
@@ -110,9 +110,18 @@ fn packets(tr: &Traverser8, rays: &RayQueue, hits: &mut HitQueue, stats: &mut Ke
     }
 }
 
-/// [`Kernel::Switch`]: incoherent blocks ray by ray over the 8-wide
-/// BVH, coherent ones gathered into packets of up to [`GROUPS`] blocks.
-fn switch(tr: &Traverser8, tr64: &Traverser64, rays: &RayQueue, hits: &mut HitQueue, stats: &mut KernelStats) {
+/// Closest hits in packets of up to [`GROUPS`] lane blocks over the 8-wide
+/// BVH, gathered in queue order: every block ([`Kernel::Packet64`]), or with
+/// `switch` only the [`coherent`] ones, the others ray by ray over the
+/// 8-wide BVH ([`Kernel::Switch`]).
+fn grouped(
+    tr: &Traverser8,
+    tr64: &Traverser64,
+    rays: &RayQueue,
+    hits: &mut HitQueue,
+    stats: &mut KernelStats,
+    switch: bool,
+) {
     let mut stack = tr.wide_stack();
     let zero = Ray::new(V3::new(F8::ZERO, F8::ZERO, F8::ZERO), V3::new(F8::ONE, F8::ONE, F8::ONE));
     let mut r = [zero; GROUPS];
@@ -126,7 +135,7 @@ fn switch(tr: &Traverser8, tr64: &Traverser64, rays: &RayQueue, hits: &mut HitQu
     for b in 0..=blocks {
         if b < blocks {
             let (a, d) = (active(rays.len, b), rays.d.load8(b));
-            if !coherent(&d, a) {
+            if switch && !coherent(&d, a) {
                 stats.switched_blocks += 1;
                 for i in b * LANES..((b + 1) * LANES).min(rays.len) {
                     let q = rays.get(i);
@@ -150,57 +159,52 @@ fn switch(tr: &Traverser8, tr64: &Traverser64, rays: &RayQueue, hits: &mut HitQu
     }
 }
 
-/// Up to [`GROUPS`] consecutive lane blocks of the queue per traversal.
-fn packets64(tr: &Traverser64, rays: &RayQueue, hits: &mut HitQueue, stats: &mut KernelStats) {
-    let zero = Ray::new(V3::new(F8::ZERO, F8::ZERO, F8::ZERO), V3::new(F8::ONE, F8::ONE, F8::ONE));
-    let mut r = [zero; GROUPS];
-    let mut act = [F8::ZERO; GROUPS];
-    let t_max = [F8::splat(f32::INFINITY); GROUPS];
-    let miss = RayHit8 { t: F8::ZERO, u: F8::ZERO, v: F8::ZERO, prim: I8::splat(MISS) };
-    let mut best = [miss; GROUPS];
-    for b0 in (0..rays.blocks()).step_by(GROUPS) {
-        let n = GROUPS.min(rays.blocks() - b0);
-        for g in 0..n {
-            let b = b0 + g;
-            r[g] = Ray::new(rays.o.load8(b), rays.d.load8(b));
-            act[g] = active(rays.len, b);
-        }
-        tr.intersect64(&r[..n], &t_max[..n], &act[..n], &mut best[..n], &mut stats.work);
-        for (g, h) in best[..n].iter().enumerate() {
-            let b = b0 + g;
-            hits.t.store8(b, h.t);
-            hits.u.store8(b, h.u);
-            hits.v.store8(b, h.v);
-            hits.prim.store8(b, h.prim);
-        }
-    }
-}
-
-/// The shadow stage's any-hit query in packets of up to [`GROUPS`]
-/// consecutive lane blocks: `occ.blocked[i]` is 1 where ray `i` is blocked
-/// below its `tmax`.
-pub fn occluded64(tr: &Traverser64, q: &ShadowQueue, occ: &mut OcclusionQueue, stats: &mut KernelStats) {
+/// The shadow stage's any-hit query in packets of up to [`GROUPS`] lane
+/// blocks over the 8-wide BVH, gathered in queue order, as [`grouped`]
+/// gathers closest-hit queries (with `switch`, incoherent blocks ray by
+/// ray): `occ.blocked[i]` is 1 where ray `i` is blocked below its `tmax`.
+pub fn occluded_grouped(
+    tr: &Traverser8,
+    tr64: &Traverser64,
+    q: &ShadowQueue,
+    occ: &mut OcclusionQueue,
+    stats: &mut KernelStats,
+    switch: bool,
+) {
+    let mut stack = tr.wide_stack();
     let zero = Ray::new(V3::new(F8::ZERO, F8::ZERO, F8::ZERO), V3::new(F8::ONE, F8::ONE, F8::ONE));
     let mut r = [zero; GROUPS];
     let mut act = [F8::ZERO; GROUPS];
     let mut t_max = [F8::ZERO; GROUPS];
+    let mut at = [0usize; GROUPS];
     let mut blocked = [F8::ZERO; GROUPS];
-    for b0 in (0..q.blocks()).step_by(GROUPS) {
-        let n = GROUPS.min(q.blocks() - b0);
-        for g in 0..n {
-            let b = b0 + g;
-            r[g] = Ray::new(q.o.load8(b), q.d.load8(b));
-            act[g] = active(q.len, b);
-            t_max[g] = q.t_max.load8(b);
+    let mut n = 0;
+    let blocks = q.blocks();
+    for b in 0..=blocks {
+        if b < blocks {
+            let (a, d) = (active(q.len, b), q.d.load8(b));
+            if switch && !coherent(&d, a) {
+                stats.switched_blocks += 1;
+                for i in b * LANES..((b + 1) * LANES).min(q.len) {
+                    let s = q.get(i);
+                    occ.blocked.set(i, tr.occluded1(s.o, s.d, s.t_max, &mut stack, &mut stats.work) as u32);
+                }
+                continue;
+            }
+            (r[n], act[n], t_max[n], at[n]) = (Ray::new(q.o.load8(b), d), a, q.t_max.load8(b), b);
+            n += 1;
         }
-        tr.occluded64(&r[..n], &t_max[..n], &act[..n], &mut blocked[..n], &mut stats.work);
-        for (g, &m) in blocked[..n].iter().enumerate() {
-            for lane in 0..LANES {
-                let i = (b0 + g) * LANES + lane;
-                if i < q.len {
-                    occ.blocked.set(i, mask_lane(m, lane) as u32);
+        if n == GROUPS || (b == blocks && n > 0) {
+            tr64.occluded64(&r[..n], &t_max[..n], &act[..n], &mut blocked[..n], &mut stats.work);
+            for (m, &b) in blocked[..n].iter().zip(&at[..n]) {
+                for lane in 0..LANES {
+                    let i = b * LANES + lane;
+                    if i < q.len {
+                        occ.blocked.set(i, mask_lane(*m, lane) as u32);
+                    }
                 }
             }
+            n = 0;
         }
     }
 }

@@ -16,58 +16,6 @@ use crate::math::lanes::{mask_lane, LANES};
 use crate::math::vec::Vec3;
 use crate::transport::raytree::TreeNode;
 
-/// [`super::intersect::Kernel::Switch`] for shadow rays: incoherent
-/// blocks ray by ray over the 8-wide BVH, coherent ones gathered into
-/// packets of up to `GROUPS` blocks.
-fn switch(
-    tr: &Traverser8,
-    tr64: &super::packet64::Traverser64,
-    q: &ShadowQueue,
-    occ: &mut OcclusionQueue,
-    stats: &mut KernelStats,
-    stack: &mut Vec<super::traverse::WideEntry>,
-) {
-    use super::packet64::GROUPS;
-    use crate::geometry::Ray;
-    use crate::math::lanes::F8;
-    use crate::math::vec::V3;
-    let zero = Ray::new(V3::new(F8::ZERO, F8::ZERO, F8::ZERO), V3::new(F8::ONE, F8::ONE, F8::ONE));
-    let mut r = [zero; GROUPS];
-    let mut act = [F8::ZERO; GROUPS];
-    let mut t_max = [F8::ZERO; GROUPS];
-    let mut at = [0usize; GROUPS];
-    let mut blocked = [F8::ZERO; GROUPS];
-    let mut n = 0;
-    let blocks = q.blocks();
-    for b in 0..=blocks {
-        if b < blocks {
-            let (a, d) = (active(q.len, b), q.d.load8(b));
-            if !super::intersect::coherent(&d, a) {
-                stats.switched_blocks += 1;
-                for i in b * LANES..((b + 1) * LANES).min(q.len) {
-                    let s = q.get(i);
-                    occ.blocked.set(i, tr.occluded1(s.o, s.d, s.t_max, stack, &mut stats.work) as u32);
-                }
-                continue;
-            }
-            (r[n], act[n], t_max[n], at[n]) = (Ray::new(q.o.load8(b), d), a, q.t_max.load8(b), b);
-            n += 1;
-        }
-        if n == GROUPS || (b == blocks && n > 0) {
-            tr64.occluded64(&r[..n], &t_max[..n], &act[..n], &mut blocked[..n], &mut stats.work);
-            for (m, &b) in blocked[..n].iter().zip(&at[..n]) {
-                for lane in 0..LANES {
-                    let i = b * LANES + lane;
-                    if i < q.len {
-                        occ.blocked.set(i, mask_lane(*m, lane) as u32);
-                    }
-                }
-            }
-            n = 0;
-        }
-    }
-}
-
 /// Test every shadow ray (by `kernel`); deposit the unblocked ones.
 #[allow(clippy::too_many_arguments)]
 pub fn shadow(
@@ -82,10 +30,9 @@ pub fn shadow(
 ) {
     occ.resize(q.len);
     let mut stack = tr.wide_stack();
-    if kernel == super::intersect::Kernel::Packet64 {
-        super::intersect::occluded64(tr64, q, occ, stats);
-    } else if kernel == super::intersect::Kernel::Switch {
-        switch(tr, tr64, q, occ, stats, &mut stack);
+    if kernel == super::intersect::Kernel::Packet64 || kernel == super::intersect::Kernel::Switch {
+        let switch = kernel == super::intersect::Kernel::Switch;
+        super::intersect::occluded_grouped(tr, tr64, q, occ, stats, switch);
     } else if kernel == super::intersect::Kernel::Ray1 {
         // One ray at a time through the 8-wide BVH, light by light: a
         // light's rays in queue order (neighbouring pixels), each first
