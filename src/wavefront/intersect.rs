@@ -137,9 +137,16 @@ fn grouped(
             let (a, d) = (active(rays.len, b), rays.d.load8(b));
             if switch && !coherent(&d, a) {
                 stats.switched_blocks += 1;
-                for i in b * LANES..((b + 1) * LANES).min(rays.len) {
-                    let q = rays.get(i);
-                    hits.set(i, tr.intersect1(q.o, q.d, f32::INFINITY, &mut stack, &mut stats.work));
+                // Padding lanes past the queue's end get a miss, as the
+                // packet kernels' inactive lanes do.
+                for i in b * LANES..(b + 1) * LANES {
+                    let h = if i < rays.len {
+                        let q = rays.get(i);
+                        tr.intersect1(q.o, q.d, f32::INFINITY, &mut stack, &mut stats.work)
+                    } else {
+                        RayHit1::miss(f32::INFINITY)
+                    };
+                    hits.set(i, h);
                 }
                 continue;
             }
