@@ -167,7 +167,7 @@ fn grouped(
 }
 
 /// The shadow stage's any-hit query in packets of up to [`GROUPS`] lane
-/// blocks over the 8-wide BVH, gathered in queue order, as [`grouped`]
+/// blocks over the 8-wide BVH, gathered in queue order, as `grouped`
 /// gathers closest-hit queries (with `switch`, incoherent blocks ray by
 /// ray): `occ.blocked[i]` is 1 where ray `i` is blocked below its `tmax`.
 pub fn occluded_grouped(
