@@ -581,7 +581,8 @@ impl QueueBounds {
         let ray_queues = (4 + 2 * self.levels as u64).saturating_mul(rays * 60);
         let hits = rays * 16;
         let shadow_queues = shadows * (2 * 52 + 4);
-        // The indices of a chunk taken from a level; the reorder's keys and order.
+        // The indices of a chunk taken from a level; the reorder's keys (two
+        // buffers of 8-byte pairs) and order.
         let index = self.rays as u64 * (4 + 16) + self.rays.max(self.shadows) as u64 * 4;
         let levels = (self.levels as u64 + 3) * std::mem::size_of::<Level>() as u64;
         let film = self.tile_pixels as u64 * std::mem::size_of::<PixelSum>() as u64;

@@ -18,23 +18,34 @@ fn spread3(v: u32) -> u32 {
     x
 }
 
-/// A 30-bit Morton code of `p` within `b` (10 bits per axis).
-#[inline]
-fn morton(p: [f32; 3], b: &Aabb) -> u32 {
-    let q = |v: f32, lo: f32, hi: f32| {
-        let t = if hi > lo { (v - lo) / (hi - lo) } else { 0.0 };
-        let t = if t > 0.0 { t } else { 0.0 };
-        ((t * 1023.0) as u32).min(1023)
-    };
-    spread3(q(p[0], b.min.x, b.max.x))
-        | spread3(q(p[1], b.min.y, b.max.y)) << 1
-        | spread3(q(p[2], b.min.z, b.max.z)) << 2
+/// Maps a point to its 30-bit Morton code within a box (10 bits per axis):
+/// the box's corner and the scale `1023 / extent` per axis, found once per
+/// queue (a multiplication per axis instead of a division).
+struct MortonGrid {
+    lo: [f32; 3],
+    scale: [f32; 3],
+}
+
+impl MortonGrid {
+    fn new(b: &Aabb) -> Self {
+        let (lo, hi) = (b.min.to_array(), b.max.to_array());
+        MortonGrid { lo, scale: std::array::from_fn(|a| if hi[a] > lo[a] { 1023.0 / (hi[a] - lo[a]) } else { 0.0 }) }
+    }
+
+    #[inline]
+    fn code(&self, p: [f32; 3]) -> u32 {
+        // `as u32` saturates: below the box (and NaN) to 0, above it past 1023.
+        let q = |a: usize| (((p[a] - self.lo[a]) * self.scale[a]) as u32).min(1023);
+        spread3(q(0)) | spread3(q(1)) << 1 | spread3(q(2)) << 2
+    }
 }
 
 /// Reusable buffers of the reordering stage.
 #[derive(Default)]
 pub struct Reorder {
-    keys: Vec<(u64, u32)>,
+    /// Sort keys with their queue index, and the radix sort's second buffer.
+    keys: Vec<(u32, u32)>,
+    spare: Vec<(u32, u32)>,
     order: Vec<u32>,
 }
 
@@ -42,31 +53,30 @@ impl Reorder {
     /// Room for sorting `rays` rays and `shadows` shadow rays without reallocating.
     pub fn reserve(&mut self, rays: usize, shadows: usize) {
         self.keys.reserve_exact(rays.saturating_sub(self.keys.len()));
+        self.spare.reserve_exact(rays.saturating_sub(self.spare.len()));
         self.order.reserve_exact(rays.max(shadows).saturating_sub(self.order.len()));
     }
 
     /// Bytes its buffers hold.
     pub fn memory_bytes(&self) -> usize {
-        self.keys.capacity() * std::mem::size_of::<(u64, u32)>() + self.order.capacity() * 4
+        (self.keys.capacity() + self.spare.capacity()) * std::mem::size_of::<(u32, u32)>() + self.order.capacity() * 4
     }
 
-    /// Sort `q` by (direction octant, origin Morton code), via `scratch`.
+    /// Sort `q` by (direction octant, origin Morton code), via `scratch`:
+    /// the key is the octant's 3 bits over the code's top 29 bits, and a
+    /// stable radix sort keeps queue order among equal keys.
     pub fn rays(&mut self, q: &mut RayQueue, scratch: &mut RayQueue, bounds: &Aabb) {
         if q.len <= crate::math::lanes::LANES {
             return;
         }
+        let grid = MortonGrid::new(bounds);
         self.keys.clear();
         for i in 0..q.len {
             let (o, d) = (q.o.get(i), q.d.get(i));
-            let oct = (d.x < 0.0) as u64 | ((d.y < 0.0) as u64) << 1 | ((d.z < 0.0) as u64) << 2;
-            let m = morton(o.to_array(), bounds) as u64;
-            self.keys.push((oct << 32 | m, i as u32));
+            let oct = (d.x < 0.0) as u32 | ((d.y < 0.0) as u32) << 1 | ((d.z < 0.0) as u32) << 2;
+            self.keys.push((oct << 29 | grid.code(o.to_array()) >> 1, i as u32));
         }
-        self.apply(q, scratch);
-    }
-
-    fn apply(&mut self, q: &mut RayQueue, scratch: &mut RayQueue) {
-        self.keys.sort_unstable();
+        radix_sort(&mut self.keys, &mut self.spare);
         self.order.clear();
         self.order.extend(self.keys.iter().map(|k| k.1));
         scratch.gather_from(q, &self.order);
@@ -102,5 +112,62 @@ pub fn light_order(q: &ShadowQueue, lights: usize, order: &mut Vec<u32>) {
         let slot = &mut start[l as usize];
         order[*slot as usize] = i as u32;
         *slot += 1;
+    }
+}
+
+/// Sort `keys` by their first element, stably (least significant byte
+/// first, four counting passes), using `spare` as the second buffer; a pass
+/// whose byte is the same in every key is skipped.
+fn radix_sort(keys: &mut Vec<(u32, u32)>, spare: &mut Vec<(u32, u32)>) {
+    let mut count = [[0u32; 256]; 4];
+    for &(k, _) in keys.iter() {
+        for (pass, c) in count.iter_mut().enumerate() {
+            c[(k >> (8 * pass)) as usize & 0xFF] += 1;
+        }
+    }
+    spare.clear();
+    spare.resize(keys.len(), (0, 0));
+    for (pass, c) in count.iter_mut().enumerate() {
+        if c.contains(&(keys.len() as u32)) {
+            continue;
+        }
+        let mut at = 0;
+        for n in c.iter_mut() {
+            (*n, at) = (at, at + *n);
+        }
+        for &e in keys.iter() {
+            let slot = &mut c[(e.0 >> (8 * pass)) as usize & 0xFF];
+            spare[*slot as usize] = e;
+            *slot += 1;
+        }
+        std::mem::swap(keys, spare);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::radix_sort;
+
+    /// The radix sort gives the stable sort's order, with keys that share
+    /// bytes, skip passes and tie.
+    #[test]
+    fn radix_sort_is_the_stable_sort() {
+        let mut x = 0x9E37_79B9u32;
+        for n in [0usize, 1, 2, 9, 100, 1000] {
+            for mask in [0u32, 0xFF, 0xFF00_0000, 0x0F0F_0F0F, u32::MAX] {
+                let mut keys: Vec<(u32, u32)> = (0..n as u32)
+                    .map(|i| {
+                        x ^= x << 13;
+                        x ^= x >> 17;
+                        x ^= x << 5;
+                        (x & mask, i)
+                    })
+                    .collect();
+                let mut want = keys.clone();
+                want.sort_by_key(|e| e.0);
+                radix_sort(&mut keys, &mut Vec::new());
+                assert_eq!(keys, want, "n = {n}, mask = {mask:#x}");
+            }
+        }
     }
 }
