@@ -76,52 +76,103 @@ pub struct PacketBounds {
     inv_hi: [f32; 3],
 }
 
-impl PacketBounds {
-    /// The bounds of the active lanes (`active[g]`, a float mask per group)
-    /// of `rays`.
-    pub fn new(rays: &[Ray<F8>], active: &[F8]) -> Self {
+/// The extents of some rays' origins and reciprocal directions per axis,
+/// from which [`PacketBounds`] are made: a group's are found once with
+/// vector operations, a packet's are the merge of its groups'.
+#[derive(Clone, Copy, Debug)]
+pub struct RayExtents {
+    o_lo: [f32; 3],
+    o_hi: [f32; 3],
+    inv_lo: [f32; 3],
+    inv_hi: [f32; 3],
+    /// Every ray has a finite origin and a finite, non-zero `1/D` on the axis.
+    finite: [bool; 3],
+    /// Some ray has `1/D < 0` on the axis; some ray has `1/D ≥ 0`.
+    any_neg: [bool; 3],
+    any_pos: [bool; 3],
+}
+
+impl RayExtents {
+    /// No rays.
+    const EMPTY: RayExtents = RayExtents {
+        o_lo: [f32::INFINITY; 3],
+        o_hi: [f32::NEG_INFINITY; 3],
+        inv_lo: [f32::INFINITY; 3],
+        inv_hi: [f32::NEG_INFINITY; 3],
+        finite: [true; 3],
+        any_neg: [false; 3],
+        any_pos: [false; 3],
+    };
+
+    /// The active lanes `act` (a float mask) of the group `r`.
+    pub fn of_group(r: &Ray<F8>, act: F8) -> Self {
+        let mut e = Self::EMPTY;
+        if act.none() {
+            return e;
+        }
         let inf = F8::splat(f32::INFINITY);
+        let hmin = |v: F8| v.to_array().into_iter().fold(f32::INFINITY, |m, x| x.min_cs(m));
+        let hmax = |v: F8| v.to_array().into_iter().fold(f32::NEG_INFINITY, |m, x| x.max_cs(m));
+        for (a, (o, i)) in [(r.o.x, r.inv.x), (r.o.y, r.inv.y), (r.o.z, r.inv.z)].into_iter().enumerate() {
+            // Finite origin, finite non-zero 1/D (NaN fails both).
+            let good = o.abs().lt(inf) & i.abs().lt(inf) & i.abs().gt(F8::ZERO);
+            e.finite[a] = (act & !good).none();
+            let n = i.lt(F8::ZERO);
+            e.any_neg[a] = (act & n).any();
+            e.any_pos[a] = (act & !n).any();
+            e.o_lo[a] = hmin(F8::select(act, o, inf));
+            e.o_hi[a] = hmax(F8::select(act, o, -inf));
+            e.inv_lo[a] = hmin(F8::select(act, i, inf));
+            e.inv_hi[a] = hmax(F8::select(act, i, -inf));
+        }
+        e
+    }
+
+    /// The extents of both sets of rays.
+    pub fn merge(&self, o: &Self) -> Self {
+        let f = |x: [f32; 3], y: [f32; 3], g: fn(f32, f32) -> f32| std::array::from_fn(|a| g(x[a], y[a]));
+        let b = |x: [bool; 3], y: [bool; 3], g: fn(bool, bool) -> bool| std::array::from_fn(|a| g(x[a], y[a]));
+        RayExtents {
+            o_lo: f(self.o_lo, o.o_lo, |x, y| x.min_cs(y)),
+            o_hi: f(self.o_hi, o.o_hi, |x, y| x.max_cs(y)),
+            inv_lo: f(self.inv_lo, o.inv_lo, |x, y| x.min_cs(y)),
+            inv_hi: f(self.inv_hi, o.inv_hi, |x, y| x.max_cs(y)),
+            finite: b(self.finite, o.finite, |x, y| x && y),
+            any_neg: b(self.any_neg, o.any_neg, |x, y| x || y),
+            any_pos: b(self.any_pos, o.any_pos, |x, y| x || y),
+        }
+    }
+
+    /// The interval bounds of these rays.
+    pub fn bounds(&self) -> PacketBounds {
         let mut b = PacketBounds {
             usable: [false; 3],
             neg: [false; 3],
             o_enter: [0.0; 3],
             o_exit: [0.0; 3],
-            inv_lo: [0.0; 3],
-            inv_hi: [0.0; 3],
+            inv_lo: self.inv_lo,
+            inv_hi: self.inv_hi,
         };
         for a in 0..3 {
-            let (mut olo, mut ohi, mut ilo, mut ihi) = (inf, -inf, inf, -inf);
-            let (mut ok, mut any_neg, mut any_pos) = (true, false, false);
-            for (r, &act) in rays.iter().zip(active) {
-                if act.none() {
-                    continue;
-                }
-                let (o, i) = match a {
-                    0 => (r.o.x, r.inv.x),
-                    1 => (r.o.y, r.inv.y),
-                    _ => (r.o.z, r.inv.z),
-                };
-                let (oa, ia) = (o.abs(), i.abs());
-                // Finite origin, finite non-zero 1/D (NaN fails both).
-                let good = oa.lt(inf) & ia.lt(inf) & ia.gt(F8::ZERO);
-                ok &= (act & !good).none();
-                let n = i.lt(F8::ZERO);
-                any_neg |= (act & n).any();
-                any_pos |= (act & !n).any();
-                olo = F8::select(act, o, inf).min_cs(olo);
-                ohi = F8::select(act, o, -inf).max_cs(ohi);
-                ilo = F8::select(act, i, inf).min_cs(ilo);
-                ihi = F8::select(act, i, -inf).max_cs(ihi);
-            }
-            let hmin = |v: F8| v.to_array().into_iter().fold(f32::INFINITY, |m, x| x.min_cs(m));
-            let hmax = |v: F8| v.to_array().into_iter().fold(f32::NEG_INFINITY, |m, x| x.max_cs(m));
-            let (olo, ohi, ilo, ihi) = (hmin(olo), hmax(ohi), hmin(ilo), hmax(ihi));
-            b.usable[a] = ok && any_neg != any_pos;
-            b.neg[a] = any_neg;
-            (b.o_enter[a], b.o_exit[a]) = if any_neg { (olo, ohi) } else { (ohi, olo) };
-            (b.inv_lo[a], b.inv_hi[a]) = (ilo, ihi);
+            b.usable[a] = self.finite[a] && self.any_neg[a] != self.any_pos[a];
+            b.neg[a] = self.any_neg[a];
+            (b.o_enter[a], b.o_exit[a]) =
+                if self.any_neg[a] { (self.o_lo[a], self.o_hi[a]) } else { (self.o_hi[a], self.o_lo[a]) };
         }
         b
+    }
+}
+
+impl PacketBounds {
+    /// The bounds of the active lanes (`active[g]`, a float mask per group)
+    /// of `rays`.
+    pub fn new(rays: &[Ray<F8>], active: &[F8]) -> Self {
+        rays.iter().zip(active).fold(RayExtents::EMPTY, |e, (r, &a)| e.merge(&RayExtents::of_group(r, a))).bounds()
+    }
+
+    /// No axis bounds anything (every axis has mixed signs or a ray not finite there).
+    pub fn unusable(&self) -> bool {
+        !self.usable.iter().any(|&u| u)
     }
 
     /// The children of `node` that some ray of the packet may enter no later
@@ -275,6 +326,12 @@ impl Query64 for Occluded64<'_> {
     }
 }
 
+/// The interval bounds of a packet and of each of its groups.
+struct Bounds {
+    packet: PacketBounds,
+    groups: [PacketBounds; GROUPS],
+}
+
 /// The large-packet traversal of one scene's 8-wide BVH.
 pub struct Traverser64<'a> {
     scene: &'a Scene,
@@ -293,9 +350,18 @@ impl<'a> Traverser64<'a> {
     /// usable interval bounds: it goes ray by ray through the 8-wide tree
     /// instead (Benthin et al. 2012's switch to single rays; the answer is
     /// the same, by the same pruning rule).
-    fn incoherent(rays: &[Ray<F8>], active: &[F8]) -> bool {
-        let b = PacketBounds::new(rays, active);
-        !b.usable.iter().any(|&u| u)
+    /// Returns `None` for such a packet, else the interval bounds of the
+    /// whole packet and of each group (the groups' extents are found once
+    /// and merged for the packet's).
+    fn bounds(rays: &[Ray<F8>], active: &[F8]) -> Option<Bounds> {
+        let mut groups = [RayExtents::EMPTY; GROUPS];
+        let mut all = RayExtents::EMPTY;
+        for (e, (r, &a)) in groups.iter_mut().zip(rays.iter().zip(active)) {
+            *e = RayExtents::of_group(r, a);
+            all = all.merge(e);
+        }
+        let packet = all.bounds();
+        (!packet.unusable()).then(|| Bounds { packet, groups: groups.map(|e| e.bounds()) })
     }
 
     /// The rays of group `g` lane by lane: `(lane, origin, direction)`.
@@ -327,7 +393,7 @@ impl<'a> Traverser64<'a> {
         for (b, &t) in best.iter_mut().zip(t_max) {
             *b = RayHit8::miss(t);
         }
-        if Self::incoherent(rays, active) {
+        let Some(bounds) = Self::bounds(rays, active) else {
             let mut stack = self.single.wide_stack();
             for (g, ray) in rays.iter().enumerate() {
                 let (mut t, mut u, mut v, mut p) =
@@ -340,11 +406,11 @@ impl<'a> Traverser64<'a> {
                 best[g] = RayHit8 { t: F8::from(t), u: F8::from(u), v: F8::from(v), prim: I8::from(p) };
             }
             return;
-        }
+        };
         let mut q = Closest64 { best, t_max, active, t_hi: 0.0 };
         q.settle();
         let mut c = TraversalCounters::default();
-        self.packet(&mut q, rays, &mut c);
+        self.packet(&mut q, rays, &bounds, &mut c);
         ctr.add(&c);
     }
 
@@ -363,7 +429,7 @@ impl<'a> Traverser64<'a> {
         let mut live = [F8::ZERO; GROUPS];
         live[..n].copy_from_slice(active);
         blocked.fill(F8::ZERO);
-        if Self::incoherent(rays, active) {
+        let Some(bounds) = Self::bounds(rays, active) else {
             let mut stack = self.single.wide_stack();
             for (g, ray) in rays.iter().enumerate() {
                 let tm = t_max[g].to_array();
@@ -376,7 +442,7 @@ impl<'a> Traverser64<'a> {
                 blocked[g] = F8::from(b);
             }
             return;
-        }
+        };
         let t_hi = t_max
             .iter()
             .zip(active)
@@ -384,7 +450,7 @@ impl<'a> Traverser64<'a> {
             .fold(f32::NEG_INFINITY, |x, y| y.max_cs(x));
         let mut q = Occluded64 { blocked, live, t_max, t_hi };
         let mut c = TraversalCounters::default();
-        self.packet(&mut q, rays, &mut c);
+        self.packet(&mut q, rays, &bounds, &mut c);
         ctr.add(&c);
     }
 
@@ -471,7 +537,9 @@ impl<'a> Traverser64<'a> {
 
     /// The one large-packet traversal, for either query.
     #[inline(always)]
-    fn packet<Q: Query64>(&self, q: &mut Q, rays: &[Ray<F8>], ctr: &mut TraversalCounters) {
+    /// `b` bounds the rays active on entry (a superset of those still live
+    /// after the unbounded primitives, so its culls stay conservative).
+    fn packet<Q: Query64>(&self, q: &mut Q, rays: &[Ray<F8>], b: &Bounds, ctr: &mut TraversalCounters) {
         let n = rays.len();
         for &i in &self.bvh.unbounded {
             for (g, ray) in rays.iter().enumerate() {
@@ -491,15 +559,7 @@ impl<'a> Traverser64<'a> {
         if wide.is_empty() || first == n {
             return;
         }
-        let mut live = [F8::ZERO; GROUPS];
-        for (g, l) in live[..n].iter_mut().enumerate() {
-            *l = q.live(g);
-        }
-        let bounds = PacketBounds::new(rays, &live[..n]);
-        let mut gb = [bounds; GROUPS];
-        for (g, b) in gb[..n].iter_mut().enumerate() {
-            *b = PacketBounds::new(&rays[g..g + 1], &live[g..g + 1]);
-        }
+        let (bounds, gb) = (&b.packet, &b.groups);
         let mut stack: Vec<Entry> = Vec::with_capacity(self.bvh.wide.stack_size());
         let mut next = Some(Entry {
             child: 0,
