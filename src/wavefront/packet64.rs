@@ -601,7 +601,7 @@ impl<'a> Traverser64<'a> {
                     }
                 }
                 if groups != 0 {
-                    ctr.prims += self.leaf(q, e.child, e.meta, rays, &gb, &enter, groups);
+                    ctr.prims += self.leaf(q, e.child, e.meta, rays, gb, &enter, groups);
                     if q.settle() {
                         return;
                     }
