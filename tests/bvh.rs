@@ -264,17 +264,21 @@ fn check_wide(scene: &Scene, bvh: &Bvh, label: &str, leaves: usize, binary_depth
                 // A binary leaf, or a whole subtree of at most LANES spheres or triangles.
                 let all =
                     |f: fn(&Shape) -> bool| bvh.prim_ids[first..first + n].iter().all(|&i| f(&scene.prims[i as usize]));
-                let spheres = all(|s| matches!(s, Shape::Sphere(_)));
-                let triangles = all(|s| matches!(s, Shape::Triangle(_)));
+                // A leaf of spheres, triangles and cones only (in any mix) has
+                // the kernels' copies, and a flag for each kind it holds.
+                let lanes = n <= LANES && all(|s| matches!(s, Shape::Sphere(_) | Shape::Triangle(_) | Shape::Cone(_)));
+                let any =
+                    |f: fn(&Shape) -> bool| bvh.prim_ids[first..first + n].iter().any(|&i| f(&scene.prims[i as usize]));
+                let spheres = lanes && any(|s| matches!(s, Shape::Sphere(_)));
+                let triangles = lanes && any(|s| matches!(s, Shape::Triangle(_)));
+                let cones = lanes && any(|s| matches!(s, Shape::Cone(_)));
                 assert_eq!(node.sphere_leaf(k), spheres, "{label}: wide leaf {first}+{n}: sphere flag");
                 assert_eq!(node.triangle_leaf(k), triangles, "{label}: wide leaf {first}+{n}: triangle flag");
-                assert!(
-                    n <= MAX_LEAF || ((spheres || triangles) && n <= LANES),
-                    "{label}: wide leaf {first}+{n} too big"
-                );
+                assert_eq!(node.cone_leaf(k), cones, "{label}: wide leaf {first}+{n}: cone flag");
+                assert!(n <= MAX_LEAF || lanes, "{label}: wide leaf {first}+{n} too big");
                 assert!(first + n <= covered.len(), "{label}: wide leaf {first}+{n} out of range");
                 covered[first..first + n].iter_mut().for_each(|c| *c += 1);
-                if spheres || triangles {
+                if lanes {
                     check_leaf_block(scene, bvh, label, first, n);
                 }
             } else {
@@ -296,21 +300,31 @@ fn check_wide(scene: &Scene, bvh: &Bvh, label: &str, leaves: usize, binary_depth
 fn check_leaf_block(scene: &Scene, bvh: &Bvh, label: &str, first: usize, n: usize) {
     let b: &LeafBlock = bvh.wide.lanes.block(first as u32);
     for l in 0..LANES {
-        let lane: Vec<u32> = b.rows[..15].iter().map(|r| r[l].to_bits()).collect();
+        let rows = b.data[..15].iter().chain(&b.clip[..6]);
+        let lane: Vec<u32> = rows.map(|r| r[l].to_bits()).collect();
         let want: Vec<f32> = if l < n {
             let shape = &scene.prims[bvh.prim_ids[first + l] as usize];
-            let (mut v, clip) = match shape {
-                Shape::Sphere(sp) => (vec![sp.center.x, sp.center.y, sp.center.z, sp.radius2], sp.clip),
-                Shape::Triangle(t) => (t.v.iter().flat_map(|p| p.to_array()).collect(), t.clip),
-                _ => unreachable!("a lane leaf holds spheres or triangles"),
+            let ones = f32::from_bits(u32::MAX);
+            // The kind mask rows: spheres, triangles, cones.
+            let kind = |k: usize| (0..3).map(|j| if j == k { ones } else { 0.0 }).collect::<Vec<f32>>();
+            let (mut v, clip, mask) = match shape {
+                Shape::Sphere(sp) => (vec![sp.center.x, sp.center.y, sp.center.z, sp.radius2], sp.clip, kind(0)),
+                Shape::Triangle(t) => (t.v.iter().flat_map(|p| p.to_array()).collect(), t.clip, kind(1)),
+                Shape::Cone(c) => {
+                    let mut v: Vec<f32> = [c.base, c.axis, c.mid].iter().flat_map(|p| p.to_array()).collect();
+                    v.extend([c.height, c.r0, c.slope]);
+                    (v, c.clip, kind(2))
+                }
+                _ => unreachable!("a lane leaf holds spheres, triangles or cones"),
             };
             assert_eq!(Some(clip), shape.clip_box(), "{label}: clip box");
-            v.resize(9, 0.0);
+            v.resize(12, 0.0);
+            v.extend(mask);
             v.extend(clip.min.to_array());
             v.extend(clip.max.to_array());
             v
         } else {
-            vec![0.0; 15]
+            vec![0.0; 21]
         };
         assert_eq!(
             lane,

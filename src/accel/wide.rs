@@ -13,7 +13,7 @@
 //! find the brute-force answer.
 
 use super::bvh::{Bvh, Node};
-use crate::geometry::Shape;
+use crate::geometry::{ConeLanes, Shape};
 use crate::math::lanes::{F8, LANES};
 use crate::math::vec::V3;
 use bytemuck::{Pod, Zeroable};
@@ -24,11 +24,16 @@ pub const WIDTH: usize = LANES;
 /// `meta` of a used slot has this bit; the low 16 bits are the leaf's
 /// primitive count (0: an interior child).
 pub const SLOT_USED: u32 = 1 << 31;
-/// `meta` bit of a leaf whose primitives are all spheres: their copies in
-/// [`LeafLanes`] let one ray test them all with one 8-wide kernel call.
+/// `meta` bit of a leaf that holds spheres and only primitives with an
+/// 8-wide kernel: their copies in [`LeafLanes`] let one ray test all its
+/// spheres with one 8-wide kernel call.
 pub const SLOT_SPHERES: u32 = 1 << 30;
-/// `meta` bit of a leaf whose primitives are all triangles (likewise).
+/// `meta` bit of such a leaf that holds triangles (likewise).
 pub const SLOT_TRIANGLES: u32 = 1 << 29;
+/// `meta` bit of such a leaf that holds cones (likewise).
+pub const SLOT_CONES: u32 = 1 << 28;
+/// Any of the kinds with an 8-wide leaf kernel.
+pub const SLOT_LANES: u32 = SLOT_SPHERES | SLOT_TRIANGLES | SLOT_CONES;
 const COUNT: u32 = 0xFFFF;
 
 /// The leaf primitive count held in a slot's `meta` (0: an interior child).
@@ -69,56 +74,91 @@ impl WideNode {
     pub fn leaf_count(&self, k: usize) -> u32 {
         meta_count(self.meta[k])
     }
-    /// Slot `k` is a leaf of spheres only.
+    /// Slot `k` is a leaf of 8-wide kinds that holds spheres.
     #[inline(always)]
     pub fn sphere_leaf(&self, k: usize) -> bool {
         self.meta[k] & SLOT_SPHERES != 0
     }
-    /// Slot `k` is a leaf of triangles only.
+    /// Slot `k` is a leaf of 8-wide kinds that holds triangles.
     #[inline(always)]
     pub fn triangle_leaf(&self, k: usize) -> bool {
         self.meta[k] & SLOT_TRIANGLES != 0
     }
-}
-
-/// Which 8-wide kernel a primitive's leaf can use.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum LaneKind {
-    Sphere,
-    Triangle,
-    Other,
-}
-
-fn lane_kind(s: &Shape) -> LaneKind {
-    match s {
-        Shape::Sphere(_) => LaneKind::Sphere,
-        Shape::Triangle(_) => LaneKind::Triangle,
-        _ => LaneKind::Other,
+    /// Slot `k` is a leaf of 8-wide kinds that holds cones.
+    #[inline(always)]
+    pub fn cone_leaf(&self, k: usize) -> bool {
+        self.meta[k] & SLOT_CONES != 0
     }
 }
 
+/// The `meta` bit of a primitive's kind ([`SLOT_SPHERES`],
+/// [`SLOT_TRIANGLES`], [`SLOT_CONES`]), or [`OTHER`] for a kind without an
+/// 8-wide kernel.
+fn lane_kind(s: &Shape) -> u32 {
+    match s {
+        Shape::Sphere(_) => SLOT_SPHERES,
+        Shape::Triangle(_) => SLOT_TRIANGLES,
+        Shape::Cone(_) => SLOT_CONES,
+        _ => OTHER,
+    }
+}
+
+/// The kind bit of primitives without an 8-wide kernel (never in `meta`).
+const OTHER: u32 = 1 << 27;
+
+/// Columns of [`LeafLanes`] holding a primitive's own values (a cone's
+/// twelve are the most).
+const DATA: usize = 12;
+/// The rows of [`LeafBlock::data`] that mark, as float masks, the lanes
+/// holding spheres, triangles and cones (one leaf may mix the three).
+const KIND_ROWS: usize = DATA;
 /// Column of the clip boxes in [`LeafLanes`]: `min` in `CLIP..CLIP + 3`,
 /// `max` in `CLIP + 3..CLIP + 6`.
-const CLIP: usize = 9;
+pub const CLIP: usize = DATA;
+/// Columns of [`LeafLanes`].
+const COLUMNS: usize = CLIP + 6;
 
-/// One wide leaf of spheres or triangles as one contiguous, cache-line
+/// A primitive's values as its 8-wide kernel takes them (columns `0..DATA`
+/// of [`LeafLanes`], zero past its own) and its clip box; `None` for a
+/// kind without one.
+fn lane_values(s: &Shape) -> Option<([f32; DATA], crate::geometry::Aabb)> {
+    let mut v = [0.0; DATA];
+    let (vals, clip): (Vec<f32>, _) = match s {
+        Shape::Sphere(sp) => (vec![sp.center.x, sp.center.y, sp.center.z, sp.radius2], sp.clip),
+        Shape::Triangle(t) => (t.v.iter().flat_map(|p| p.to_array()).collect(), t.clip),
+        Shape::Cone(c) => {
+            let mut x: Vec<f32> = [c.base, c.axis, c.mid].iter().flat_map(|p| p.to_array()).collect();
+            x.extend([c.height, c.r0, c.slope]);
+            (x, c.clip)
+        }
+        _ => return None,
+    };
+    v[..vals.len()].copy_from_slice(&vals);
+    Some((v, clip))
+}
+
+/// One wide leaf of spheres, triangles or cones as one contiguous, cache-line
 /// aligned block of eight lanes (lanes past the leaf's count are zero and
-/// never read): rows as the columns of [`LeafLanes`] (a sphere's centre and
-/// `r²` in rows 0–3, a triangle's vertices in rows 0–8, the clip box's `min`
-/// in rows 9–11 and `max` in rows 12–14; row 15 pads to 512 bytes). One leaf
-/// test touches 8 cache lines instead of one 32-byte piece of each of 15
-/// columns, which is what incoherent single rays pay for.
+/// never read): the columns of [`LeafLanes`] as rows, a primitive's own
+/// values in `data` (a sphere's centre and `r²` in rows 0–3, a triangle's
+/// vertices in rows 0–8, a cone's base, axis, middle, height, `r0` and
+/// slope in rows 0–11) and its clip box in `clip` (`min` in rows 0–2, `max`
+/// in 3–5; the rest pads). One leaf test touches the block's few cache
+/// lines instead of one 32-byte piece of each column, which is what
+/// incoherent single rays pay for.
 #[repr(C, align(64))]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct LeafBlock {
-    pub rows: [[f32; LANES]; 16],
+    pub data: [[f32; LANES]; 16],
+    pub clip: [[f32; LANES]; 8],
 }
-const _: () = assert!(std::mem::size_of::<LeafBlock>() == 512);
+const _: () = assert!(std::mem::size_of::<LeafBlock>() == 768);
 
 impl LeafBlock {
     #[inline(always)]
     fn row(&self, r: usize) -> F8 {
-        F8::from(self.rows[r & 15])
+        // `& 15` keeps the index provably in bounds, so no check is emitted.
+        F8::from(self.data[r & 15])
     }
 
     #[inline(always)]
@@ -138,19 +178,46 @@ impl LeafBlock {
         (self.v8(0), self.v8(3), self.v8(6))
     }
 
+    /// The cones.
+    #[inline(always)]
+    pub fn cones8(&self) -> ConeLanes<F8> {
+        ConeLanes {
+            base: self.v8(0),
+            axis: self.v8(3),
+            mid: self.v8(6),
+            height: self.row(9),
+            r0: self.row(10),
+            slope: self.row(11),
+        }
+    }
+
+    /// The lanes holding primitives of `kind` (one `meta` kind bit), as a float mask.
+    #[inline(always)]
+    pub fn kind_mask(&self, kind: u32) -> F8 {
+        self.row(KIND_ROWS + kind_index(kind))
+    }
+
     /// The clip boxes as near and far planes, from the rows
     /// [`clip_rows`] chose for the ray's direction.
     #[inline(always)]
     pub fn clip8(&self, rows: &ClipRows) -> (V3<F8>, V3<F8>) {
         let (n, f) = (&rows.near, &rows.far);
-        (
-            V3::new(self.row(n[0]), self.row(n[1]), self.row(n[2])),
-            V3::new(self.row(f[0]), self.row(f[1]), self.row(f[2])),
-        )
+        let c = |r: usize| F8::from(self.clip[r & 7]);
+        (V3::new(c(n[0]), c(n[1]), c(n[2])), V3::new(c(f[0]), c(f[1]), c(f[2])))
     }
 }
 
-/// The rows of a [`LeafBlock`] holding a ray's near and far clip planes per axis.
+/// 0, 1, 2 for the kind bits of spheres, triangles and cones.
+#[inline(always)]
+fn kind_index(kind: u32) -> usize {
+    match kind {
+        SLOT_SPHERES => 0,
+        SLOT_TRIANGLES => 1,
+        _ => 2,
+    }
+}
+
+/// The rows of a [`LeafBlock`]'s `clip` holding a ray's near and far clip planes per axis.
 #[derive(Clone, Copy, Debug)]
 pub struct ClipRows {
     pub near: [usize; 3],
@@ -160,21 +227,25 @@ pub struct ClipRows {
 /// [`ClipRows`] for a ray whose direction is negative along the axes marked in `neg`.
 #[inline(always)]
 pub fn clip_rows(neg: [bool; 3]) -> ClipRows {
-    let row = |a: usize, near: bool| if neg[a] == near { CLIP + 3 + a } else { CLIP + a };
+    let row = |a: usize, near: bool| if neg[a] == near { 3 + a } else { a };
     ClipRows { near: [row(0, true), row(1, true), row(2, true)], far: [row(0, false), row(1, false), row(2, false)] }
 }
 
-/// The spheres and triangles of the leaves, by position in `prim_ids`
+/// The spheres, triangles and cones of the leaves, by position in `prim_ids`
 /// (structure of arrays, padded by `LANES − 1` so eight lanes can be loaded
 /// from any leaf start), exactly as their [`Shape`]s hold them: a sphere's
 /// centre and `r²` in columns 0–3, a triangle's vertices `a, b, c` in
-/// columns 0–8, and either's padded clip box (`min`, `max`) in columns 9–14.
-/// Positions of other primitives are zero and never read.
-/// The same data once more as one [`LeafBlock`] per wide leaf of spheres or
-/// triangles, found through `block_at` (by the leaf's first position).
+/// columns 0–8, a cone's base, unit axis, middle, height, `r0` and slope
+/// in columns 0–11, and each one's padded clip box (`min`, `max`) in
+/// columns [`CLIP`]`..CLIP + 6`. Positions of other primitives are zero and
+/// never read. The same data once more as one [`LeafBlock`] per wide leaf
+/// of one of these kinds, found through `block_at` (by the leaf's first
+/// position).
 #[derive(Clone, Debug, Default)]
 pub struct LeafLanes {
-    pub cols: [Vec<f32>; 15],
+    pub cols: [Vec<f32>; COLUMNS],
+    /// Per position: the primitive's kind bit (as in `meta`; 0 for other kinds).
+    pub kind: Vec<u32>,
     pub blocks: Vec<LeafBlock>,
     /// Per position in `prim_ids`: the block of the leaf starting there
     /// (`u32::MAX` where none starts).
@@ -186,15 +257,12 @@ impl LeafLanes {
         let n = prim_ids.len() + LANES - 1;
         let mut s = LeafLanes {
             cols: std::array::from_fn(|_| vec![0.0; n]),
+            kind: prim_ids.iter().map(|&i| lane_kind(&prims[i as usize]) & SLOT_LANES).collect(),
             blocks: Vec::with_capacity(leaves.len()),
             block_at: vec![u32::MAX; prim_ids.len()],
         };
         for (k, &i) in prim_ids.iter().enumerate() {
-            let (v, clip): (Vec<f32>, _) = match &prims[i as usize] {
-                Shape::Sphere(sp) => (vec![sp.center.x, sp.center.y, sp.center.z, sp.radius2], sp.clip),
-                Shape::Triangle(t) => (t.v.iter().flat_map(|p| p.to_array()).collect(), t.clip),
-                _ => continue,
-            };
+            let Some((v, clip)) = lane_values(&prims[i as usize]) else { continue };
             for (col, &x) in s.cols.iter_mut().zip(&v) {
                 col[k] = x;
             }
@@ -205,8 +273,13 @@ impl LeafLanes {
         }
         for &(first, count) in leaves {
             let mut b = LeafBlock::zeroed();
+            let range = first as usize..(first + count) as usize;
             for (r, col) in s.cols.iter().enumerate() {
-                b.rows[r][..count as usize].copy_from_slice(&col[first as usize..(first + count) as usize]);
+                let row = if r < CLIP { &mut b.data[r] } else { &mut b.clip[r - CLIP] };
+                row[..count as usize].copy_from_slice(&col[range.clone()]);
+            }
+            for (l, &kind) in s.kind[range].iter().enumerate() {
+                b.data[KIND_ROWS + kind_index(kind)][l] = f32::from_bits(u32::MAX);
             }
             s.block_at[first as usize] = s.blocks.len() as u32;
             s.blocks.push(b);
@@ -214,43 +287,10 @@ impl LeafLanes {
         s
     }
 
-    /// The block of the sphere or triangle leaf starting at position `first`.
+    /// The block of the sphere, triangle or cone leaf starting at position `first`.
     #[inline(always)]
     pub fn block(&self, first: u32) -> &LeafBlock {
         &self.blocks[self.block_at[first as usize] as usize]
-    }
-
-    #[inline(always)]
-    fn col8(&self, c: usize, k: usize) -> F8 {
-        F8::from(<[f32; LANES]>::try_from(&self.cols[c][k..k + LANES]).expect("padded"))
-    }
-
-    #[inline(always)]
-    fn v8(&self, c: usize, k: usize) -> V3<F8> {
-        V3::new(self.col8(c, k), self.col8(c + 1, k), self.col8(c + 2, k))
-    }
-
-    /// Spheres at positions `k .. k + 8`: centres and `r²`.
-    #[inline(always)]
-    pub fn spheres8(&self, k: usize) -> (V3<F8>, F8) {
-        (self.v8(0, k), self.col8(3, k))
-    }
-
-    /// Triangles at positions `k .. k + 8`: vertices `a, b, c`.
-    #[inline(always)]
-    pub fn triangles8(&self, k: usize) -> (V3<F8>, V3<F8>, V3<F8>) {
-        (self.v8(0, k), self.v8(3, k), self.v8(6, k))
-    }
-
-    /// The clip boxes at positions `k .. k + 8` as near and far planes for a
-    /// ray whose direction is negative along the axes marked in `neg`.
-    #[inline(always)]
-    pub fn clip8(&self, k: usize, neg: [bool; 3]) -> (V3<F8>, V3<F8>) {
-        let plane = |a: usize, near: bool| self.col8(if neg[a] == near { CLIP + 3 + a } else { CLIP + a }, k);
-        (
-            V3::new(plane(0, true), plane(1, true), plane(2, true)),
-            V3::new(plane(0, false), plane(1, false), plane(2, false)),
-        )
     }
 }
 
@@ -268,11 +308,11 @@ impl WideBvh {
     pub fn collapse(bvh: &Bvh, prims: &[Shape]) -> WideBvh {
         let mut w = WideBvh::default();
         if !bvh.nodes.is_empty() {
-            let kinds: Vec<LaneKind> = bvh.prim_ids.iter().map(|&i| lane_kind(&prims[i as usize])).collect();
+            let kinds: Vec<u32> = bvh.prim_ids.iter().map(|&i| lane_kind(&prims[i as usize])).collect();
             w.depth = collapse_node(bvh, &Leaves::new(bvh, &kinds), 0, &mut w.nodes);
             let mut lane_leaves = Vec::new();
             for n in &w.nodes {
-                for k in (0..WIDTH).filter(|&k| n.sphere_leaf(k) || n.triangle_leaf(k)) {
+                for k in (0..WIDTH).filter(|&k| n.meta[k] & SLOT_LANES != 0) {
                     lane_leaves.push((n.child[k], n.leaf_count(k)));
                 }
             }
@@ -289,40 +329,49 @@ impl WideBvh {
 }
 
 /// Which binary nodes become leaves of the wide tree, and their primitives:
-/// every binary leaf, and every subtree of at most [`LANES`] primitives that
-/// are all spheres or all triangles (a subtree's primitives are contiguous
-/// in `prim_ids`, and one 8-wide test covers them all, so its interior boxes
-/// would only cost).
+/// every binary leaf, and every subtree of at most [`LANES`] primitives
+/// that all have an 8-wide kernel (spheres, triangles, cones, in any mix: a
+/// subtree's primitives are contiguous in `prim_ids`, and one 8-wide test
+/// per kind covers them all, so its interior boxes would only cost).
 struct Leaves {
     /// Per binary node: `(first, count)` of its subtree's primitives.
     range: Vec<(u32, u32)>,
     /// Per binary node: its subtree is one wide leaf.
     leaf: Vec<bool>,
-    /// Per binary node: the kind all its subtree's primitives share, if any.
-    kind: Vec<LaneKind>,
+    /// Per binary node: the kind bits of its subtree's primitives.
+    kind: Vec<u32>,
 }
 
 impl Leaves {
-    fn new(bvh: &Bvh, kinds: &[LaneKind]) -> Leaves {
+    fn new(bvh: &Bvh, kinds: &[u32]) -> Leaves {
         let n = bvh.nodes.len();
-        let mut l = Leaves { range: vec![(0, 0); n], leaf: vec![false; n], kind: vec![LaneKind::Other; n] };
-        let common = |a: LaneKind, b: LaneKind| if a == b { a } else { LaneKind::Other };
+        let mut l = Leaves { range: vec![(0, 0); n], leaf: vec![false; n], kind: vec![0; n] };
         // Children come after their parent, so a reverse sweep sees them first.
         for i in (0..n).rev() {
             let node = &bvh.nodes[i];
             if node.is_leaf() {
                 let r = node.first as usize..(node.first + node.count()) as usize;
                 l.range[i] = (node.first, node.count());
-                l.kind[i] = kinds[r].iter().copied().reduce(common).unwrap_or(LaneKind::Other);
+                l.kind[i] = kinds[r].iter().fold(0, |k, &x| k | x);
                 l.leaf[i] = true;
             } else {
                 let (a, b) = (node.first as usize, node.first as usize + 1);
                 l.range[i] = (l.range[a].0, l.range[a].1 + l.range[b].1);
-                l.kind[i] = common(l.kind[a], l.kind[b]);
-                l.leaf[i] = l.kind[i] != LaneKind::Other && l.range[i].1 as usize <= LANES;
+                l.kind[i] = l.kind[a] | l.kind[b];
+                l.leaf[i] = l.kind[i] & OTHER == 0 && l.range[i].1 as usize <= LANES;
             }
         }
         l
+    }
+
+    /// The `meta` kind bits of the wide leaf at binary node `i`: its kinds
+    /// when all have an 8-wide kernel (and it fits one), else none.
+    fn lane_bits(&self, i: usize) -> u32 {
+        if self.kind[i] & OTHER == 0 && self.range[i].1 as usize <= LANES {
+            self.kind[i]
+        } else {
+            0
+        }
     }
 }
 
@@ -359,12 +408,7 @@ fn collapse_node(bvh: &Bvh, leaves: &Leaves, n: usize, out: &mut Vec<WideNode>) 
         if leaves.leaf[s] {
             let (first, count) = leaves.range[s];
             w.child[k] = first;
-            let kind = match leaves.kind[s] {
-                LaneKind::Sphere => SLOT_SPHERES,
-                LaneKind::Triangle => SLOT_TRIANGLES,
-                LaneKind::Other => 0,
-            };
-            w.meta[k] = SLOT_USED | kind | count;
+            w.meta[k] = SLOT_USED | leaves.lane_bits(s) | count;
         } else {
             w.child[k] = out.len() as u32;
             w.meta[k] = SLOT_USED;

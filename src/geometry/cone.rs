@@ -52,48 +52,16 @@ impl Cone {
     /// the cone's padded box.
     #[inline(always)]
     pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
-        let (o, d) = (ray.o, ray.d);
-        let a = V3::splat(self.axis);
-        let k = T::splat(self.slope);
-        let h = T::splat(self.height);
-        /* re-origin near the cone: at the ray's closest approach to the axis
-        line (at its point nearest the middle for rays along the axis) */
-        let ts_mid = dot(V3::splat(self.mid) - o, d) / dot(d, d);
-        let w0 = o - V3::splat(self.base);
-        let dr0 = d - a.scale(dot(d, a));
-        let den = dot(dr0, dr0);
-        let ts_axis = dot(w0, dr0).neg() / den;
-        let ts = T::select(den.gt(T::splat(1e-6) * dot(d, d)), ts_axis, ts_mid);
-        let o2 = o + d.scale(ts);
-        /* axial and radial parts */
-        let w = o2 - V3::splat(self.base);
-        let da = dot(d, a);
-        let wa = dot(w, a);
-        let dr = d - a.scale(da);
-        let wr = w - a.scale(wa);
-        let rho = T::splat(self.r0) + k * wa;
-        /* quadratic */
-        let qa = dot(dr, dr) - k * k * (da * da);
-        let qb = dot(dr, wr) - k * da * rho;
-        let qc = dot(wr, wr) - rho * rho;
-        let disc = qb * qb - qa * qc;
-        let sq = disc.sqrt();
-        let q = T::select(qb.lt(T::zero()), sq - qb, (qb + sq).neg());
-        let u0 = q / qa;
-        let u1 = qc / q;
-        // A NaN root (0/0) fails the range tests below; the other root is still tried.
-        let (ulo, uhi) = (u0.min_cs(u1), u1.max_cs(u0));
-        let (lo, hi) = (ts + ulo, ts + uhi);
-        /* height range, nearer root first */
-        let s_lo = wa + ulo * da;
-        let s_hi = wa + uhi * da;
+        let c = ConeLanes {
+            base: V3::splat(self.base),
+            axis: V3::splat(self.axis),
+            mid: V3::splat(self.mid),
+            height: T::splat(self.height),
+            r0: T::splat(self.r0),
+            slope: T::splat(self.slope),
+        };
         let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
-        let ok_lo = clip(in_range(lo, t_max) & s_lo.ge(T::zero()) & s_lo.le(h), near, far, o, ray.inv, lo);
-        let ok_hi = clip(in_range(hi, t_max) & s_hi.ge(T::zero()) & s_hi.le(h), near, far, o, ray.inv, hi);
-        let t = T::select(ok_lo, lo, hi);
-        let s = T::select(ok_lo, s_lo, s_hi);
-        let mask = disc.ge(T::zero()) & (ok_lo | ok_hi);
-        Candidate { mask, t, u: s, v: T::zero() }
+        intersect_cone_lanes(&c, near, far, ray, t_max)
     }
 
     /// Outward normal: the radial direction tilted by the slope,
@@ -116,4 +84,70 @@ impl Cone {
         }
         b
     }
+}
+
+/// The values of a cone per lane, as [`intersect_cone_lanes`] takes them
+/// (the fields of [`Cone`] of the same names).
+#[derive(Clone, Copy, Debug)]
+pub struct ConeLanes<T> {
+    pub base: V3<T>,
+    pub axis: V3<T>,
+    pub mid: V3<T>,
+    pub height: T,
+    pub r0: T,
+    pub slope: T,
+}
+
+/// [`Cone::intersect`] with a cone per lane: the same operations in the
+/// same order, so a lane's bits are the one-cone test's. `near`, `far` are
+/// the planes of each cone's padded clip box for this ray.
+#[inline(always)]
+pub fn intersect_cone_lanes<T: Real>(
+    c: &ConeLanes<T>,
+    near: V3<T>,
+    far: V3<T>,
+    ray: &Ray<T>,
+    t_max: T,
+) -> Candidate<T> {
+    let (o, d) = (ray.o, ray.d);
+    let a = c.axis;
+    let k = c.slope;
+    let h = c.height;
+    /* re-origin near the cone: at the ray's closest approach to the axis
+    line (at its point nearest the middle for rays along the axis) */
+    let ts_mid = dot(c.mid - o, d) / dot(d, d);
+    let w0 = o - c.base;
+    let dr0 = d - a.scale(dot(d, a));
+    let den = dot(dr0, dr0);
+    let ts_axis = dot(w0, dr0).neg() / den;
+    let ts = T::select(den.gt(T::splat(1e-6) * dot(d, d)), ts_axis, ts_mid);
+    let o2 = o + d.scale(ts);
+    /* axial and radial parts */
+    let w = o2 - c.base;
+    let da = dot(d, a);
+    let wa = dot(w, a);
+    let dr = d - a.scale(da);
+    let wr = w - a.scale(wa);
+    let rho = c.r0 + k * wa;
+    /* quadratic */
+    let qa = dot(dr, dr) - k * k * (da * da);
+    let qb = dot(dr, wr) - k * da * rho;
+    let qc = dot(wr, wr) - rho * rho;
+    let disc = qb * qb - qa * qc;
+    let sq = disc.sqrt();
+    let q = T::select(qb.lt(T::zero()), sq - qb, (qb + sq).neg());
+    let u0 = q / qa;
+    let u1 = qc / q;
+    // A NaN root (0/0) fails the range tests below; the other root is still tried.
+    let (ulo, uhi) = (u0.min_cs(u1), u1.max_cs(u0));
+    let (lo, hi) = (ts + ulo, ts + uhi);
+    /* height range, nearer root first */
+    let s_lo = wa + ulo * da;
+    let s_hi = wa + uhi * da;
+    let ok_lo = clip(in_range(lo, t_max) & s_lo.ge(T::zero()) & s_lo.le(h), near, far, o, ray.inv, lo);
+    let ok_hi = clip(in_range(hi, t_max) & s_hi.ge(T::zero()) & s_hi.le(h), near, far, o, ray.inv, hi);
+    let t = T::select(ok_lo, lo, hi);
+    let s = T::select(ok_lo, s_lo, s_hi);
+    let mask = disc.ge(T::zero()) & (ok_lo | ok_hi);
+    Candidate { mask, t, u: s, v: T::zero() }
 }

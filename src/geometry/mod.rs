@@ -12,7 +12,7 @@ pub mod slab;
 mod sphere;
 mod triangle;
 
-pub use cone::Cone;
+pub use cone::{intersect_cone_lanes, Cone, ConeLanes};
 pub use plane::Plane;
 pub use polygon::Polygon;
 pub use ray::Ray;

@@ -29,9 +29,11 @@
 
 use super::traverse::{TraversalCounters, Traverser8};
 use crate::accel::bvh::Bvh;
-use crate::accel::wide::{meta_count, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
+use crate::accel::wide::{meta_count, WideNode, CLIP, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
 use crate::geometry::slab::{box_planes, slab, slab_planes};
-use crate::geometry::{intersect_sphere_lanes, intersect_triangle_lanes, Candidate, Ray, RayHit8};
+use crate::geometry::{
+    intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, Candidate, ConeLanes, Ray, RayHit8,
+};
 use crate::math::lanes::{Real, F8, I8, LANES};
 use crate::math::vec::V3;
 use crate::scene::Scene;
@@ -44,9 +46,6 @@ pub const GROUPS: usize = PACKET / LANES;
 /// Relative widening of the slab interval: the same 2⁻²⁰ as
 /// [`crate::geometry::slab`], applied by the same formula.
 const WIDEN: f32 = 1.0 / (1u32 << 20) as f32;
-
-/// Column of the clip boxes in [`crate::accel::wide::LeafLanes`] (`min`, then `max`).
-const CLIP: usize = 9;
 
 /// The packet's rays as intervals, per axis, for the conservative cull:
 /// origins in `[o_lo, o_hi]`, reciprocal directions in `[inv_lo, inv_hi]`.
@@ -326,6 +325,13 @@ impl Query64 for Occluded64<'_> {
     }
 }
 
+/// One cone against a group of rays (out of line, so the sphere and
+/// triangle leaves' loop stays small).
+#[inline(never)]
+fn cone_splat(c: &ConeLanes<F8>, near: V3<F8>, far: V3<F8>, ray: &Ray<F8>, t_max: F8) -> Candidate<F8> {
+    intersect_cone_lanes::<F8>(c, near, far, ray, t_max)
+}
+
 /// The interval bounds of a packet and of each of its groups.
 struct Bounds {
     packet: PacketBounds,
@@ -465,11 +471,12 @@ impl<'a> Traverser64<'a> {
 
     /// Test the leaf of primitives at `first` (in `prim_ids` order; `meta`
     /// as in [`WideNode`]) against the lanes `enter[g]` of the groups in
-    /// `groups`. Spheres and triangles come from the leaf's own copies in
+    /// `groups`. Spheres, triangles and cones (a leaf of only these kinds,
+    /// in any mix) come from the leaf's own copies in
     /// [`crate::accel::wide::LeafLanes`] (the values their
     /// [`crate::geometry::Shape`] holds, contiguous in memory, splat over
-    /// the group's rays: the formula of `Sphere::intersect` and
-    /// `Triangle::intersect`), after a cull of their eight padded boxes by
+    /// the group's rays: the formula of `Sphere::intersect`,
+    /// `Triangle::intersect` and `Cone::intersect`), after a cull of their eight padded boxes by
     /// the group's interval bounds `gb[g]` (a primitive's hits lie inside its
     /// box, so a box every ray of the group rejects holds none of its hits);
     /// other primitives go through [`crate::geometry::Shape::intersect`].
@@ -491,7 +498,7 @@ impl<'a> Traverser64<'a> {
         let k0 = first as usize;
         let ids = &self.bvh.prim_ids[k0..k0 + count];
         let all = (1u32 << count) - 1;
-        if meta & (SLOT_SPHERES | SLOT_TRIANGLES) == 0 {
+        if meta & SLOT_LANES == 0 {
             while groups != 0 {
                 let g = groups.trailing_zeros() as usize;
                 groups &= groups - 1;
@@ -506,7 +513,6 @@ impl<'a> Traverser64<'a> {
         let col8 = |c: usize| F8::from(<[f32; LANES]>::try_from(&lanes.cols[c][k0..k0 + LANES]).expect("padded"));
         let (bmin, bmax) =
             ([col8(CLIP), col8(CLIP + 1), col8(CLIP + 2)], [col8(CLIP + 3), col8(CLIP + 4), col8(CLIP + 5)]);
-        let triangles = meta & SLOT_TRIANGLES != 0;
         while groups != 0 {
             let g = groups.trailing_zeros() as usize;
             groups &= groups - 1;
@@ -524,10 +530,16 @@ impl<'a> Traverser64<'a> {
                 let k = k0 + j;
                 let v = |c: usize| V3::splat(V3::new(lanes.cols[c][k], lanes.cols[c + 1][k], lanes.cols[c + 2][k]));
                 let (near, far) = box_planes(v(CLIP), v(CLIP + 3), ray.inv);
-                let h = if triangles {
+                let x = |c: usize| F8::splat(lanes.cols[c][k]);
+                // The leaf's one kind, or in a mixed leaf this primitive's.
+                let kind = if (meta & SLOT_LANES).is_power_of_two() { meta & SLOT_LANES } else { lanes.kind[k] };
+                let h = if kind == SLOT_TRIANGLES {
                     intersect_triangle_lanes::<F8>(v(0), v(3), v(6), near, far, ray, q.t_max(g))
+                } else if kind == SLOT_SPHERES {
+                    intersect_sphere_lanes::<F8>(v(0), x(3), near, far, ray, q.t_max(g))
                 } else {
-                    intersect_sphere_lanes::<F8>(v(0), F8::splat(lanes.cols[3][k]), near, far, ray, q.t_max(g))
+                    let c = ConeLanes { base: v(0), axis: v(3), mid: v(6), height: x(9), r0: x(10), slope: x(11) };
+                    cone_splat(&c, near, far, ray, q.t_max(g))
                 };
                 q.take(ids[j], g, &h, m);
             }

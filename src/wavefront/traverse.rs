@@ -24,11 +24,15 @@
 //! force, bit for bit.
 
 use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
-use crate::accel::wide::{clip_rows, meta_count, ClipRows, WideNode, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
-use crate::geometry::{
-    intersect_sphere_lanes, intersect_triangle_lanes, Candidate, Ray, RayHit, RayHit1, RayHit8, MISS,
+use crate::accel::wide::{
+    clip_rows, meta_count, ClipRows, LeafBlock, WideNode, SLOT_CONES, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES,
+    SLOT_USED, WIDTH,
 };
-use crate::math::lanes::{F8, I8, LANES};
+use crate::geometry::{
+    intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, Candidate, Ray, RayHit, RayHit1, RayHit8,
+    MISS,
+};
+use crate::math::lanes::{Real, F8, I8, LANES};
 use crate::math::vec::{Vec3, Vec3x8, V3};
 use crate::scene::Scene;
 
@@ -310,26 +314,64 @@ impl<'a> Traverser8<'a> {
         ((hit & used).move_mask() as u32, enter.to_array())
     }
 
-    /// One ray against all the spheres, or all the triangles, of the leaf at
-    /// `first` in one 8-wide kernel call (lanes past the leaf's count are
-    /// padding); `None` for a leaf of other primitives.
+    /// One ray against all the primitives of the leaf at `first`, one
+    /// 8-wide kernel call per kind it holds (spheres, triangles, cones; in
+    /// a mixed leaf each lane keeps its own kind's answer; lanes past the
+    /// leaf's count are padding); `None` for a leaf of other primitives.
     #[inline(always)]
     fn leaf8(&self, meta: u32, first: u32, ray: &WideRay) -> Option<Candidate<F8>> {
-        if meta & (SLOT_SPHERES | SLOT_TRIANGLES) == 0 {
+        let kinds = meta & SLOT_LANES;
+        if kinds == 0 {
             return None;
         }
         let block = self.bvh.wide.lanes.block(first);
-        if meta & SLOT_SPHERES != 0 {
-            let (c, r2) = block.spheres8();
-            let (near, far) = block.clip8(&ray.clip);
-            Some(intersect_sphere_lanes::<F8>(c, r2, near, far, &ray.r, ray.t_max))
-        } else if meta & SLOT_TRIANGLES != 0 {
-            let (a, b, c) = block.triangles8();
-            let (near, far) = block.clip8(&ray.clip);
-            Some(intersect_triangle_lanes::<F8>(a, b, c, near, far, &ray.r, ray.t_max))
-        } else {
-            None
+        Some(match kinds {
+            SLOT_TRIANGLES => {
+                let (a, b, c) = block.triangles8();
+                let (near, far) = block.clip8(&ray.clip);
+                intersect_triangle_lanes::<F8>(a, b, c, near, far, &ray.r, ray.t_max)
+            }
+            SLOT_SPHERES => {
+                let (c, r2) = block.spheres8();
+                let (near, far) = block.clip8(&ray.clip);
+                intersect_sphere_lanes::<F8>(c, r2, near, far, &ray.r, ray.t_max)
+            }
+            _ => Self::leaf8_cones_or_mixed(kinds, block, ray),
+        })
+    }
+
+    /// [`Self::leaf8`] for a leaf of cones, or of more than one kind (out
+    /// of line: the sphere and triangle leaves stay small and hot).
+    #[inline(never)]
+    fn leaf8_cones_or_mixed(kinds: u32, block: &LeafBlock, ray: &WideRay) -> Candidate<F8> {
+        let (near, far) = block.clip8(&ray.clip);
+        let test = |kind: u32| match kind {
+            SLOT_SPHERES => {
+                let (c, r2) = block.spheres8();
+                intersect_sphere_lanes::<F8>(c, r2, near, far, &ray.r, ray.t_max)
+            }
+            SLOT_TRIANGLES => {
+                let (a, b, c) = block.triangles8();
+                intersect_triangle_lanes::<F8>(a, b, c, near, far, &ray.r, ray.t_max)
+            }
+            _ => intersect_cone_lanes::<F8>(&block.cones8(), near, far, &ray.r, ray.t_max),
+        };
+        if kinds == SLOT_CONES {
+            return test(SLOT_CONES);
         }
+        let mut h = Candidate { mask: F8::ZERO, t: F8::ZERO, u: F8::ZERO, v: F8::ZERO };
+        for kind in [SLOT_SPHERES, SLOT_TRIANGLES, SLOT_CONES] {
+            if kinds & kind != 0 {
+                let (c, m) = (test(kind), block.kind_mask(kind));
+                h = Candidate {
+                    mask: F8::select(m, c.mask, h.mask),
+                    t: F8::select(m, c.t, h.t),
+                    u: F8::select(m, c.u, h.u),
+                    v: F8::select(m, c.v, h.v),
+                };
+            }
+        }
+        h
     }
 
     /// The `count` primitives of the wide leaf at `first` against one ray:
