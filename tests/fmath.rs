@@ -111,3 +111,74 @@ fn edge_cases_follow_ieee_where_the_model_meets_them() {
     // The smallest subnormal region: e^−103.5 is about 1.0e-45.
     assert!(exp(-103.2) > 0.0);
 }
+
+/// Values that reach every branch of `pow` and `exp`: the special cases,
+/// both sides of the `f64` exponent limits, subnormals, and ordinary ones.
+const SPECIAL: [f32; 22] = [
+    0.0,
+    -0.0,
+    1.0,
+    -1.0,
+    0.5,
+    2.0,
+    1e-30,
+    1e-45,
+    f32::MIN_POSITIVE,
+    0.999_999_94,
+    30.0,
+    1000.0,
+    1e4,
+    -104.5,
+    -103.2,
+    88.7,
+    89.5,
+    -3.0,
+    f32::INFINITY,
+    f32::NEG_INFINITY,
+    f32::NAN,
+    f32::MAX,
+];
+
+/// The 8-wide `pow` and `exp` (`Real` for `F8`: src/math/fmath.rs's `pow8`
+/// and `exp8`, and `pow_where` on either of its paths) give, lane by lane,
+/// the bits of the scalar calls: on random pairs in and around the model's
+/// range, and on every pair of special values in every lane position.
+#[test]
+fn eight_lane_pow_and_exp_give_the_scalar_bits() {
+    use wavetrace::math::lanes::{Real, F8, LANES};
+    let mut rng = wavetrace::math::rng::SplitMix64(0xfeed_beef);
+    let check = |x: [f32; LANES], a: [f32; LANES], m: u32| {
+        let (xv, av) = (F8::from(x), F8::from(a));
+        // Through `Real` by name: `wide`'s own (approximate) `exp` is an
+        // inherent method of `F8`, which method syntax would pick.
+        let (p, e) = (Real::pow(xv, av).to_array(), Real::exp(xv).to_array());
+        let mask =
+            F8::from(std::array::from_fn::<f32, LANES, _>(|l| f32::from_bits(if m >> l & 1 != 0 { !0 } else { 0 })));
+        let w = Real::pow_where(xv, av, mask).to_array();
+        for l in 0..LANES {
+            assert_eq!(p[l].to_bits(), pow(x[l], a[l]).to_bits(), "pow({:e}, {:e}), lane {l}", x[l], a[l]);
+            assert_eq!(e[l].to_bits(), exp(x[l]).to_bits(), "exp({:e}), lane {l}", x[l]);
+            let want = if m >> l & 1 != 0 { pow(x[l], a[l]) } else { 0.0 };
+            assert_eq!(w[l].to_bits(), want.to_bits(), "pow_where({:e}, {:e}), lane {l}, mask {m:#x}", x[l], a[l]);
+        }
+    };
+    for _ in 0..200_000 {
+        let x = std::array::from_fn(|_| match rng.next_u64() % 3 {
+            0 => f32::from_bits(1 + (rng.next_u64() % 1.0f32.to_bits() as u64) as u32),
+            1 => (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32 * 200.0 - 110.0,
+            _ => f32::from_bits(rng.next_u64() as u32),
+        });
+        let a = std::array::from_fn(|_| 0.5 + (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32 * (1e4 - 0.5));
+        check(x, a, rng.next_u64() as u32 & 0xFF);
+    }
+    for (i, &x) in SPECIAL.iter().enumerate() {
+        for (j, &a) in SPECIAL.iter().enumerate() {
+            let l = (i + j) % LANES;
+            let mut xs = [0.5f32; LANES];
+            let mut av = [2.0f32; LANES];
+            (xs[l], av[l]) = (x, a);
+            check(xs, av, 0xFF);
+            check(xs, av, 1 << l);
+        }
+    }
+}

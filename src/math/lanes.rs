@@ -18,6 +18,10 @@ use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Not, Sub};
 /// How many rays one SIMD vector holds. No bare 8 elsewhere.
 pub const LANES: usize = 8;
 
+/// [`Real::pow_where`] on eight lanes takes the 8-wide `pow` when more than
+/// this many lanes want one (two `f64` halves cost about two scalar calls).
+const POW8_MIN_LANES: u32 = 2;
+
 /// Eight f32 lanes (AVX2 `__m256` on the machines this crate targets).
 pub type F8 = wide::f32x8;
 /// Eight i32 lanes, for primitive indices and other integers carried in lanes.
@@ -205,16 +209,21 @@ impl Real for F8 {
     }
     #[inline(always)]
     fn exp(self) -> Self {
-        F8::from(self.to_array().map(crate::math::fmath::exp))
+        crate::math::fmath::exp8(self)
     }
     #[inline(always)]
     fn pow(self, y: Self) -> Self {
-        let (x, y) = (self.to_array(), y.to_array());
-        F8::from(std::array::from_fn::<f32, LANES, _>(|i| crate::math::fmath::pow(x[i], y[i])))
+        crate::math::fmath::pow8(self, y)
     }
+    /// Few lanes: the scalar [`crate::math::fmath::pow`] in each; more: all
+    /// eight at once by [`crate::math::fmath::pow8`] (the same bits either way).
     #[inline(always)]
     fn pow_where(self, y: Self, m: F8) -> Self {
-        let (x, y, bits) = (self.to_array(), y.to_array(), m.move_mask());
+        let bits = m.move_mask();
+        if bits.count_ones() > POW8_MIN_LANES {
+            return F8::select(m, crate::math::fmath::pow8(self, y), F8::ZERO);
+        }
+        let (x, y) = (self.to_array(), y.to_array());
         F8::from(std::array::from_fn::<f32, LANES, _>(|i| {
             if bits & (1 << i) != 0 {
                 crate::math::fmath::pow(x[i], y[i])
