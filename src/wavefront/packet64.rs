@@ -110,8 +110,27 @@ impl RayExtents {
             return e;
         }
         let inf = F8::splat(f32::INFINITY);
-        let hmin = |v: F8| v.to_array().into_iter().fold(f32::INFINITY, |m, x| x.min_cs(m));
-        let hmax = |v: F8| v.to_array().into_iter().fold(f32::NEG_INFINITY, |m, x| x.max_cs(m));
+        // Horizontal min and max: the two halves against each other in one
+        // 4-wide compare-and-select, then four scalars. The order of the
+        // comparisons differs from a left fold only in which of two equal
+        // values (±0) or which NaN is kept, and neither matters here: a NaN
+        // makes the axis unusable, and ±0 compare equal in every later test.
+        let halves = |v: F8| -> (wide::f32x4, wide::f32x4) {
+            let [a, b]: [wide::f32x4; 2] = bytemuck::cast(v);
+            (a, b)
+        };
+        let hmin = |v: F8| {
+            use wide::CmpLt;
+            let (a, b) = halves(v);
+            let m = a.cmp_lt(b).blend(a, b).to_array();
+            m[0].min_cs(m[1]).min_cs(m[2].min_cs(m[3]))
+        };
+        let hmax = |v: F8| {
+            use wide::CmpGt;
+            let (a, b) = halves(v);
+            let m = a.cmp_gt(b).blend(a, b).to_array();
+            m[0].max_cs(m[1]).max_cs(m[2].max_cs(m[3]))
+        };
         for (a, (o, i)) in [(r.o.x, r.inv.x), (r.o.y, r.inv.y), (r.o.z, r.inv.z)].into_iter().enumerate() {
             // Finite origin, finite non-zero 1/D (NaN fails both).
             let good = o.abs().lt(inf) & i.abs().lt(inf) & i.abs().gt(F8::ZERO);
