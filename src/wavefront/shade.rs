@@ -50,7 +50,13 @@ pub fn shade(
 ) {
     // One group per Fresnel model (`Schlick`, `Exact`).
     let mut groups: [Group; 2] = Default::default();
+    let end = range.end;
     for i in range {
+        // The primitive a later hit needs, fetched into cache ahead of time:
+        // hits come in queue order, and each reads its primitive's record.
+        if i + PREFETCH < end {
+            prefetch(scene, hits.prim.get(i + PREFETCH));
+        }
         let ray = rays.get(i);
         let hit = hits.get(i);
         /* miss: the sky */
@@ -291,4 +297,20 @@ fn for_lanes(m: F8, mut f: impl FnMut(usize)) {
         f(bits.trailing_zeros() as usize);
         bits &= bits - 1;
     }
+}
+
+/// How many hits ahead [`shade`] fetches a primitive's record.
+const PREFETCH: usize = 8;
+
+/// Ask the CPU to bring primitive `prim`'s record into cache (a hint that
+/// changes no value; nothing on targets without the instruction).
+#[inline(always)]
+fn prefetch(scene: &Scene, prim: i32) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(p) = usize::try_from(prim).ok().and_then(|i| scene.prims.get(i)) {
+        // SAFETY: a prefetch reads nothing and cannot fault; SSE is part of x86-64.
+        unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const _ as *const i8) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (scene, prim);
 }
