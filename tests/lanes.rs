@@ -802,3 +802,35 @@ fn lanes_nan_sign_strict_identical_bits() {
     lanes_fresnel_and_discriminant_every_lane_equals_scalar_bits();
     lanes_reflect_refract_every_lane_equals_scalar_bits();
 }
+
+/// The horizontal reductions (`hmin8`, `hmax8`: eight at once; `hmin`,
+/// `hmax`: one vector) equal the left folds by `min_cs`/`max_cs` on vectors
+/// of distinct values, each extreme placed in every lane position, with
+/// infinities among them.
+#[test]
+fn horizontal_reductions_equal_the_folds() {
+    use wavetrace::math::lanes::{hmax, hmax8, hmin, hmin8, Real};
+    let mut rng = Rng::new(77);
+    for round in 0..4000 {
+        let v: [F8; LANES] = std::array::from_fn(|k| {
+            F8::from(std::array::from_fn::<f32, LANES, _>(|l| {
+                // Distinct values (no ±0 ties), the extremes moving through the lanes.
+                let x = rng.range(-1e3, 1e3) + (l as f32) * 1e-3;
+                match (round + k + l) % 17 {
+                    0 => f32::INFINITY,
+                    1 => f32::NEG_INFINITY,
+                    _ => x,
+                }
+            }))
+        });
+        let fold_min = v.map(|x| x.to_array().into_iter().fold(f32::INFINITY, |m, y| y.min_cs(m)));
+        let fold_max = v.map(|x| x.to_array().into_iter().fold(f32::NEG_INFINITY, |m, y| y.max_cs(m)));
+        let (m8, x8) = (hmin8(v).to_array(), hmax8(v).to_array());
+        for k in 0..LANES {
+            assert_eq!(m8[k].to_bits(), fold_min[k].to_bits(), "hmin8 lane {k}: {:?}", v[k]);
+            assert_eq!(x8[k].to_bits(), fold_max[k].to_bits(), "hmax8 lane {k}: {:?}", v[k]);
+            assert_eq!(hmin(v[k]).to_bits(), fold_min[k].to_bits(), "hmin {:?}", v[k]);
+            assert_eq!(hmax(v[k]).to_bits(), fold_max[k].to_bits(), "hmax {:?}", v[k]);
+        }
+    }
+}

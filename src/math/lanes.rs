@@ -14,6 +14,7 @@
 //! not.
 
 use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Not, Sub};
+use wide::{CmpGt as _, CmpLt as _};
 
 /// How many rays one SIMD vector holds. No bare 8 elsewhere.
 pub const LANES: usize = 8;
@@ -330,4 +331,82 @@ pub fn mask_first(n: usize) -> F8 {
         }
     }
     F8::from(a)
+}
+
+/// Horizontal reductions: lane `k` of the result is the least (`hmin8`) or
+/// greatest (`hmax8`) lane of `v[k]`, by `min_cs`/`max_cs`; `hmin`/`hmax`
+/// reduce one vector. With AVX they run as a transpose-and-reduce of the
+/// eight vectors at once (21 instructions for eight reductions); without it
+/// as left folds. The two orders pick the same value, except between equal
+/// operands of opposite sign (±0) and among NaNs; callers use them only for
+/// conservative bounds and heuristics, where neither matters.
+#[inline(always)]
+pub fn hmin8(v: [F8; LANES]) -> F8 {
+    #[cfg(target_feature = "avx")]
+    {
+        use core::arch::x86_64::_mm256_min_ps;
+        // SAFETY: the crate is built with AVX (behind `target_feature = "avx"`).
+        reduce8(v, |a, b| unsafe { _mm256_min_ps(a, b) })
+    }
+    #[cfg(not(target_feature = "avx"))]
+    F8::from(v.map(|x| x.to_array().into_iter().fold(f32::INFINITY, |m, y| y.min_cs(m))))
+}
+
+/// See [`hmin8`].
+#[inline(always)]
+pub fn hmax8(v: [F8; LANES]) -> F8 {
+    #[cfg(target_feature = "avx")]
+    {
+        use core::arch::x86_64::_mm256_max_ps;
+        // SAFETY: as in `hmin8`.
+        reduce8(v, |a, b| unsafe { _mm256_max_ps(a, b) })
+    }
+    #[cfg(not(target_feature = "avx"))]
+    F8::from(v.map(|x| x.to_array().into_iter().fold(f32::NEG_INFINITY, |m, y| y.max_cs(m))))
+}
+
+/// The least lane of `v` (see [`hmin8`]).
+#[inline(always)]
+pub fn hmin(v: F8) -> f32 {
+    let [a, b]: [wide::f32x4; 2] = bytemuck::cast(v);
+    let m = a.cmp_lt(b).blend(a, b).to_array();
+    m[0].min_cs(m[1]).min_cs(m[2].min_cs(m[3]))
+}
+
+/// The greatest lane of `v` (see [`hmin8`]).
+#[inline(always)]
+pub fn hmax(v: F8) -> f32 {
+    let [a, b]: [wide::f32x4; 2] = bytemuck::cast(v);
+    let m = a.cmp_gt(b).blend(a, b).to_array();
+    m[0].max_cs(m[1]).max_cs(m[2].max_cs(m[3]))
+}
+
+/// Eight horizontal reductions by `op` (`vminps` or `vmaxps`) at once:
+/// pairs of vectors are interleaved and reduced until lane `k` holds all
+/// of `v[k]`'s lanes reduced.
+#[cfg(target_feature = "avx")]
+#[inline(always)]
+fn reduce8(
+    v: [F8; LANES],
+    op: impl Fn(core::arch::x86_64::__m256, core::arch::x86_64::__m256) -> core::arch::x86_64::__m256,
+) -> F8 {
+    use core::arch::x86_64::{
+        __m256, _mm256_permute2f128_ps, _mm256_shuffle_ps, _mm256_unpackhi_ps, _mm256_unpacklo_ps,
+    };
+    let v: [__m256; LANES] = v.map(bytemuck::cast);
+    // SAFETY: the crate is built with AVX; these are register shuffles.
+    unsafe {
+        // [a0 b0 a1 b1 | a4 b4 a5 b5] against [a2 b2 a3 b3 | a6 b6 a7 b7]:
+        // per 128-bit half, a's and b's lanes reduced in pairs.
+        let pair = |a: __m256, b: __m256| op(_mm256_unpacklo_ps(a, b), _mm256_unpackhi_ps(a, b));
+        let (t0, t1, t2, t3) = (pair(v[0], v[1]), pair(v[2], v[3]), pair(v[4], v[5]), pair(v[6], v[7]));
+        // Lanes 0, 1 of each half with lanes 2, 3: four vectors per half, one lane each.
+        let quad = |a: __m256, b: __m256| {
+            op(_mm256_shuffle_ps::<0b01_00_01_00>(a, b), _mm256_shuffle_ps::<0b11_10_11_10>(a, b))
+        };
+        let (u0, u1) = (quad(t0, t1), quad(t2, t3));
+        // The low half with the high half.
+        let r = op(_mm256_permute2f128_ps::<0x20>(u0, u1), _mm256_permute2f128_ps::<0x31>(u0, u1));
+        bytemuck::cast(r)
+    }
 }

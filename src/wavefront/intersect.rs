@@ -9,7 +9,7 @@ use super::KernelStats;
 use crate::frame::options::Traversal;
 use crate::geometry::Ray;
 use crate::geometry::{RayHit1, RayHit8, MISS};
-use crate::math::lanes::{mask_lane, Real, F8, I8, LANES};
+use crate::math::lanes::{hmax, hmin, mask_lane, F8, I8, LANES};
 use crate::math::vec::V3;
 
 /// How a queue's rays are traversed. The answers are the same bit for bit.
@@ -88,12 +88,8 @@ pub fn coherent(d: &V3<F8>, act: F8) -> bool {
     let a = act.move_mask();
     [d.x, d.y, d.z].iter().all(|c| {
         let neg = c.move_mask() & a;
-        let hi = act
-            .blend(*c, F8::splat(f32::NEG_INFINITY))
-            .to_array()
-            .into_iter()
-            .fold(f32::NEG_INFINITY, |x, y| y.max_cs(x));
-        let lo = act.blend(*c, F8::splat(f32::INFINITY)).to_array().into_iter().fold(f32::INFINITY, |x, y| y.min_cs(x));
+        let hi = hmax(act.blend(*c, F8::splat(f32::NEG_INFINITY)));
+        let lo = hmin(act.blend(*c, F8::splat(f32::INFINITY)));
         (neg == 0 || neg == a) && hi - lo <= PACKET_SPREAD
     })
 }

@@ -34,7 +34,7 @@ use crate::geometry::slab::{box_planes, slab, slab_planes};
 use crate::geometry::{
     intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, Candidate, ConeLanes, Ray, RayHit8,
 };
-use crate::math::lanes::{Real, F8, I8, LANES};
+use crate::math::lanes::{hmax, hmax8, hmin8, Real, F8, I8, LANES};
 use crate::math::vec::V3;
 use crate::scene::Scene;
 
@@ -110,38 +110,20 @@ impl RayExtents {
             return e;
         }
         let inf = F8::splat(f32::INFINITY);
-        // Horizontal min and max: the two halves against each other in one
-        // 4-wide compare-and-select, then four scalars. The order of the
-        // comparisons differs from a left fold only in which of two equal
-        // values (±0) or which NaN is kept, and neither matters here: a NaN
-        // makes the axis unusable, and ±0 compare equal in every later test.
-        let halves = |v: F8| -> (wide::f32x4, wide::f32x4) {
-            let [a, b]: [wide::f32x4; 2] = bytemuck::cast(v);
-            (a, b)
-        };
-        let hmin = |v: F8| {
-            use wide::CmpLt;
-            let (a, b) = halves(v);
-            let m = a.cmp_lt(b).blend(a, b).to_array();
-            m[0].min_cs(m[1]).min_cs(m[2].min_cs(m[3]))
-        };
-        let hmax = |v: F8| {
-            use wide::CmpGt;
-            let (a, b) = halves(v);
-            let m = a.cmp_gt(b).blend(a, b).to_array();
-            m[0].max_cs(m[1]).max_cs(m[2].max_cs(m[3]))
-        };
-        for (a, (o, i)) in [(r.o.x, r.inv.x), (r.o.y, r.inv.y), (r.o.z, r.inv.z)].into_iter().enumerate() {
+        let (o, i) = ([r.o.x, r.o.y, r.o.z], [r.inv.x, r.inv.y, r.inv.z]);
+        // The twelve horizontal reductions in two calls (the spare lanes
+        // reduce a constant).
+        let pick = |v: F8, none: F8| F8::select(act, v, none);
+        let lo = hmin8([o[0], o[1], o[2], i[0], i[1], i[2], inf, inf].map(|v| pick(v, inf))).to_array();
+        let hi = hmax8([o[0], o[1], o[2], i[0], i[1], i[2], -inf, -inf].map(|v| pick(v, -inf))).to_array();
+        for a in 0..3 {
             // Finite origin, finite non-zero 1/D (NaN fails both).
-            let good = o.abs().lt(inf) & i.abs().lt(inf) & i.abs().gt(F8::ZERO);
+            let good = o[a].abs().lt(inf) & i[a].abs().lt(inf) & i[a].abs().gt(F8::ZERO);
             e.finite[a] = (act & !good).none();
-            let n = i.lt(F8::ZERO);
+            let n = i[a].lt(F8::ZERO);
             e.any_neg[a] = (act & n).any();
             e.any_pos[a] = (act & !n).any();
-            e.o_lo[a] = hmin(F8::select(act, o, inf));
-            e.o_hi[a] = hmax(F8::select(act, o, -inf));
-            e.inv_lo[a] = hmin(F8::select(act, i, inf));
-            e.inv_hi[a] = hmax(F8::select(act, i, -inf));
+            (e.o_lo[a], e.o_hi[a], e.inv_lo[a], e.inv_hi[a]) = (lo[a], hi[a], lo[3 + a], hi[3 + a]);
         }
         e
     }
@@ -301,7 +283,7 @@ impl Query64 for Closest64<'_> {
         for (b, &a) in self.best.iter().zip(self.active) {
             m = F8::select(a, b.t, m).max_cs(m);
         }
-        self.t_hi = m.to_array().into_iter().fold(f32::NEG_INFINITY, |x, y| y.max_cs(x));
+        self.t_hi = hmax(m);
         false
     }
 }
@@ -468,11 +450,9 @@ impl<'a> Traverser64<'a> {
             }
             return;
         };
-        let t_hi = t_max
-            .iter()
-            .zip(active)
-            .flat_map(|(t, &a)| F8::select(a, *t, F8::splat(f32::NEG_INFINITY)).to_array())
-            .fold(f32::NEG_INFINITY, |x, y| y.max_cs(x));
+        let t_hi = hmax(
+            t_max.iter().zip(active).fold(F8::splat(f32::NEG_INFINITY), |m, (t, &a)| F8::select(a, *t, m).max_cs(m)),
+        );
         let mut q = Occluded64 { blocked, live, t_max, t_hi };
         let mut c = TraversalCounters::default();
         self.packet(&mut q, rays, &bounds, &mut c);
@@ -536,10 +516,7 @@ impl<'a> Traverser64<'a> {
             let g = groups.trailing_zeros() as usize;
             groups &= groups - 1;
             let m = enter[g];
-            let t_hi = F8::select(m, q.limit(g), F8::splat(f32::NEG_INFINITY))
-                .to_array()
-                .into_iter()
-                .fold(f32::NEG_INFINITY, |x, y| y.max_cs(x));
+            let t_hi = hmax(F8::select(m, q.limit(g), F8::splat(f32::NEG_INFINITY)));
             let mut keep = gb[g].cull_boxes(bmin, bmax, t_hi).0.move_mask() as u32 & all;
             tests += keep.count_ones() as u64;
             let ray = &rays[g];
