@@ -7,16 +7,21 @@
 use super::queues::{RayQueue, ShadowQueue};
 use crate::geometry::Aabb;
 
-/// Spread the low 10 bits of `v` to every third bit.
-#[inline]
-fn spread3(v: u32) -> u32 {
-    let mut x = v & 0x3FF;
-    x = (x | (x << 16)) & 0x0300_00FF;
-    x = (x | (x << 8)) & 0x0300_F00F;
-    x = (x | (x << 4)) & 0x030C_30C3;
-    x = (x | (x << 2)) & 0x0924_9249;
-    x
-}
+/// `SPREAD[v]`: the 10 bits of `v` moved to every third bit (bit `k` to
+/// bit `3k`), built at compile time so a code takes three table reads.
+const SPREAD: [u32; 1024] = {
+    let mut t = [0u32; 1024];
+    let mut v = 0;
+    while v < 1024 {
+        let mut k = 0;
+        while k < 10 {
+            t[v] |= ((v as u32 >> k) & 1) << (3 * k);
+            k += 1;
+        }
+        v += 1;
+    }
+    t
+};
 
 /// Maps a point to its 30-bit Morton code within a box (10 bits per axis):
 /// the box's corner and the scale `1023 / extent` per axis, found once per
@@ -36,7 +41,7 @@ impl MortonGrid {
     fn code(&self, p: [f32; 3]) -> u32 {
         // `as u32` saturates: below the box (and NaN) to 0, above it past 1023.
         let q = |a: usize| (((p[a] - self.lo[a]) * self.scale[a]) as u32).min(1023);
-        spread3(q(0)) | spread3(q(1)) << 1 | spread3(q(2)) << 2
+        SPREAD[q(0) as usize] | SPREAD[q(1) as usize] << 1 | SPREAD[q(2) as usize] << 2
     }
 }
 
@@ -146,7 +151,17 @@ fn radix_sort(keys: &mut Vec<(u32, u32)>, spare: &mut Vec<(u32, u32)>) {
 
 #[cfg(test)]
 mod tests {
-    use super::radix_sort;
+    use super::{radix_sort, SPREAD};
+
+    /// Every table entry holds its index's bits at every third bit, and nothing else.
+    #[test]
+    fn spread_table_moves_bit_k_to_bit_3k() {
+        for (v, &s) in SPREAD.iter().enumerate() {
+            let back = (0..10).fold(0usize, |b, k| b | (((s >> (3 * k)) & 1) as usize) << k);
+            assert_eq!(back, v);
+            assert_eq!(s & !0x0924_9249, 0, "{v}: bits off the every-third pattern");
+        }
+    }
 
     /// The radix sort gives the stable sort's order, with keys that share
     /// bytes, skip passes and tie.
