@@ -275,7 +275,10 @@ fn check_wide(scene: &Scene, bvh: &Bvh, label: &str, leaves: usize, binary_depth
                 assert_eq!(node.sphere_leaf(k), spheres, "{label}: wide leaf {first}+{n}: sphere flag");
                 assert_eq!(node.triangle_leaf(k), triangles, "{label}: wide leaf {first}+{n}: triangle flag");
                 assert_eq!(node.cone_leaf(k), cones, "{label}: wide leaf {first}+{n}: cone flag");
-                assert!(n <= MAX_LEAF || lanes, "{label}: wide leaf {first}+{n} too big");
+                // Past a binary leaf's size only a merged subtree of one kind.
+                let merged =
+                    n <= LANES && (all(|s| matches!(s, Shape::Sphere(_))) || all(|s| matches!(s, Shape::Triangle(_))));
+                assert!(n <= MAX_LEAF || merged, "{label}: wide leaf {first}+{n} too big");
                 assert!(first + n <= covered.len(), "{label}: wide leaf {first}+{n} out of range");
                 covered[first..first + n].iter_mut().for_each(|c| *c += 1);
                 if lanes {

@@ -329,10 +329,12 @@ impl WideBvh {
 }
 
 /// Which binary nodes become leaves of the wide tree, and their primitives:
-/// every binary leaf, and every subtree of at most [`LANES`] primitives
-/// that all have an 8-wide kernel (spheres, triangles, cones, in any mix: a
-/// subtree's primitives are contiguous in `prim_ids`, and one 8-wide test
-/// per kind covers them all, so its interior boxes would only cost).
+/// every binary leaf, and every subtree of at most [`LANES`] primitives that
+/// are all spheres or all triangles (a subtree's primitives are contiguous
+/// in `prim_ids`, and one 8-wide test covers them all, so its interior
+/// boxes would only cost). A leaf whose primitives all have an 8-wide
+/// kernel (spheres, triangles, cones, in any mix) gets their copies in
+/// [`LeafLanes`] and one kernel call per kind.
 struct Leaves {
     /// Per binary node: `(first, count)` of its subtree's primitives.
     range: Vec<(u32, u32)>,
@@ -358,7 +360,13 @@ impl Leaves {
                 let (a, b) = (node.first as usize, node.first as usize + 1);
                 l.range[i] = (l.range[a].0, l.range[a].1 + l.range[b].1);
                 l.kind[i] = l.kind[a] | l.kind[b];
-                l.leaf[i] = l.kind[i] & OTHER == 0 && l.range[i].1 as usize <= LANES;
+                // Merged only when all spheres or all triangles: the
+                // reference walks this tree one primitive at a time, and a
+                // merged leaf of cones (or of mixed kinds) costs it more
+                // tests than the boxes it saves (rings_s7: +7% of its
+                // instructions, +11% of its time; PERF.md §14).
+                let merge = l.kind[i] == SLOT_SPHERES || l.kind[i] == SLOT_TRIANGLES;
+                l.leaf[i] = merge && l.range[i].1 as usize <= LANES;
             }
         }
         l
