@@ -101,6 +101,87 @@ impl Column<i32> {
     }
 }
 
+/// Where the set lanes of an 8-lane group go when they are appended to a
+/// queue at position `at`: the `n` set lanes of `bits`, in lane order, to
+/// positions `at .. at + n` (so a stage that made eight rays at once queues
+/// the ones it spawned without writing them lane by lane).
+#[derive(Clone, Copy, Debug)]
+pub struct Append {
+    pub at: usize,
+    pub n: usize,
+    /// For output lane `j` of the rotated block (`j = (at + k) mod 8` for the
+    /// `k`-th set lane): the source lane.
+    perm: [u32; LANES],
+}
+
+impl Append {
+    #[inline(always)]
+    pub fn new(bits: u32, at: usize) -> Self {
+        let bits = bits & ((1 << LANES) - 1);
+        let (mut perm, mut rest, r) = ([0u32; LANES], bits, at % LANES);
+        let mut k = 0;
+        while rest != 0 {
+            perm[(r + k) % LANES] = rest.trailing_zeros();
+            rest &= rest - 1;
+            k += 1;
+        }
+        Append { at, n: bits.count_ones() as usize, perm }
+    }
+}
+
+impl<T: Copy + Pod + Default> Column<T>
+where
+    Block<T>: Pod,
+{
+    /// Write the lanes `a` selects of `v` at `a.at ..` (the column already
+    /// holds room for them: [`Column::resize`]). With AVX2 one lane
+    /// permute and at most two block blends; elsewhere lane by lane. Either
+    /// moves the same bits; padding lanes past the end stay zero.
+    #[inline(always)]
+    pub fn append(&mut self, a: &Append, v: [T; LANES]) {
+        debug_assert!((a.at + a.n).div_ceil(LANES) <= self.blocks.len());
+        #[cfg(target_feature = "avx2")]
+        {
+            use core::arch::x86_64::{__m256, __m256i, _mm256_blendv_ps, _mm256_permutevar8x32_ps, _mm256_setzero_ps};
+            if a.n == 0 {
+                return;
+            }
+            let (b, r) = (a.at / LANES, a.at % LANES);
+            // Lane masks: `r ≤ j < r + n` in this block, `j < r + n − 8` in the next.
+            let lanes = |lo: usize, hi: usize| -> __m256 {
+                bytemuck::cast(std::array::from_fn::<u32, LANES, _>(|j| if j >= lo && j < hi { u32::MAX } else { 0 }))
+            };
+            let src: __m256 = bytemuck::cast(v);
+            let perm: __m256i = bytemuck::cast(a.perm);
+            // SAFETY: the crate is built with AVX2 here; register operations only.
+            let rotated = unsafe { _mm256_permutevar8x32_ps(src, perm) };
+            let here: __m256 = bytemuck::cast(self.blocks[b]);
+            // SAFETY: as above.
+            self.blocks[b] = bytemuck::cast(unsafe { _mm256_blendv_ps(here, rotated, lanes(r, r + a.n)) });
+            if r + a.n > LANES {
+                // SAFETY: as above.
+                let next = unsafe { _mm256_blendv_ps(_mm256_setzero_ps(), rotated, lanes(0, r + a.n - LANES)) };
+                self.blocks[b + 1] = bytemuck::cast(next);
+            }
+        }
+        #[cfg(not(target_feature = "avx2"))]
+        for k in 0..a.n {
+            let j = (a.at + k) % LANES;
+            self.set(a.at + k, v[a.perm[j] as usize]);
+        }
+    }
+}
+
+impl V3Column {
+    /// [`Column::append`] of each component.
+    #[inline(always)]
+    pub fn append(&mut self, a: &Append, v: Vec3x8) {
+        self.x.append(a, v.x.to_array());
+        self.y.append(a, v.y.to_array());
+        self.z.append(a, v.z.to_array());
+    }
+}
+
 /// A vector field: one [`Column`] per component.
 #[derive(Clone, Debug, Default)]
 pub struct V3Column {
@@ -340,5 +421,161 @@ soa_queue! {
     /// A shadow ray's any-hit result.
     Occlusion {
         blocked: u32,
+    }
+}
+
+/// Make room for `n` more entries: new blocks only where they are needed
+/// (every column keeps exactly the blocks its length needs).
+macro_rules! grow {
+    ($q:ty) => {
+        impl $q {
+            #[inline(always)]
+            fn grow(&mut self, n: usize) {
+                let new = self.len + n;
+                if new.div_ceil(LANES) > self.len.div_ceil(LANES) {
+                    self.resize(new);
+                } else {
+                    self.len = new;
+                }
+            }
+        }
+    };
+}
+grow!(RayQueue);
+grow!(ShadowQueue);
+
+impl RayQueue {
+    /// Append the rays of an 8-lane group in the lanes of `bits` (in lane
+    /// order), as [`RayQueue::push`] of each would.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn append8(
+        &mut self,
+        bits: u32,
+        o: Vec3x8,
+        d: Vec3x8,
+        weight: Vec3x8,
+        sigma: Vec3x8,
+        pixel: [u32; LANES],
+        depth: [u32; LANES],
+        parent: [u32; LANES],
+    ) {
+        let a = Append::new(bits, self.len);
+        self.grow(a.n);
+        self.o.append(&a, o);
+        self.d.append(&a, d);
+        self.weight.append(&a, weight);
+        self.sigma.append(&a, sigma);
+        self.pixel.append(&a, pixel);
+        self.depth.append(&a, depth);
+        self.parent.append(&a, parent);
+    }
+}
+
+impl ShadowQueue {
+    /// Append the shadow rays of an 8-lane group in the lanes of `bits`
+    /// (in lane order), as [`ShadowQueue::push`] of each would.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn append8(
+        &mut self,
+        bits: u32,
+        o: Vec3x8,
+        d: Vec3x8,
+        t_max: F8,
+        contribution: Vec3x8,
+        pixel: [u32; LANES],
+        parent: [u32; LANES],
+        light: [u32; LANES],
+    ) {
+        let a = Append::new(bits, self.len);
+        self.grow(a.n);
+        self.o.append(&a, o);
+        self.d.append(&a, d);
+        self.t_max.append(&a, t_max.to_array());
+        self.contribution.append(&a, contribution);
+        self.pixel.append(&a, pixel);
+        self.parent.append(&a, parent);
+        self.light.append(&a, light);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `append8` of random lane masks at every queue offset leaves both
+    /// queues exactly as `push` of the same items in lane order does, the
+    /// padding lanes included.
+    #[test]
+    fn append8_equals_pushing_each_set_lane() {
+        let mut x = 0x2545_F491u32;
+        let mut rnd = move || {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            x
+        };
+        let (mut ra, mut rp, mut sa, mut sp) =
+            (RayQueue::default(), RayQueue::default(), ShadowQueue::default(), ShadowQueue::default());
+        for step in 0..3000 {
+            if step % 500 == 0 {
+                (ra.len, rp.len, sa.len, sp.len) = (0, 0, 0, 0);
+                ra.resize(0);
+                rp.resize(0);
+                sa.resize(0);
+                sp.resize(0);
+            }
+            let bits = if step % 7 == 0 { 0xFF } else { rnd() & 0xFF };
+            let mut f = || f32::from_bits(rnd() >> 2);
+            let v3 = |f: &mut dyn FnMut() -> f32| {
+                V3::new(
+                    F8::from([(); LANES].map(|_| f())),
+                    F8::from([(); LANES].map(|_| f())),
+                    F8::from([(); LANES].map(|_| f())),
+                )
+            };
+            let (o, d, w, s) = (v3(&mut f), v3(&mut f), v3(&mut f), v3(&mut f));
+            let t = F8::from([(); LANES].map(|_| f()));
+            let u = |r: &mut dyn FnMut() -> u32| [(); LANES].map(|_| r());
+            let (p, dp, pa) = (u(&mut rnd), u(&mut rnd), u(&mut rnd));
+            ra.append8(bits, o, d, w, s, p, dp, pa);
+            sa.append8(bits, o, d, t, w, p, dp, pa);
+            let lane = |v: Vec3x8, l: usize| V3::new(v.x.to_array()[l], v.y.to_array()[l], v.z.to_array()[l]);
+            for l in (0..LANES).filter(|l| bits & (1 << l) != 0) {
+                rp.push(RayItem {
+                    o: lane(o, l),
+                    d: lane(d, l),
+                    weight: lane(w, l),
+                    sigma: lane(s, l),
+                    pixel: p[l],
+                    depth: dp[l],
+                    parent: pa[l],
+                });
+                sp.push(ShadowItem {
+                    o: lane(o, l),
+                    d: lane(d, l),
+                    t_max: t.to_array()[l],
+                    contribution: lane(w, l),
+                    pixel: p[l],
+                    parent: dp[l],
+                    light: pa[l],
+                });
+            }
+            assert_eq!(ra.len, rp.len);
+            let bits_of = |c: &Column<f32>| c.as_slice().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            for (a, b) in [(&ra.o, &rp.o), (&ra.d, &rp.d), (&ra.weight, &rp.weight), (&ra.sigma, &rp.sigma)] {
+                for (ca, cb) in [(&a.x, &b.x), (&a.y, &b.y), (&a.z, &b.z)] {
+                    assert_eq!(bits_of(ca), bits_of(cb), "step {step}, bits {bits:#x}");
+                }
+            }
+            assert_eq!(ra.pixel.as_slice(), rp.pixel.as_slice());
+            assert_eq!(ra.depth.as_slice(), rp.depth.as_slice());
+            assert_eq!(ra.parent.as_slice(), rp.parent.as_slice());
+            assert_eq!(bits_of(&sa.t_max), bits_of(&sp.t_max));
+            assert_eq!(bits_of(&sa.contribution.x), bits_of(&sp.contribution.x));
+            assert_eq!(sa.light.as_slice(), sp.light.as_slice());
+            assert_eq!(sa.parent.as_slice(), sp.parent.as_slice());
+        }
     }
 }

@@ -256,46 +256,18 @@ fn flush(scene: &Scene, g: &mut Group, fresnel: FresnelModel, out: &mut ShadeOut
             if !s.mask.any() {
                 continue;
             }
-            let (o, d, t_max, c) = (s.o.lanes(), s.d.lanes(), s.t_max.to_array(), s.contribution.lanes());
-            for_lanes(s.mask, |l| {
-                out.shadow.push(ShadowItem {
-                    o: o[l],
-                    d: d[l],
-                    t_max: t_max[l],
-                    contribution: c[l],
-                    pixel: g.pixel[l],
-                    parent: NO_PARENT,
-                    light: li as u32,
-                })
-            });
+            let bits = s.mask.move_mask() as u32;
+            let (parent, light) = ([NO_PARENT; LANES], [li as u32; LANES]);
+            out.shadow.append8(bits, s.o, s.d, s.t_max, s.contribution, g.pixel, parent, light);
         }
     }
     for (child, q) in [(sc.reflection, &mut *out.reflection), (sc.refraction, &mut *out.refraction)] {
         if !child.mask.any() {
             continue;
         }
-        let (o, d, w, sigma) = (child.o.lanes(), child.d.lanes(), child.weight.lanes(), child.sigma.lanes());
-        for_lanes(child.mask, |l| {
-            q.push(RayItem {
-                o: o[l],
-                d: d[l],
-                weight: w[l],
-                sigma: sigma[l],
-                pixel: g.pixel[l],
-                depth: g.depth[l] + 1,
-                parent: NO_PARENT,
-            })
-        });
-    }
-}
-
-/// Calls `f` with each set lane of `m`, in lane order.
-#[inline(always)]
-fn for_lanes(m: F8, mut f: impl FnMut(usize)) {
-    let mut bits = m.move_mask() as u32;
-    while bits != 0 {
-        f(bits.trailing_zeros() as usize);
-        bits &= bits - 1;
+        let bits = child.mask.move_mask() as u32;
+        let depth = g.depth.map(|k| k + 1);
+        q.append8(bits, child.o, child.d, child.weight, child.sigma, g.pixel, depth, [NO_PARENT; LANES]);
     }
 }
 
