@@ -211,6 +211,10 @@ pub trait Field: Copy {
     fn resize(c: &mut Self::Column, n: usize);
     fn reserve(c: &mut Self::Column, n: usize);
     fn capacity_bytes(c: &Self::Column) -> usize;
+    /// Eight values side by side, as an 8-wide stage holds them.
+    type Lanes: Copy;
+    /// Write the lanes `a` selects at `a.at ..` ([`Column::append`]).
+    fn append(c: &mut Self::Column, a: &Append, v: Self::Lanes);
 }
 
 /// The column of a field of type `T`.
@@ -236,6 +240,11 @@ macro_rules! lane_field {
             }
             fn capacity_bytes(c: &Column<$t>) -> usize {
                 c.capacity_bytes()
+            }
+            type Lanes = [$t; LANES];
+            #[inline(always)]
+            fn append(c: &mut Column<$t>, a: &Append, v: [$t; LANES]) {
+                c.append(a, v)
             }
         }
     )*};
@@ -266,6 +275,11 @@ impl Field for Vec3 {
     }
     fn capacity_bytes(c: &V3Column) -> usize {
         c.x.capacity_bytes() + c.y.capacity_bytes() + c.z.capacity_bytes()
+    }
+    type Lanes = Vec3x8;
+    #[inline(always)]
+    fn append(c: &mut V3Column, a: &Append, v: Vec3x8) {
+        c.append(a, v)
     }
 }
 
@@ -308,6 +322,23 @@ macro_rules! soa_queue {
                 }
                 self.set(i, item);
                 self.len = i + 1;
+            }
+            /// Append the items of an 8-lane group (one argument of eight
+            /// values per field) in the lanes of `bits`, in lane order, as
+            /// `push` of each would ([`$crate::wavefront::queues::Append`]).
+            #[allow(clippy::too_many_arguments)]
+            #[inline(always)]
+            pub fn append8(&mut self, bits: u32, $($field: <$ty as $crate::wavefront::queues::Field>::Lanes),*) {
+                let a = $crate::wavefront::queues::Append::new(bits, self.len);
+                let new = self.len + a.n;
+                // New blocks only where they are needed (every column keeps
+                // exactly the blocks its length needs).
+                if new.div_ceil($crate::math::lanes::LANES) > self.len.div_ceil($crate::math::lanes::LANES) {
+                    self.resize(new);
+                } else {
+                    self.len = new;
+                }
+                $(<$ty as $crate::wavefront::queues::Field>::append(&mut self.$field, &a, $field);)*
             }
             /// Item `i` (below the length).
             #[inline(always)]
@@ -424,82 +455,6 @@ soa_queue! {
     }
 }
 
-/// Make room for `n` more entries: new blocks only where they are needed
-/// (every column keeps exactly the blocks its length needs).
-macro_rules! grow {
-    ($q:ty) => {
-        impl $q {
-            #[inline(always)]
-            fn grow(&mut self, n: usize) {
-                let new = self.len + n;
-                if new.div_ceil(LANES) > self.len.div_ceil(LANES) {
-                    self.resize(new);
-                } else {
-                    self.len = new;
-                }
-            }
-        }
-    };
-}
-grow!(RayQueue);
-grow!(ShadowQueue);
-
-impl RayQueue {
-    /// Append the rays of an 8-lane group in the lanes of `bits` (in lane
-    /// order), as [`RayQueue::push`] of each would.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    pub fn append8(
-        &mut self,
-        bits: u32,
-        o: Vec3x8,
-        d: Vec3x8,
-        weight: Vec3x8,
-        sigma: Vec3x8,
-        pixel: [u32; LANES],
-        depth: [u32; LANES],
-        parent: [u32; LANES],
-    ) {
-        let a = Append::new(bits, self.len);
-        self.grow(a.n);
-        self.o.append(&a, o);
-        self.d.append(&a, d);
-        self.weight.append(&a, weight);
-        self.sigma.append(&a, sigma);
-        self.pixel.append(&a, pixel);
-        self.depth.append(&a, depth);
-        self.parent.append(&a, parent);
-    }
-}
-
-impl ShadowQueue {
-    /// Append the shadow rays of an 8-lane group in the lanes of `bits`
-    /// (in lane order), as [`ShadowQueue::push`] of each would.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    pub fn append8(
-        &mut self,
-        bits: u32,
-        o: Vec3x8,
-        d: Vec3x8,
-        t_max: F8,
-        contribution: Vec3x8,
-        pixel: [u32; LANES],
-        parent: [u32; LANES],
-        light: [u32; LANES],
-    ) {
-        let a = Append::new(bits, self.len);
-        self.grow(a.n);
-        self.o.append(&a, o);
-        self.d.append(&a, d);
-        self.t_max.append(&a, t_max.to_array());
-        self.contribution.append(&a, contribution);
-        self.pixel.append(&a, pixel);
-        self.parent.append(&a, parent);
-        self.light.append(&a, light);
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -540,7 +495,7 @@ mod tests {
             let u = |r: &mut dyn FnMut() -> u32| [(); LANES].map(|_| r());
             let (p, dp, pa) = (u(&mut rnd), u(&mut rnd), u(&mut rnd));
             ra.append8(bits, o, d, w, s, p, dp, pa);
-            sa.append8(bits, o, d, t, w, p, dp, pa);
+            sa.append8(bits, o, d, t.to_array(), w, p, dp, pa);
             let lane = |v: Vec3x8, l: usize| V3::new(v.x.to_array()[l], v.y.to_array()[l], v.z.to_array()[l]);
             for l in (0..LANES).filter(|l| bits & (1 << l) != 0) {
                 rp.push(RayItem {

@@ -258,7 +258,7 @@ fn flush(scene: &Scene, g: &mut Group, fresnel: FresnelModel, out: &mut ShadeOut
             }
             let bits = s.mask.move_mask() as u32;
             let (parent, light) = ([NO_PARENT; LANES], [li as u32; LANES]);
-            out.shadow.append8(bits, s.o, s.d, s.t_max, s.contribution, g.pixel, parent, light);
+            out.shadow.append8(bits, s.o, s.d, s.t_max.to_array(), s.contribution, g.pixel, parent, light);
         }
     }
     for (child, q) in [(sc.reflection, &mut *out.reflection), (sc.refraction, &mut *out.refraction)] {
