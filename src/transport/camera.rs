@@ -6,7 +6,8 @@
 //! counter-based hash of (seed, pixel, sample), identical for every engine,
 //! thread count, tile and crop.
 
-use crate::math::vec::{normalize, Vec3};
+use crate::math::lanes::Real;
+use crate::math::vec::{normalize, Vec3, V3};
 use crate::scene::CameraFrame;
 
 pub use crate::math::rng::mix64;
@@ -50,10 +51,18 @@ impl PrimaryRays {
     #[inline]
     pub fn ray(&self, x: u32, y: u32, k: u32) -> (Vec3, Vec3) {
         let (sx, sy) = sample_offset(self.seed, x, y, k, self.spp);
+        (self.frame.origin, self.direction(x as f32 + sx, y as f32 + sy))
+    }
+
+    /// The direction of [`Self::ray`] at the sample position `(x + sx,
+    /// y + sy)`, at any lane width: the wavefront engine makes eight eye
+    /// rays at once with the reference's operations.
+    #[inline(always)]
+    pub fn direction<T: Real>(&self, xs: T, ys: T) -> V3<T> {
         let f = &self.frame;
-        let px = (2.0 * (x as f32 + sx) / self.width - 1.0) * f.h * self.aspect;
-        let py = (1.0 - 2.0 * (y as f32 + sy) / self.height) * f.h;
-        let d = normalize(f.w + f.u.scale(px) + f.v.scale(py));
-        (f.origin, d)
+        let (one, two, h) = (T::one(), T::splat(2.0), T::splat(f.h));
+        let px = (two * xs / T::splat(self.width) - one) * h * T::splat(self.aspect);
+        let py = (one - two * ys / T::splat(self.height)) * h;
+        normalize(V3::splat(f.w) + V3::splat(f.u).scale(px) + V3::splat(f.v).scale(py))
     }
 }

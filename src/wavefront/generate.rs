@@ -4,7 +4,9 @@
 
 use super::queues::{RayItem, RayQueue};
 use super::Tile;
-use crate::transport::camera::PrimaryRays;
+use crate::math::lanes::{F8, LANES};
+use crate::math::vec::{Vec3, V3};
+use crate::transport::camera::{sample_offset, PrimaryRays};
 
 /// Eye rays go out in blocks of 8 × 8 pixels (every sample of a pixel in
 /// turn, rows of eight within a block), so at one sample per pixel a large
@@ -32,17 +34,23 @@ pub struct Cursor {
 pub fn generate(cam: &PrimaryRays, tile: &Tile, spp: u32, cur: &mut Cursor, max: usize, rays: &mut RayQueue) -> bool {
     rays.clear();
     let max = max.max(1);
+    let mut batch = Batch::default();
     while cur.by < tile.h {
         let (x_end, y_end) = ((cur.bx + BLOCK_W).min(tile.w), (cur.by + BLOCK_H).min(tile.h));
         while cur.ty < y_end {
             while cur.tx < x_end {
                 let pixel = cur.ty * tile.w + cur.tx;
                 while cur.sample < spp {
-                    if rays.len == max {
+                    if rays.len + batch.n == max {
+                        batch.flush(cam, rays);
                         return true;
                     }
-                    let (o, d) = cam.ray(tile.x0 + cur.tx, tile.y0 + cur.ty, cur.sample);
-                    rays.push(RayItem::eye(o, d, pixel));
+                    let (x, y) = (tile.x0 + cur.tx, tile.y0 + cur.ty);
+                    let (sx, sy) = sample_offset(cam.seed, x, y, cur.sample, cam.spp);
+                    batch.add(x as f32 + sx, y as f32 + sy, pixel);
+                    if batch.n == LANES {
+                        batch.flush(cam, rays);
+                    }
                     cur.sample += 1;
                 }
                 cur.sample = 0;
@@ -59,5 +67,41 @@ pub fn generate(cam: &PrimaryRays, tile: &Tile, spp: u32, cur: &mut Cursor, max:
         }
         (cur.tx, cur.ty) = (cur.bx, cur.by);
     }
+    batch.flush(cam, rays);
     !rays.is_empty()
+}
+
+/// Up to eight eye rays waiting to be made together: their sample
+/// positions (`x + sx`, `y + sy`) and pixels, in emission order.
+#[derive(Default)]
+struct Batch {
+    n: usize,
+    x: [f32; LANES],
+    y: [f32; LANES],
+    pixel: [u32; LANES],
+}
+
+impl Batch {
+    #[inline(always)]
+    fn add(&mut self, x: f32, y: f32, pixel: u32) {
+        (self.x[self.n], self.y[self.n], self.pixel[self.n]) = (x, y, pixel);
+        self.n += 1;
+    }
+
+    /// Make the waiting rays eight lanes at a time ([`PrimaryRays::direction`],
+    /// the reference's formula per lane) and append them to `rays`, as a
+    /// push of each [`RayItem::eye`] would.
+    #[inline(always)]
+    fn flush(&mut self, cam: &PrimaryRays, rays: &mut RayQueue) {
+        if self.n == 0 {
+            return;
+        }
+        let d = cam.direction(F8::from(self.x), F8::from(self.y));
+        // Every field but the direction and pixel is the same for all eye rays.
+        let e = RayItem::eye(cam.frame.origin, Vec3::ZERO, 0);
+        let v3 = |v: Vec3| V3::splat(v);
+        let bits = (1u32 << self.n) - 1;
+        rays.append8(bits, v3(e.o), d, v3(e.weight), v3(e.sigma), self.pixel, [e.depth; LANES], [e.parent; LANES]);
+        self.n = 0;
+    }
 }
