@@ -7,8 +7,9 @@
 //!
 //! Each queue is declared once, by the `soa_queue!` macro, together with its
 //! work item: a plain struct with one field per column. Stages push and read
-//! whole items (`push(item)`, `get(i)`), as pbrt-v4's work queues do, and
-//! kernels load lane blocks of single columns.
+//! whole items (`push(item)`, `get(i)`), as pbrt-v4's work queues do, or
+//! append the chosen lanes of an 8-wide group (`append8`), and kernels load
+//! lane blocks of single columns.
 
 use crate::geometry::RayHit1;
 use crate::math::lanes::{mask_first, F8, I8, LANES};

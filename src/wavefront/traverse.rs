@@ -341,7 +341,9 @@ impl<'a> Traverser8<'a> {
     }
 
     /// [`Self::leaf8`] for a leaf of cones, or of more than one kind (out
-    /// of line: the sphere and triangle leaves stay small and hot).
+    /// of line: the sphere and triangle leaves stay small and hot). Its
+    /// sphere and triangle arms repeat `leaf8`'s on purpose: one shared
+    /// dispatch function cost rings_s7 +4% instructions (257², measured).
     #[inline(never)]
     fn leaf8_cones_or_mixed(kinds: u32, block: &LeafBlock, ray: &WideRay) -> Candidate<F8> {
         let (near, far) = block.clip8(&ray.clip);
@@ -375,8 +377,8 @@ impl<'a> Traverser8<'a> {
     }
 
     /// The `count` primitives of the wide leaf at `first` against one ray:
-    /// eight at a time when the leaf is all spheres or all triangles, else
-    /// one by one; `true` when the query is done.
+    /// eight at a time when they are all spheres, triangles or cones (in
+    /// any mix), else one by one; `true` when the query is done.
     #[inline(always)]
     fn leaf1<Q: RayQuery>(&self, q: &mut Q, meta: u32, first: u32, count: u32, ray: &WideRay, r1: &Ray<f32>) -> bool {
         let ids = &self.bvh.prim_ids[first as usize..(first + count) as usize];
