@@ -328,6 +328,8 @@ fn context(coherent: bool) -> embree::RTCIntersectContext {
     })
 }
 
+// Out of line, so a profile names each kernel's loop.
+#[inline(never)]
 fn run_embree1(sc: &embree::Scene, packets: &[Packet], coherent: bool, out: &mut [H]) {
     let mut ctx = context(coherent);
     for (pi, p) in packets.iter().enumerate() {
@@ -363,6 +365,7 @@ fn run_embree1(sc: &embree::Scene, packets: &[Packet], coherent: bool, out: &mut
     }
 }
 
+#[inline(never)]
 fn run_embree8(sc: &embree::Scene, packets: &[Packet], coherent: bool, out: &mut [H]) {
     let mut ctx = context(coherent);
     let mut rh = embree::RTCRayHit8::default();
@@ -398,6 +401,7 @@ fn run_embree8(sc: &embree::Scene, packets: &[Packet], coherent: bool, out: &mut
 
 /// `rtcIntersect16` on two consecutive 4×2 packets at a time (an 8×2 pixel
 /// block in tile order).
+#[inline(never)]
 fn run_embree16(sc: &embree::Scene, packets: &[Packet], coherent: bool, out: &mut [H]) {
     let mut ctx = context(coherent);
     let mut rh = embree::RTCRayHit16::default();
@@ -455,6 +459,7 @@ fn lanes_of(group: &[Packet]) -> ([Ray<F8>; GROUPS], [F8; GROUPS], [F8; GROUPS])
 
 /// wavetrace's large packets: eight consecutive 4×2 packets (an 8×8 pixel
 /// tile in tile order) per `intersect64`.
+#[inline(never)]
 fn run_wavetrace64(tr: &Traverser64, packets: &[Packet], out: &mut [H], ctr: &mut TraversalCounters) {
     let miss = RayHit8::miss(F8::ZERO);
     let mut best = [miss; GROUPS];
@@ -472,6 +477,7 @@ fn run_wavetrace64(tr: &Traverser64, packets: &[Packet], out: &mut [H], ctr: &mu
     }
 }
 
+#[inline(never)]
 fn run_wavetrace1(tr: &Traverser, packets: &[Packet], out: &mut [H]) {
     for (pi, p) in packets.iter().enumerate() {
         for l in 0..p.n {
@@ -484,6 +490,7 @@ fn run_wavetrace1(tr: &Traverser, packets: &[Packet], out: &mut [H]) {
 
 /// The wavefront engine's single-ray traversal of its 8-wide BVH (the
 /// counterpart of `rtcIntersect1` on Embree's BVH8).
+#[inline(never)]
 fn run_wavetrace_wide1(tr: &Traverser8, packets: &[Packet], out: &mut [H], ctr: &mut TraversalCounters) {
     let mut stack = tr.wide_stack();
     for (pi, p) in packets.iter().enumerate() {
@@ -495,6 +502,7 @@ fn run_wavetrace_wide1(tr: &Traverser8, packets: &[Packet], out: &mut [H], ctr: 
     }
 }
 
+#[inline(never)]
 fn run_wavetrace8(tr: &Traverser8, packets: &[Packet], out: &mut [H], ctr: &mut TraversalCounters) {
     let inf = F8::splat(f32::INFINITY);
     for (pi, p) in packets.iter().enumerate() {
@@ -674,6 +682,7 @@ fn shadow_packets(scene: &Scene, w: u32, h: u32) -> Vec<Packet> {
 }
 
 /// `rtcOccluded8` per packet (context flag COHERENT): `true` where blocked.
+#[inline(never)]
 fn run_embree_occ8(sc: &embree::Scene, packets: &[Packet], out: &mut [bool]) {
     let mut ctx = embree::RTCIntersectContext::new(embree::RTC_INTERSECT_CONTEXT_FLAG_COHERENT);
     let mut ray = embree::RTCRay8::default();
@@ -701,6 +710,7 @@ fn run_embree_occ8(sc: &embree::Scene, packets: &[Packet], out: &mut [bool]) {
     }
 }
 
+#[inline(never)]
 fn run_wavetrace_occ8(tr: &Traverser8, packets: &[Packet], out: &mut [bool], ctr: &mut TraversalCounters) {
     for (pi, p) in packets.iter().enumerate() {
         let o: Vec3x8 = V3::new(F8::from(p.o[0]), F8::from(p.o[1]), F8::from(p.o[2]));
@@ -712,6 +722,7 @@ fn run_wavetrace_occ8(tr: &Traverser8, packets: &[Packet], out: &mut [bool], ctr
     }
 }
 
+#[inline(never)]
 fn run_wavetrace_occ64(tr: &Traverser64, packets: &[Packet], out: &mut [bool], ctr: &mut TraversalCounters) {
     let mut blocked = [F8::ZERO; GROUPS];
     for (ci, group) in packets.chunks(GROUPS).enumerate() {
@@ -726,6 +737,7 @@ fn run_wavetrace_occ64(tr: &Traverser64, packets: &[Packet], out: &mut [bool], c
     }
 }
 
+#[inline(never)]
 fn run_wavetrace_occ_wide1(tr: &Traverser8, packets: &[Packet], out: &mut [bool], ctr: &mut TraversalCounters) {
     let mut stack = tr.wide_stack();
     for (pi, p) in packets.iter().enumerate() {
@@ -736,6 +748,7 @@ fn run_wavetrace_occ_wide1(tr: &Traverser8, packets: &[Packet], out: &mut [bool]
     }
 }
 
+#[inline(never)]
 fn run_wavetrace_any1(tr: &Traverser, packets: &[Packet], out: &mut [bool]) {
     for (pi, p) in packets.iter().enumerate() {
         for l in 0..p.n {

@@ -295,7 +295,7 @@ impl<'a> Traverser8<'a> {
     /// A traversal stack for [`Self::intersect1`] and [`Self::occluded1`],
     /// allocated once per queue.
     pub fn wide_stack(&self) -> Vec<WideEntry> {
-        Vec::with_capacity(self.bvh.wide.stack_size())
+        vec![(0, 0, 0.0); self.bvh.wide.stack_size()]
     }
 
     /// The slots of a wide node that one ray enters no later than `t_best`,
@@ -482,63 +482,88 @@ impl<'a> Traverser8<'a> {
             return;
         }
         let ray = WideRay::new(r1, t_max);
-        stack.clear();
-        // `next`: the child to visit next, without a round trip through the stack.
-        let mut next = Some((0, SLOT_USED, f32::NEG_INFINITY));
-        while let Some((child, meta, t_enter)) = next.take().or_else(|| stack.pop()) {
-            if Q::ORDERED && t_enter > q.limit() {
-                continue;
-            }
+        // A stack of fixed size, indexed by hand: `Vec::push`'s capacity
+        // checks and `extend_from_slice`'s memcpy cost ~15% of a ray.
+        let size = self.bvh.wide.stack_size();
+        if stack.len() < size {
+            stack.resize(size, (0, 0, 0.0));
+        }
+        let mut sp = 0;
+        // The entry visited now; the rest wait on the stack.
+        let mut cur: WideEntry = (0, SLOT_USED, f32::NEG_INFINITY);
+        loop {
+            let (child, meta, t_enter) = cur;
+            let visit = !(Q::ORDERED && t_enter > q.limit());
             let leaf = meta_count(meta);
-            if leaf > 0 {
+            if visit && leaf > 0 {
                 ctr.single_prims += leaf as u64;
                 if self.leaf1(q, meta, child, leaf, &ray, r1) {
                     return;
                 }
-                continue;
-            }
-            let node = &wide[child as usize];
-            ctr.single_nodes += 1;
-            let (mut bits, enter) = Self::enter_children(node, &ray, q.limit());
-            if Q::ORDERED {
-                // Collect the entered slots, then insertion-sort them farthest first.
-                let mut k = [(0u32, 0u32, 0.0f32); WIDTH];
-                let mut m = 0;
-                while bits != 0 {
-                    let s = bits.trailing_zeros() as usize;
+            } else if visit {
+                let node = &wide[child as usize];
+                ctr.single_nodes += 1;
+                let (mut bits, enter) = Self::enter_children(node, &ray, q.limit());
+                if Q::ORDERED && bits != 0 {
+                    let s = (bits.trailing_zeros() & 7) as usize;
                     bits &= bits - 1;
-                    let e = (node.child[s], node.meta[s], enter[s]);
-                    let mut j = m;
-                    while j > 0 && k[j - 1].2 < e.2 {
-                        k[j] = k[j - 1];
-                        j -= 1;
-                    }
-                    k[j] = e;
-                    m += 1;
-                }
-                if m > 0 {
-                    stack.extend_from_slice(&k[..m - 1]);
-                    next = Some(k[m - 1]);
-                }
-            } else {
-                // Entered leaves are tested at once; the last interior child
-                // entered is visited next.
-                while bits != 0 {
-                    let s = bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
-                    let (first, leaf) = (node.child[s], node.leaf_count(s));
-                    if leaf == 0 {
-                        if let Some(n) = next.replace((first, SLOT_USED, f32::NEG_INFINITY)) {
-                            stack.push(n);
-                        }
+                    let first = (node.child[s], node.meta[s], enter[s]);
+                    if bits == 0 {
+                        // One child entered (the common case): visit it next.
+                        cur = first;
                         continue;
                     }
-                    ctr.single_prims += leaf as u64;
-                    if self.leaf1(q, node.meta[s], first, leaf, &ray, r1) {
-                        return;
+                    // Insertion-sort the entered slots onto the stack,
+                    // farthest deepest, and visit the nearest next.
+                    let base = sp;
+                    stack[sp] = first;
+                    sp += 1;
+                    while bits != 0 {
+                        let s = (bits.trailing_zeros() & 7) as usize;
+                        bits &= bits - 1;
+                        let e = (node.child[s], node.meta[s], enter[s]);
+                        let mut j = sp;
+                        while j > base && stack[j - 1].2 < e.2 {
+                            stack[j] = stack[j - 1];
+                            j -= 1;
+                        }
+                        stack[j] = e;
+                        sp += 1;
+                    }
+                    sp -= 1;
+                    cur = stack[sp];
+                    continue;
+                } else if !Q::ORDERED {
+                    // Entered leaves are tested at once; the last interior
+                    // child entered is visited next.
+                    let mut down = None;
+                    while bits != 0 {
+                        let s = (bits.trailing_zeros() & 7) as usize;
+                        bits &= bits - 1;
+                        let (first, leaf) = (node.child[s], node.leaf_count(s));
+                        if leaf == 0 {
+                            if let Some(n) = down.replace((first, SLOT_USED, f32::NEG_INFINITY)) {
+                                stack[sp] = n;
+                                sp += 1;
+                            }
+                            continue;
+                        }
+                        ctr.single_prims += leaf as u64;
+                        if self.leaf1(q, node.meta[s], first, leaf, &ray, r1) {
+                            return;
+                        }
+                    }
+                    if let Some(n) = down {
+                        cur = n;
+                        continue;
                     }
                 }
             }
+            if sp == 0 {
+                return;
+            }
+            sp -= 1;
+            cur = stack[sp];
         }
     }
 }
