@@ -483,7 +483,7 @@ impl<'a> Traverser8<'a> {
         }
         let ray = WideRay::new(r1, t_max);
         // A stack of fixed size, indexed by hand: `Vec::push`'s capacity
-        // checks and `extend_from_slice`'s memcpy cost ~15% of a ray.
+        // checks and `extend_from_slice`'s memcpy cost ~11% of a ray's instructions.
         let size = self.bvh.wide.stack_size();
         if stack.len() < size {
             stack.resize(size, (0, 0, 0.0));
