@@ -92,9 +92,11 @@ fn random_scenes_wavefront_equals_reference_at_every_thread_count_and_spp() {
             for threads in [1, 2, 3] {
                 opts.threads = threads;
                 opts.tile = [32, 8, 5][threads - 1];
-                // Packets, single rays through the 8-wide BVH, packets in unsorted queues.
+                // Packets in light-grouped queues, single rays through the 8-wide
+                // BVH (ray queues sorted too), packets in unsorted queues.
                 opts.traversal = [Traversal::Packet, Traversal::Ray, Traversal::Packet][threads - 1];
                 opts.reorder = threads != 3;
+                opts.sort_rays = threads == 2;
                 let label = format!("random seed {seed} spp {spp} threads {threads} {:?}", opts.traversal);
                 assert_identical(&scene, &opts, &label);
             }

@@ -9,7 +9,8 @@ mod common;
 
 use wavetrace::math::lanes::{F8, LANES};
 use wavetrace::math::vec::V3;
-use wavetrace::wavefront::intersect::{coherent, PACKET_SPREAD};
+use wavetrace::wavefront::intersect::{coherent, near_origins, PACKET_SPREAD};
+use wavetrace::wavefront::traverse::{median_leaf_extent, Traverser8, PACKET_ORIGIN_LEAVES};
 use wavetrace::{Engine, RenderOptions};
 
 fn block(d: [[f32; 3]; LANES]) -> V3<F8> {
@@ -45,6 +46,28 @@ fn coherence_is_one_octant_and_a_bounded_spread_over_the_active_lanes() {
 }
 
 #[test]
+fn shadow_blocks_go_as_packets_only_from_origins_within_the_limit() {
+    let at = [[1.0, -2.0, 3.0]; LANES];
+    assert!(near_origins(&block(at), lanes(LANES), 0.0));
+    // The limit on each axis, inclusive; one lane past it on one axis is enough.
+    for axis in 0..3 {
+        let mut far = at;
+        far[6][axis] += 0.5;
+        assert!(near_origins(&block(far), lanes(LANES), 0.5), "axis {axis}");
+        assert!(!near_origins(&block(far), lanes(LANES), 0.49), "axis {axis}");
+        // ...unless that lane is inactive.
+        assert!(near_origins(&block(far), lanes(6), 0.0), "axis {axis}");
+    }
+    // The limit is PACKET_ORIGIN_LEAVES typical leaves of the scene's tree.
+    let scene = common::load_scene("data/spd/balls_s2.nff");
+    let leaf = median_leaf_extent(scene.bvh());
+    assert!(leaf.is_finite() && leaf > 0.0);
+    assert_eq!(Traverser8::new(&scene).packet_origin_spread(), PACKET_ORIGIN_LEAVES * leaf);
+    let diag = scene.bounds.max - scene.bounds.min;
+    assert!(leaf < diag.x && leaf < diag.y, "a leaf is smaller than the scene");
+}
+
+#[test]
 fn auto_switches_both_ways_on_curved_and_flat_mirrors_with_the_same_image() {
     // balls_s2: mirror spheres on a mirror-free floor; reflections off the
     // spheres part ways, shadow rays towards a light stay together.
@@ -55,6 +78,8 @@ fn auto_switches_both_ways_on_curved_and_flat_mirrors_with_the_same_image() {
     assert_eq!(stats.secondary_kernel, "switch");
     let refl = stats.reflection;
     assert!(refl.switched_blocks > 0 && refl.switched_blocks < refl.blocks, "{refl:?}");
+    let shadow = stats.shadow;
+    assert!(shadow.switched_blocks > 0 && shadow.switched_blocks < shadow.blocks, "{shadow:?}");
     assert!(refl.work.nodes > 0, "some reflection blocks went as packets: {refl:?}");
     let reference = wavetrace::render(&scene, &opts, Engine::Recursive);
     common::assert_same_image(&reference.image, &img, "balls_s2 auto vs recursive");

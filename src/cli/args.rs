@@ -143,6 +143,11 @@ pub struct TraceArgs {
     /// studies; queues traced one ray at a time are never sorted).
     #[arg(long = "no-reorder")]
     pub no_reorder: bool,
+    /// Also sort reflection and refraction queues by direction octant and
+    /// origin Morton code before traversal (off by default: it paid only on
+    /// gears_s4 of the SPD scenes).
+    #[arg(long = "sort-rays")]
+    pub sort_rays: bool,
     /// Refuse renders whose estimated memory exceeds this many MiB.
     #[arg(long = "max-memory")]
     pub max_memory: Option<u64>,

@@ -189,6 +189,7 @@ pub(super) fn options_for(
     o.threads = threads;
     o.tile = t.tile;
     o.reorder = !t.no_reorder;
+    o.sort_rays = t.sort_rays;
     o.traversal = match t.traversal {
         TraversalArg::Auto => wavetrace::render::Traversal::Auto,
         TraversalArg::Packet => wavetrace::render::Traversal::Packet,

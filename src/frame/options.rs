@@ -89,6 +89,10 @@ pub struct RenderOptions {
     pub trace: bool,
     /// Sort secondary and shadow queues for coherent packets (wavefront).
     pub reorder: bool,
+    /// Also sort reflection and refraction queues by direction octant and
+    /// origin Morton code (wavefront; off by default: on six of the seven
+    /// SPD scenes it cost more than it saved, PERF.md §15).
+    pub sort_rays: bool,
     /// Packets or single rays (wavefront).
     pub traversal: Traversal,
     /// Rays per wave chunk of the wavefront engine, 0 for
@@ -123,6 +127,7 @@ impl RenderOptions {
             accel: Accel::Bvh,
             trace: false,
             reorder: true,
+            sort_rays: false,
             traversal: Traversal::Auto,
             wave_capacity: 0,
         }

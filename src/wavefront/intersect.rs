@@ -25,6 +25,8 @@ pub enum Kernel {
     /// up to [`GROUPS`] at a time in queue order, into packets over the
     /// 8-wide BVH ([`Traverser64::intersect64`]); the others ray by ray over
     /// the 8-wide BVH (the switch of Benthin et al. 2012, decided per block).
+    /// A block of shadow rays must also have [`near_origins`] within
+    /// [`Traverser8::packet_origin_spread`].
     Switch,
 }
 
@@ -91,6 +93,17 @@ pub fn coherent(d: &V3<F8>, act: F8) -> bool {
         let hi = hmax(act.blend(*c, F8::splat(f32::NEG_INFINITY)));
         let lo = hmin(act.blend(*c, F8::splat(f32::INFINITY)));
         (neg == 0 || neg == a) && hi - lo <= PACKET_SPREAD
+    })
+}
+
+/// Whether the active lanes (`act`) of the origins `o` lie within `limit`
+/// of each other on every axis (the shadow switch's second test).
+#[inline(always)]
+pub fn near_origins(o: &V3<F8>, act: F8, limit: f32) -> bool {
+    [o.x, o.y, o.z].iter().all(|c| {
+        let hi = hmax(act.blend(*c, F8::splat(f32::NEG_INFINITY)));
+        let lo = hmin(act.blend(*c, F8::splat(f32::INFINITY)));
+        hi - lo <= limit
     })
 }
 
@@ -164,8 +177,11 @@ fn grouped(
 
 /// The shadow stage's any-hit query in packets of up to [`GROUPS`] lane
 /// blocks over the 8-wide BVH, gathered in queue order, as `grouped`
-/// gathers closest-hit queries (with `switch`, incoherent blocks ray by
-/// ray): `occ.blocked[i]` is 1 where ray `i` is blocked below its `tmax`.
+/// gathers closest-hit queries (with `switch`, ray by ray the blocks whose
+/// directions are not [`coherent`] or whose origins are not [`near_origins`]:
+/// on balls_s4 and rings_s7 that test saved 17% and 12% of a frame's
+/// instructions, PERF.md §15): `occ.blocked[i]` is 1 where ray `i` is
+/// blocked below its `tmax`.
 pub fn occluded_grouped(
     tr: &Traverser8,
     tr64: &Traverser64,
@@ -186,7 +202,7 @@ pub fn occluded_grouped(
     for b in 0..=blocks {
         if b < blocks {
             let (a, d) = (active(q.len, b), q.d.load8(b));
-            if switch && !coherent(&d, a) {
+            if switch && !(coherent(&d, a) && near_origins(&q.o.load8(b), a, tr.packet_origin_spread())) {
                 stats.switched_blocks += 1;
                 for i in b * LANES..((b + 1) * LANES).min(q.len) {
                     let s = q.get(i);

@@ -316,7 +316,7 @@ impl Workspace {
             counts.reflection += self.reflection.len as u64;
             counts.refraction += self.refraction.len as u64;
             self.clock.run(Stage::Reorder, || {
-                if ctx.reorder {
+                if ctx.sort_rays {
                     self.reorder.rays(&mut self.reflection, &mut self.scratch_rays, &ctx.scene.bounds);
                     self.reorder.rays(&mut self.refraction, &mut self.scratch_rays, &ctx.scene.bounds);
                 }
@@ -600,6 +600,8 @@ struct Ctx<'a> {
     max_depth: u32,
     /// Sort the queues traversed in packets (single rays need no coherence).
     reorder: bool,
+    /// Sort reflection and refraction queues too (`RenderOptions::sort_rays`).
+    sort_rays: bool,
     primary_by_ray: bool,
     /// Secondary and shadow queues one ray at a time.
     secondary_by_ray: bool,
@@ -633,6 +635,7 @@ impl<'a> Ctx<'a> {
             // Sorting pays only for packets, and only where there is a
             // hierarchy to be coherent in (only secondary and shadow queues are sorted).
             reorder: opts.reorder && nodes >= REORDER_MIN_NODES && !secondary_by_ray,
+            sort_rays: opts.sort_rays && opts.reorder && nodes >= REORDER_MIN_NODES && !secondary_by_ray,
             primary_by_ray: opts.traversal == Traversal::Ray,
             secondary_by_ray,
             primary_kernel: kernels.primary,

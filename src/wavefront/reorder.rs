@@ -1,7 +1,10 @@
 //! Queue reordering: before traversal, sort a queue so that each packet of
 //! eight holds similar rays. Shadow rays are grouped by light (they then share
-//! a target and run nearly parallel from neighbouring points); reflection and
-//! refraction rays by direction octant, then by a Morton code of their origin.
+//! a target and run nearly parallel from neighbouring points); with
+//! `RenderOptions::sort_rays` (`--sort-rays`, off by default) also reflection
+//! and refraction rays, by direction octant, then by a Morton code of their
+//! origin (it paid on gears_s4 only, and left the others' rays in tile order,
+//! which suits single rays better; PERF.md §15).
 //! The order changes no bit of the image: the film sums deposits exactly.
 
 use super::queues::{RayQueue, ShadowQueue};
