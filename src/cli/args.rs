@@ -143,9 +143,10 @@ pub struct TraceArgs {
     /// studies; queues traced one ray at a time are never sorted).
     #[arg(long = "no-reorder")]
     pub no_reorder: bool,
-    /// Also sort reflection and refraction queues by direction octant and
-    /// origin Morton code before traversal (off by default: it paid only on
-    /// gears_s4 of the SPD scenes).
+    /// Sort reflection and refraction queues by direction octant and origin
+    /// Morton code before traversal, instead of grouping them by octant only
+    /// (the default; the Morton sort cost more than it saved on six of the
+    /// seven SPD scenes).
     #[arg(long = "sort-rays")]
     pub sort_rays: bool,
     /// Refuse renders whose estimated memory exceeds this many MiB.

@@ -52,6 +52,7 @@ pub fn to_fixed(c: f32) -> i128 {
 /// true quotient, because the true value lies strictly between `2q` and
 /// `2q + 2` exactly when the sticky bit is set and `q ≥ 2^24`. Scaling by a
 /// power of two is exact, so the final `as f32` is the one rounding.
+#[inline]
 pub fn fixed_to_f32(n: i128, spp: u32) -> f32 {
     if n == 0 {
         return 0.0;

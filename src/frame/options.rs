@@ -89,9 +89,10 @@ pub struct RenderOptions {
     pub trace: bool,
     /// Sort secondary and shadow queues for coherent packets (wavefront).
     pub reorder: bool,
-    /// Also sort reflection and refraction queues by direction octant and
-    /// origin Morton code (wavefront; off by default: on six of the seven
-    /// SPD scenes it cost more than it saved, PERF.md §15).
+    /// Sort reflection and refraction queues by direction octant and origin
+    /// Morton code (wavefront) instead of grouping them by octant only (the
+    /// default: on six of the seven SPD scenes the Morton sort cost more
+    /// than it saved, PERF.md §15).
     pub sort_rays: bool,
     /// Packets or single rays (wavefront).
     pub traversal: Traversal,

@@ -319,6 +319,9 @@ impl Workspace {
                 if ctx.sort_rays {
                     self.reorder.rays(&mut self.reflection, &mut self.scratch_rays, &ctx.scene.bounds);
                     self.reorder.rays(&mut self.refraction, &mut self.scratch_rays, &ctx.scene.bounds);
+                } else if ctx.reorder {
+                    self.reorder.octants(&mut self.reflection, &mut self.scratch_rays);
+                    self.reorder.octants(&mut self.refraction, &mut self.scratch_rays);
                 }
             });
             self.wave(ctx, RayKind::Reflection, counts, tree);

@@ -1,14 +1,17 @@
 //! Queue reordering: before traversal, sort a queue so that each packet of
 //! eight holds similar rays. Shadow rays are grouped by light (they then share
-//! a target and run nearly parallel from neighbouring points); with
-//! `RenderOptions::sort_rays` (`--sort-rays`, off by default) also reflection
-//! and refraction rays, by direction octant, then by a Morton code of their
-//! origin (it paid on gears_s4 only, and left the others' rays in tile order,
-//! which suits single rays better; PERF.md §15).
+//! a target and run nearly parallel from neighbouring points); reflection and
+//! refraction rays by direction octant, keeping the order their pixels were
+//! shaded in within an octant, or with `RenderOptions::sort_rays`
+//! (`--sort-rays`) by octant, then by a Morton code of their origin (the
+//! Morton sort cost more than it saved on six of the seven SPD scenes; the
+//! octant pass keeps its gain on gears_s4 for a fraction of its cost,
+//! PERF.md §15).
 //! The order changes no bit of the image: the film sums deposits exactly.
 
 use super::queues::{RayQueue, ShadowQueue};
 use crate::geometry::Aabb;
+use crate::math::vec::Vec3;
 
 /// `SPREAD[v]`: the 10 bits of `v` moved to every third bit (bit `k` to
 /// bit `3k`), built at compile time so a code takes three table reads.
@@ -48,6 +51,12 @@ impl MortonGrid {
     }
 }
 
+/// The octant of a direction: its three sign bits (x lowest; −0 counts as negative).
+#[inline]
+fn octant(d: Vec3) -> u32 {
+    (d.x < 0.0) as u32 | ((d.y < 0.0) as u32) << 1 | ((d.z < 0.0) as u32) << 2
+}
+
 /// Reusable buffers of the reordering stage.
 #[derive(Default)]
 pub struct Reorder {
@@ -81,12 +90,44 @@ impl Reorder {
         self.keys.clear();
         for i in 0..q.len {
             let (o, d) = (q.o.get(i), q.d.get(i));
-            let oct = (d.x < 0.0) as u32 | ((d.y < 0.0) as u32) << 1 | ((d.z < 0.0) as u32) << 2;
-            self.keys.push((oct << 29 | grid.code(o.to_array()) >> 1, i as u32));
+            self.keys.push((octant(d) << 29 | grid.code(o.to_array()) >> 1, i as u32));
         }
         radix_sort(&mut self.keys, &mut self.spare);
         self.order.clear();
         self.order.extend(self.keys.iter().map(|k| k.1));
+        scratch.gather_from(q, &self.order);
+        std::mem::swap(q, scratch);
+    }
+
+    /// Group `q` by direction octant, keeping queue order within an octant
+    /// (a stable counting sort on three sign bits), via `scratch`; a queue
+    /// already grouped is left as it is. Rays of one octant in the order
+    /// their pixels were shaded make coherent 8-ray blocks where a bounce
+    /// sends neighbours into different octants (the gears behind glass of
+    /// gears_s4), at the cost of one pass and a gather, not a Morton sort.
+    pub fn octants(&mut self, q: &mut RayQueue, scratch: &mut RayQueue) {
+        if q.len <= crate::math::lanes::LANES {
+            return;
+        }
+        self.keys.clear();
+        self.keys.extend((0..q.len).map(|i| (octant(q.d.get(i)), i as u32)));
+        if self.keys.windows(2).all(|w| w[0].0 <= w[1].0) {
+            return;
+        }
+        let mut start = [0u32; 9];
+        for &(k, _) in &self.keys {
+            start[k as usize + 1] += 1;
+        }
+        for i in 0..8 {
+            start[i + 1] += start[i];
+        }
+        self.order.clear();
+        self.order.resize(q.len, 0);
+        for &(k, i) in &self.keys {
+            let slot = &mut start[k as usize];
+            self.order[*slot as usize] = i;
+            *slot += 1;
+        }
         scratch.gather_from(q, &self.order);
         std::mem::swap(q, scratch);
     }
@@ -154,7 +195,49 @@ fn radix_sort(keys: &mut Vec<(u32, u32)>, spare: &mut Vec<(u32, u32)>) {
 
 #[cfg(test)]
 mod tests {
-    use super::{radix_sort, SPREAD};
+    use super::{octant, radix_sort, Reorder, SPREAD};
+    use crate::math::vec::V3;
+    use crate::wavefront::queues::{RayItem, RayQueue};
+
+    /// The octant pass groups rays by the signs of their directions and
+    /// keeps queue order within a group; a grouped queue is not touched.
+    #[test]
+    fn octant_pass_is_a_stable_grouping_by_direction_signs() {
+        let mut x = 0x2545_F491u32;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            (x as f32 / u32::MAX as f32) * 2.0 - 1.0
+        };
+        for n in [0usize, 1, 8, 9, 100, 3000] {
+            let mut q = RayQueue::default();
+            for i in 0..n {
+                let d = V3::new(next(), next(), if i % 7 == 0 { -0.0 } else { next() });
+                q.push(RayItem::eye(V3::new(i as f32, 0.0, 0.0), d, i as u32));
+            }
+            let before: Vec<RayItem> = (0..n).map(|i| q.get(i)).collect();
+            let (mut r, mut scratch) = (Reorder::default(), RayQueue::default());
+            r.octants(&mut q, &mut scratch);
+            let after: Vec<RayItem> = (0..n).map(|i| q.get(i)).collect();
+            let mut want = before.clone();
+            if n > crate::math::lanes::LANES {
+                want.sort_by_key(|it| octant(it.d));
+            }
+            let px = |v: &[RayItem]| v.iter().map(|it| it.pixel).collect::<Vec<_>>();
+            assert_eq!(px(&after), px(&want), "n = {n}");
+            // The whole item moves with its pixel.
+            for it in &after {
+                assert_eq!(it.o.x, it.pixel as f32);
+            }
+            // Grouped already: the pass leaves it as it is.
+            let again: Vec<u32> = {
+                r.octants(&mut q, &mut scratch);
+                (0..n).map(|i| q.get(i).pixel).collect()
+            };
+            assert_eq!(again, px(&want), "n = {n}, second pass");
+        }
+    }
 
     /// Every table entry holds its index's bits at every third bit, and nothing else.
     #[test]
