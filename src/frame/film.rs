@@ -153,6 +153,7 @@ impl PixelSum {
     }
     /// The pixel value: the sum over `spp` samples divided by `spp`; NaN if a
     /// deposit was not finite; ±∞ in a saturated channel.
+    #[inline(always)]
     pub fn resolve(&self, spp: u32) -> Vec3 {
         if self.non_finite {
             return V3::new(f32::NAN, f32::NAN, f32::NAN);
