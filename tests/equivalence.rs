@@ -92,11 +92,9 @@ fn random_scenes_wavefront_equals_reference_at_every_thread_count_and_spp() {
             for threads in [1, 2, 3] {
                 opts.threads = threads;
                 opts.tile = [32, 8, 5][threads - 1];
-                // Packets in light-grouped queues, single rays through the 8-wide
-                // BVH (ray queues sorted too), packets in unsorted queues.
+                // Packets, single rays through the 8-wide BVH, packets in unsorted queues.
                 opts.traversal = [Traversal::Packet, Traversal::Ray, Traversal::Packet][threads - 1];
                 opts.reorder = threads != 3;
-                opts.sort_rays = threads == 2;
                 let label = format!("random seed {seed} spp {spp} threads {threads} {:?}", opts.traversal);
                 assert_identical(&scene, &opts, &label);
             }
@@ -283,4 +281,25 @@ fn targeted_scenes_camera_in_planes_and_on_cone_generators_every_mode_identical(
     assert!(cov.camera_near_plane >= 100, "{cov:?}");
     assert!(cov.camera_on_generator >= 100, "{cov:?}");
     assert!(cov.grazing_primary_hits >= 100, "{cov:?}");
+}
+
+/// The orders a wavefront queue can be put in before traversal (ray queues
+/// grouped by octant, the default; sorted by octant and Morton code,
+/// `--sort-rays`; left as shaded, `--no-reorder`) change no bit and no ray
+/// count, on scenes large enough for the engine to reorder at all.
+#[test]
+fn every_queue_order_gives_the_reference_image() {
+    for path in ["data/spd/balls_s2.nff", "data/spd/gears_s2.nff"] {
+        let scene = common::load_scene(path);
+        let mut opts = RenderOptions::for_scene(&scene);
+        (opts.width, opts.height, opts.max_depth) = (64, 64, 5);
+        let reference = render(&scene, &opts, Engine::Recursive);
+        for (reorder, sort_rays) in [(true, false), (true, true), (false, false)] {
+            (opts.reorder, opts.sort_rays) = (reorder, sort_rays);
+            let r = render(&scene, &opts, Engine::Wavefront);
+            let label = format!("{path} reorder {reorder} sort_rays {sort_rays}");
+            common::assert_same_image(&reference.image, &r.image, &label);
+            assert_eq!(reference.counts, r.counts, "{label}");
+        }
+    }
 }
