@@ -9,8 +9,8 @@ mod common;
 
 use wavetrace::math::lanes::{F8, LANES};
 use wavetrace::math::vec::V3;
-use wavetrace::wavefront::intersect::{coherent, near_origins, PACKET_SPREAD};
-use wavetrace::wavefront::traverse::{median_leaf_extent, Traverser8, PACKET_ORIGIN_LEAVES};
+use wavetrace::wavefront::intersect::{coherent, near_origins, shadow_packet, PACKET_SPREAD};
+use wavetrace::wavefront::traverse::{Traverser8, PACKET_ORIGIN_LEAVES};
 use wavetrace::{Engine, RenderOptions};
 
 fn block(d: [[f32; 3]; LANES]) -> V3<F8> {
@@ -60,11 +60,23 @@ fn shadow_blocks_go_as_packets_only_from_origins_within_the_limit() {
     }
     // The limit is PACKET_ORIGIN_LEAVES typical leaves of the scene's tree.
     let scene = common::load_scene("data/spd/balls_s2.nff");
-    let leaf = median_leaf_extent(scene.bvh());
+    let leaf = scene.bvh().wide.median_leaf_extent;
     assert!(leaf.is_finite() && leaf > 0.0);
-    assert_eq!(Traverser8::new(&scene).packet_origin_spread(), PACKET_ORIGIN_LEAVES * leaf);
+    let tr = Traverser8::new(&scene);
+    assert_eq!(tr.packet_origin_spread(), PACKET_ORIGIN_LEAVES * leaf);
     let diag = scene.bounds.max - scene.bounds.min;
     assert!(leaf < diag.x && leaf < diag.y, "a leaf is smaller than the scene");
+    // The switch's decision for a shadow block takes both tests: parallel
+    // rays from one point go as a packet; the same rays with one origin
+    // moved past the limit, or one direction turned, go ray by ray.
+    let (d, limit) = (block([[0.3, -0.5, 0.81]; LANES]), tr.packet_origin_spread());
+    assert!(shadow_packet(&tr, &block(at), &d, lanes(LANES)));
+    let mut spread = at;
+    spread[3][1] += 2.0 * limit;
+    assert!(!shadow_packet(&tr, &block(spread), &d, lanes(LANES)));
+    let mut turned = [[0.3, -0.5, 0.81]; LANES];
+    turned[1][0] = -0.3;
+    assert!(!shadow_packet(&tr, &block(at), &block(turned), lanes(LANES)));
 }
 
 #[test]

@@ -14,7 +14,7 @@
 
 use super::bvh::{Bvh, Node};
 use crate::geometry::{ConeLanes, Shape};
-use crate::math::lanes::{F8, LANES};
+use crate::math::lanes::{Real, F8, LANES};
 use crate::math::vec::V3;
 use bytemuck::{Pod, Zeroable};
 
@@ -295,12 +295,37 @@ impl LeafLanes {
 }
 
 /// The collapsed tree; node 0 is the root (empty when the binary tree is).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct WideBvh {
     pub nodes: Vec<WideNode>,
     /// Longest root-to-leaf path in wide nodes.
     pub depth: usize,
     pub lanes: LeafLanes,
+    /// The median, over the leaves, of their boxes' largest extent
+    /// (infinite for a tree without leaves): the scale of a "typical
+    /// leaf" the shadow stage's switch measures origin spreads by.
+    pub median_leaf_extent: f32,
+}
+
+impl Default for WideBvh {
+    fn default() -> Self {
+        WideBvh { nodes: Vec::new(), depth: 0, lanes: LeafLanes::default(), median_leaf_extent: f32::INFINITY }
+    }
+}
+
+/// [`WideBvh::median_leaf_extent`] of `nodes`.
+fn median_leaf_extent(nodes: &[WideNode]) -> f32 {
+    let mut e: Vec<f32> = Vec::new();
+    for n in nodes {
+        for k in (0..WIDTH).filter(|&k| n.used(k) && n.leaf_count(k) > 0) {
+            e.push((0..3).map(|a| n.max[a][k] - n.min[a][k]).fold(0.0, |m: f32, x| m.max_cs(x)));
+        }
+    }
+    if e.is_empty() {
+        return f32::INFINITY;
+    }
+    let m = e.len() / 2;
+    *e.select_nth_unstable_by(m, f32::total_cmp).1
 }
 
 impl WideBvh {
@@ -317,6 +342,7 @@ impl WideBvh {
                 }
             }
             w.lanes = LeafLanes::new(prims, &bvh.prim_ids, &lane_leaves);
+            w.median_leaf_extent = median_leaf_extent(&w.nodes);
         }
         w
     }

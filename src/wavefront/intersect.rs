@@ -25,8 +25,7 @@ pub enum Kernel {
     /// up to [`GROUPS`] at a time in queue order, into packets over the
     /// 8-wide BVH ([`Traverser64::intersect64`]); the others ray by ray over
     /// the 8-wide BVH (the switch of Benthin et al. 2012, decided per block).
-    /// A block of shadow rays must also have [`near_origins`] within
-    /// [`Traverser8::packet_origin_spread`].
+    /// A block of shadow rays must also have [`near_origins`] ([`shadow_packet`]).
     Switch,
 }
 
@@ -90,9 +89,7 @@ pub fn coherent(d: &V3<F8>, act: F8) -> bool {
     let a = act.move_mask();
     [d.x, d.y, d.z].iter().all(|c| {
         let neg = c.move_mask() & a;
-        let hi = hmax(act.blend(*c, F8::splat(f32::NEG_INFINITY)));
-        let lo = hmin(act.blend(*c, F8::splat(f32::INFINITY)));
-        (neg == 0 || neg == a) && hi - lo <= PACKET_SPREAD
+        (neg == 0 || neg == a) && extent(*c, act) <= PACKET_SPREAD
     })
 }
 
@@ -100,11 +97,22 @@ pub fn coherent(d: &V3<F8>, act: F8) -> bool {
 /// of each other on every axis (the shadow switch's second test).
 #[inline(always)]
 pub fn near_origins(o: &V3<F8>, act: F8, limit: f32) -> bool {
-    [o.x, o.y, o.z].iter().all(|c| {
-        let hi = hmax(act.blend(*c, F8::splat(f32::NEG_INFINITY)));
-        let lo = hmin(act.blend(*c, F8::splat(f32::INFINITY)));
-        hi - lo <= limit
-    })
+    [o.x, o.y, o.z].iter().all(|c| extent(*c, act) <= limit)
+}
+
+/// `max − min` of the active lanes (`act`) of `c`.
+#[inline(always)]
+fn extent(c: F8, act: F8) -> f32 {
+    hmax(act.blend(c, F8::splat(f32::NEG_INFINITY))) - hmin(act.blend(c, F8::splat(f32::INFINITY)))
+}
+
+/// Whether the switch sends a block of shadow rays (origins `o`,
+/// directions `d`, active lanes `act`) as part of a 64-ray packet: its
+/// directions are [`coherent`] and its origins [`near_origins`] within
+/// [`Traverser8::packet_origin_spread`].
+#[inline(always)]
+pub fn shadow_packet(tr: &Traverser8, o: &V3<F8>, d: &V3<F8>, act: F8) -> bool {
+    coherent(d, act) && near_origins(o, act, tr.packet_origin_spread())
 }
 
 /// Eight rays per traversal: packets.
@@ -202,7 +210,7 @@ pub fn occluded_grouped(
     for b in 0..=blocks {
         if b < blocks {
             let (a, d) = (active(q.len, b), q.d.load8(b));
-            if switch && !(coherent(&d, a) && near_origins(&q.o.load8(b), a, tr.packet_origin_spread())) {
+            if switch && !shadow_packet(tr, &q.o.load8(b), &d, a) {
                 stats.switched_blocks += 1;
                 for i in b * LANES..((b + 1) * LANES).min(q.len) {
                     let s = q.get(i);

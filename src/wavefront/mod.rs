@@ -628,6 +628,9 @@ impl<'a> Ctx<'a> {
             Traversal::Packet64 => false,
         };
         let kernels = intersect::Kernels::new(opts.traversal, secondary_by_ray);
+        // Sorting pays only for packets, and only where there is a
+        // hierarchy to be coherent in (only secondary and shadow queues are sorted).
+        let reorder = opts.reorder && nodes >= REORDER_MIN_NODES && !secondary_by_ray;
         Ctx {
             scene,
             tr: Traverser8::with_accel(scene, opts.accel),
@@ -635,10 +638,8 @@ impl<'a> Ctx<'a> {
             cam: PrimaryRays::new(scene.camera.frame(), opts.width, opts.height, opts.spp, opts.seed),
             spp: opts.spp.max(1),
             max_depth: opts.max_depth.max(1),
-            // Sorting pays only for packets, and only where there is a
-            // hierarchy to be coherent in (only secondary and shadow queues are sorted).
-            reorder: opts.reorder && nodes >= REORDER_MIN_NODES && !secondary_by_ray,
-            sort_rays: opts.sort_rays && opts.reorder && nodes >= REORDER_MIN_NODES && !secondary_by_ray,
+            reorder,
+            sort_rays: reorder && opts.sort_rays,
             primary_by_ray: opts.traversal == Traversal::Ray,
             secondary_by_ray,
             primary_kernel: kernels.primary,

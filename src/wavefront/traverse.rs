@@ -105,29 +105,11 @@ pub const HYBRID_LANES: u32 = 2;
 pub struct Traverser8<'a> {
     scene: &'a Scene,
     bvh: &'a Bvh,
-    /// [`Self::packet_origin_spread`].
-    origin_spread: f32,
 }
 
 /// A block of shadow rays goes as a packet only while its origins lie
 /// within this many typical leaf boxes of each other ([`Traverser8::packet_origin_spread`]).
 pub const PACKET_ORIGIN_LEAVES: f32 = 4.0;
-
-/// The median, over the wide tree's leaves, of their boxes' largest extent
-/// (infinite for a tree without leaves).
-pub fn median_leaf_extent(bvh: &Bvh) -> f32 {
-    let mut e: Vec<f32> = Vec::new();
-    for n in &bvh.wide.nodes {
-        for k in (0..WIDTH).filter(|&k| n.used(k) && n.leaf_count(k) > 0) {
-            e.push((0..3).map(|a| n.max[a][k] - n.min[a][k]).fold(0.0, |m: f32, x| m.max_cs(x)));
-        }
-    }
-    if e.is_empty() {
-        return f32::INFINITY;
-    }
-    let m = e.len() / 2;
-    *e.select_nth_unstable_by(m, f32::total_cmp).1
-}
 
 impl<'a> Traverser8<'a> {
     pub fn new(scene: &'a Scene) -> Self {
@@ -142,7 +124,7 @@ impl<'a> Traverser8<'a> {
     /// Traverse `bvh`, a tree built over `scene`'s primitives (its own, or
     /// [`Bvh::flat`] for brute force).
     pub fn with_bvh(scene: &'a Scene, bvh: &'a Bvh) -> Self {
-        Traverser8 { scene, bvh, origin_spread: PACKET_ORIGIN_LEAVES * median_leaf_extent(bvh) }
+        Traverser8 { scene, bvh }
     }
 
     /// One ray's closest hit with `0 < t < t_max` through the *binary*
@@ -316,12 +298,12 @@ impl<'a> Traverser8<'a> {
 
     /// The largest extent of a block's shadow-ray origins, on any axis, that
     /// the shadow stage's switch still sends as a packet:
-    /// [`PACKET_ORIGIN_LEAVES`] times the median leaf's largest extent. Rays
+    /// [`PACKET_ORIGIN_LEAVES`] times [`crate::accel::wide::WideBvh::median_leaf_extent`]. Rays
     /// that converge on a light from origins spread over many leaves (the
     /// hits of reflections off curved surfaces) leave a packet's interval
     /// cull little to cull, and are faster one by one.
     pub fn packet_origin_spread(&self) -> f32 {
-        self.origin_spread
+        PACKET_ORIGIN_LEAVES * self.bvh.wide.median_leaf_extent
     }
 
     /// A traversal stack for [`Self::intersect1`] and [`Self::occluded1`],
