@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Deliberately broken builds for tests/exactness.rs and tests/frustum.rs: each edit below breaks
+# Deliberately broken builds for tests/exactness.rs, tests/frustum.rs and tests/node_test.rs: each edit below breaks
 # one invariant of docs/MODEL.md §3, and the assertion that guards it must
 # fail. The script restores src/ after each (it refuses to run on a dirty src/).
-# Usage: scripts/broken_builds.sh   (about 4 minutes: four rebuilds)
+# Usage: scripts/broken_builds.sh   (about 8 minutes: seven rebuilds)
 set -u
 cd "$(dirname "$0")/.."
 git diff --quiet -- src || { echo "error: src/ has uncommitted changes; commit or stash them first" >&2; exit 2; }
@@ -75,3 +75,12 @@ s=s.replace(a, a+"""
 open(p,'w').write(s)
 PY
 cargo test --release --test frustum 2>&1 | grep -E "panicked at|culled box|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== packet64 cull shrunk by 1 ulp done"
+# The traversals' node test without its margin (tests/node_test.rs): far distances and limits unscaled
+python3 - <<'PY'
+p='src/geometry/slab.rs'; s=open(p).read()
+a="pub const NODE_SCALE: f32 = 1.0 + 1.0 / (1u32 << 18) as f32;"
+assert a in s
+s=s.replace(a, "pub const NODE_SCALE: f32 = 1.0;")
+open(p,'w').write(s)
+PY
+cargo test --release --test node_test 2>&1 | grep -E "panicked at|rejects a box|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== node test without its margin done"

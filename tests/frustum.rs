@@ -1,7 +1,8 @@
 //! The large packets' interval cull ([`PacketBounds::cull`]), per node: for
 //! more than a million targeted packet–node pairs (eight boxes each), a box
 //! the cull rejects is rejected by every active ray's own slab test
-//! ([`slab`], with that ray's best `t`), so no traversal order of
+//! ([`slab`], with that ray's best `t`) and by its node test
+//! ([`node_planes`], with its node limit), so no traversal order of
 //! `packet64` can skip a box a ray would enter.
 //!
 //! The packets and boxes are aimed at where a cull could go wrong: boxes
@@ -13,7 +14,7 @@
 //! one ulp and shows this test failing.
 
 use wavetrace::accel::wide::{WideNode, SLOT_USED, WIDTH};
-use wavetrace::geometry::slab::slab;
+use wavetrace::geometry::slab::{box_planes, node_limit, node_planes, scale_out, slab};
 use wavetrace::geometry::Ray;
 use wavetrace::math::lanes::{mask_lane, Real, F8, LANES};
 use wavetrace::math::rng::Rng;
@@ -227,7 +228,7 @@ fn check(p: &Packet, l: &Lanes, w: &WideNode, tally: &mut Tally) {
     let b = PacketBounds::new(&l.rays, &l.active);
     let t_hi =
         p.t_best.iter().zip(&p.active).filter(|(_, &a)| a).map(|(&t, _)| t).fold(f32::NEG_INFINITY, |m, t| t.max_cs(m));
-    let (bits, _) = b.cull(w, t_hi);
+    let (bits, _) = b.cull(w, node_limit(t_hi));
     tally.pairs += 1;
     for s in 0..WIDTH {
         let lo = [w.min[0][s], w.min[1][s], w.min[2][s]];
@@ -243,6 +244,17 @@ fn check(p: &Packet, l: &Lanes, w: &WideNode, tally: &mut Tally) {
         let mut entered_unlimited = false;
         for (g, r) in l.rays.iter().enumerate() {
             let m = slab::<F8>(lo, hi, r.o, r.inv, l.t_best[g]).0 & l.active[g];
+            // The node test the single rays use, per ray, with its own limit:
+            // the cull claims to reject only what it rejects too.
+            let (near, far) =
+                box_planes(V3::splat(V3::new(lo[0], lo[1], lo[2])), V3::splat(V3::new(hi[0], hi[1], hi[2])), r.inv);
+            let out = |v: F8| F8::from(v.to_array().map(scale_out));
+            let inv_far = V3::new(out(r.inv.x), out(r.inv.y), out(r.inv.z));
+            let limit = F8::from(l.t_best[g].to_array().map(node_limit));
+            let mn = node_planes::<F8>(near, far, r.o, r.inv, inv_far, limit).0 & l.active[g];
+            if !kept && mn.move_mask() != 0 {
+                panic!("culled box [{lo:?}, {hi:?}] passes the node test of a ray of group {g} (bounds {b:?})");
+            }
             let mu = slab::<F8>(lo, hi, r.o, r.inv, F8::splat(f32::INFINITY)).0 & l.active[g];
             entered |= m.move_mask() != 0;
             entered_unlimited |= mu.move_mask() != 0;

@@ -49,6 +49,68 @@ pub fn slab_planes<T: Real>(near: V3<T>, far: V3<T>, o: V3<T>, inv: V3<T>, t_bes
     (hit, enter)
 }
 
+/// The node test's scale of far distances and limits, `1 + 2⁻¹⁸`
+/// ([`node_planes`]).
+pub const NODE_SCALE: f32 = 1.0 + 1.0 / (1u32 << 18) as f32;
+
+/// Entry distances at or below `2⁻¹⁰⁰` pass [`node_planes`] whatever the
+/// far side says (below it the relative bounds of its proof fail to
+/// subnormal rounding).
+pub const NODE_FLOOR: f32 = 1.0 / (1u128 << 100) as f32;
+
+/// `x` moved away from zero by at least the factor [`NODE_SCALE`], exactly:
+/// `x·NODE_SCALE` rounded, then one ulp farther out (zero becomes the
+/// smallest subnormal of its sign; infinities and NaN stay as they are). For the far planes' reciprocal directions of
+/// [`node_planes`].
+#[inline]
+pub fn scale_out(x: f32) -> f32 {
+    let y = (x * NODE_SCALE).to_bits();
+    // The next float away from zero (the magnitude's bits are ordered),
+    // unless `y` is infinite or NaN; without a branch, as rays set it up.
+    let finite = (y & 0x7fff_ffff) < 0x7f80_0000;
+    f32::from_bits(y + finite as u32)
+}
+
+/// The limit [`node_planes`] compares entries with, for a ray whose best
+/// `t` so far is `t_best`: `max(scale_out(t_best), NODE_FLOOR)`.
+#[inline]
+pub fn node_limit(t_best: f32) -> f32 {
+    scale_out(t_best).max_cs(NODE_FLOOR)
+}
+
+/// The traversals' node test, cheaper than [`slab_planes`] and never
+/// stricter: `(hit, enter)` with `enter = max t_near` (not widened) and
+///
+/// `hit = (enter ≤ R ∨ enter ≤ NODE_FLOOR) ∧ R > 0`, where
+/// `R = min(limit, min_a (far_a − O_a)·inv_far_a)`,
+///
+/// `inv_far = scale_out(inv)` per axis and `limit = node_limit(t_best)`.
+/// Instead of widening both ends of the interval (an `abs`, a multiply and
+/// an add on the path of every visit), the far distances come out scaled
+/// by `inv_far` at no cost, and the limit is scaled once per best hit.
+///
+/// Why it passes every box [`slab_planes`] passes (so every primitive hit
+/// that test allows, by its proof): let `e, x` be the unwidened ends, `u =
+/// 2⁻²⁴`, `W = 2⁻²⁰`. If `e ≤ NODE_FLOOR` (and `R > 0`, below) it passes.
+/// Otherwise every quantity is a normal float, `e' = round(e − |e|·W) ≥
+/// e(1 − W)(1 − u)` and `x' ≤ x(1 + W)(1 + u)`. The widened test gives
+/// `x' > 0`, so `x > 0`; each far distance `round(a·inv_far)` is at least
+/// `a·inv·NODE_SCALE·(1 − u)` against `round(a·inv) ≤ a·inv·(1 + u)`, and
+/// `NODE_SCALE(1 − u) ≥ (1 + W)(1 + u)²/((1 − W)(1 − u))`, so `R ≥ x·(1 +
+/// W)(1 + u)/((1 − W)(1 − u)) ≥ e` from `e' ≤ x'`, and `R > 0`. Likewise
+/// `e' ≤ t_best` gives `e ≤ t_best/((1 − W)(1 − u)) ≤ limit`. A NaN far
+/// distance (`0·∞`) is NaN in both tests and limits neither; an `inv_far`
+/// that overflows to `∞` can only turn a limit into no limit.
+#[inline(always)]
+pub fn node_planes<T: Real>(near: V3<T>, far: V3<T>, o: V3<T>, inv: V3<T>, inv_far: V3<T>, limit: T) -> (T::Mask, T) {
+    let t_near = [(near.x - o.x) * inv.x, (near.y - o.y) * inv.y, (near.z - o.z) * inv.z];
+    let t_far = [(far.x - o.x) * inv_far.x, (far.y - o.y) * inv_far.y, (far.z - o.z) * inv_far.z];
+    let enter = t_near[2].max_cs(t_near[1].max_cs(t_near[0].max_cs(T::splat(f32::NEG_INFINITY))));
+    let reach = t_far[2].min_cs(t_far[1].min_cs(t_far[0].min_cs(limit)));
+    let hit = (enter.le(reach) | enter.le(T::splat(NODE_FLOOR))) & reach.gt(T::zero());
+    (hit, enter)
+}
+
 /// The near and far planes of the box `[min, max]` for rays with reciprocal
 /// direction `inv`, per lane (picking a plane is exact).
 #[inline(always)]

@@ -30,7 +30,9 @@
 use super::traverse::{TraversalCounters, Traverser8};
 use crate::accel::bvh::Bvh;
 use crate::accel::wide::{meta_count, WideNode, CLIP, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
-use crate::geometry::slab::{box_planes, slab, slab_planes};
+#[cfg(doc)]
+use crate::geometry::slab::node_planes;
+use crate::geometry::slab::{box_planes, node_limit, scale_out, slab, slab_planes, NODE_FLOOR};
 use crate::geometry::{
     intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, Candidate, ConeLanes, Ray, RayHit8,
 };
@@ -43,10 +45,6 @@ pub const PACKET: usize = 64;
 /// Groups of [`LANES`] rays per large packet.
 pub const GROUPS: usize = PACKET / LANES;
 
-/// Relative widening of the slab interval: the same 2⁻²⁰ as
-/// [`crate::geometry::slab`], applied by the same formula.
-const WIDEN: f32 = 1.0 / (1u32 << 20) as f32;
-
 /// The packet's rays as intervals, per axis, for the conservative cull:
 /// origins in `[o_lo, o_hi]`, reciprocal directions in `[inv_lo, inv_hi]`.
 ///
@@ -58,9 +56,11 @@ const WIDEN: f32 = 1.0 / (1u32 << 20) as f32;
 /// smallest `t_near` of any ray is at a corner of the intervals:
 /// `min(x_lo · inv_lo, x_lo · inv_hi)` for `inv > 0`, with
 /// `x_lo = near − o_hi` (and mirrored for `inv < 0`); likewise the largest
-/// `t_far`. The packet's entry bound `E = max L_a`, exit bound `X = min U_a`,
-/// widened as [`crate::geometry::slab::slab_interval`] widens (a monotonic
-/// map), bound every ray's own `enter ≥ E`, `exit ≤ X`.
+/// `t_far`, computed with the corners moved out by
+/// [`scale_out`]. The packet's entry bound `E = max L_a` is at most every
+/// ray's own entry, and its exit bound `X = min U_a` at least every ray's
+/// own far distance of [`node_planes`], so the test of [`node_planes`]
+/// on `E` and `X` passes whenever it passes for some ray of the packet.
 #[derive(Clone, Copy, Debug)]
 pub struct PacketBounds {
     usable: [bool; 3],
@@ -73,6 +73,9 @@ pub struct PacketBounds {
     o_exit: [f32; 3],
     inv_lo: [f32; 3],
     inv_hi: [f32; 3],
+    /// `scale_out` of `inv_lo` and `inv_hi`, for the far planes.
+    far_lo: [f32; 3],
+    far_hi: [f32; 3],
 }
 
 /// The extents of some rays' origins and reciprocal directions per axis,
@@ -152,6 +155,8 @@ impl RayExtents {
             o_exit: [0.0; 3],
             inv_lo: self.inv_lo,
             inv_hi: self.inv_hi,
+            far_lo: self.inv_lo.map(scale_out),
+            far_hi: self.inv_hi.map(scale_out),
         };
         for a in 0..3 {
             b.usable[a] = self.finite[a] && self.any_neg[a] != self.any_pos[a];
@@ -176,13 +181,14 @@ impl PacketBounds {
     }
 
     /// The children of `node` that some ray of the packet may enter no later
-    /// than `t_hi` (the largest best `t` of its rays), as bits, and the
-    /// packet's lower bound on the entry distance per slot. A slot whose bit
-    /// is clear is rejected by every ray's own [`slab_planes`] test.
+    /// than its best `t` (`limit` is [`node_limit`] of the largest best `t`
+    /// of its rays), as bits, and the packet's lower bound on the entry
+    /// distance per slot. A slot whose bit is clear is rejected by every
+    /// ray's own [`node_planes`] test, and so by its [`slab_planes`] test.
     #[inline(always)]
-    pub fn cull(&self, node: &WideNode, t_hi: f32) -> (u32, F8) {
+    pub fn cull(&self, node: &WideNode, limit: f32) -> (u32, F8) {
         let v = |p: &[[f32; WIDTH]; 3]| [F8::from(p[0]), F8::from(p[1]), F8::from(p[2])];
-        let (hit, enter) = self.cull_boxes(v(&node.min), v(&node.max), t_hi);
+        let (hit, enter) = self.cull_boxes(v(&node.min), v(&node.max), limit);
         let used: F8 = bytemuck::cast(node.meta);
         ((hit & used).move_mask() as u32, enter)
     }
@@ -190,25 +196,25 @@ impl PacketBounds {
     /// [`Self::cull`] for eight boxes given by their corners, per axis:
     /// the mask of the boxes kept, and the entry bound.
     #[inline(always)]
-    pub fn cull_boxes(&self, min: [F8; 3], max: [F8; 3], t_hi: f32) -> (F8, F8) {
+    pub fn cull_boxes(&self, min: [F8; 3], max: [F8; 3], limit: f32) -> (F8, F8) {
         let mut enter = F8::splat(f32::NEG_INFINITY);
-        let mut exit = F8::splat(f32::INFINITY);
+        let mut reach = F8::splat(limit);
         for a in 0..3 {
             if !self.usable[a] {
                 continue;
             }
             let (near, far) = if self.neg[a] { (max[a], min[a]) } else { (min[a], max[a]) };
             let (ilo, ihi) = (F8::splat(self.inv_lo[a]), F8::splat(self.inv_hi[a]));
+            let (flo, fhi) = (F8::splat(self.far_lo[a]), F8::splat(self.far_hi[a]));
             let xn = near - F8::splat(self.o_enter[a]);
             let xf = far - F8::splat(self.o_exit[a]);
             let lo = (xn * ilo).min_cs(xn * ihi);
-            let hi = (xf * ilo).max_cs(xf * ihi);
+            let hi = (xf * flo).max_cs(xf * fhi);
             enter = lo.max_cs(enter);
-            exit = hi.min_cs(exit);
+            reach = hi.min_cs(reach);
         }
-        let widen = F8::splat(WIDEN);
-        let (enter, exit) = (enter - enter.abs() * widen, exit + exit.abs() * widen);
-        let hit = enter.le(exit) & exit.gt(F8::ZERO) & enter.le(F8::splat(t_hi));
+        // The test of `node_planes` on the bounds.
+        let hit = (enter.le(reach) | enter.le(F8::splat(NODE_FLOOR))) & reach.gt(F8::ZERO);
         (hit, enter)
     }
 }
@@ -235,8 +241,9 @@ trait Query64 {
     fn live(&self, g: usize) -> F8;
     /// Per lane of group `g`, the farthest box entry that can still matter.
     fn limit(&self, g: usize) -> F8;
-    /// The largest limit of any live lane.
-    fn t_hi(&self) -> f32;
+    /// [`node_limit`] of the largest limit of any live lane: the bound on
+    /// entry distances of the packet's node tests.
+    fn reach(&self) -> f32;
     /// `t_max` of group `g`'s rays (the primitive tests' bound).
     fn t_max(&self, g: usize) -> F8;
     /// Take primitive `i`'s answer `h` for the lanes `lanes` of group `g`.
@@ -251,7 +258,8 @@ struct Closest64<'h> {
     best: &'h mut [RayHit8],
     t_max: &'h [F8],
     active: &'h [F8],
-    t_hi: f32,
+    /// [`node_limit`] of the largest limit of any live lane.
+    reach: f32,
 }
 
 impl Query64 for Closest64<'_> {
@@ -265,8 +273,8 @@ impl Query64 for Closest64<'_> {
         self.best[g].t
     }
     #[inline(always)]
-    fn t_hi(&self) -> f32 {
-        self.t_hi
+    fn reach(&self) -> f32 {
+        self.reach
     }
     #[inline(always)]
     fn t_max(&self, g: usize) -> F8 {
@@ -283,7 +291,7 @@ impl Query64 for Closest64<'_> {
         for (b, &a) in self.best.iter().zip(self.active) {
             m = F8::select(a, b.t, m).max_cs(m);
         }
-        self.t_hi = hmax(m);
+        self.reach = node_limit(hmax(m));
         false
     }
 }
@@ -293,7 +301,8 @@ struct Occluded64<'h> {
     blocked: &'h mut [F8],
     live: [F8; GROUPS],
     t_max: &'h [F8],
-    t_hi: f32,
+    /// [`node_limit`] of the largest limit of any live lane.
+    reach: f32,
 }
 
 impl Query64 for Occluded64<'_> {
@@ -307,8 +316,8 @@ impl Query64 for Occluded64<'_> {
         self.t_max[g]
     }
     #[inline(always)]
-    fn t_hi(&self) -> f32 {
-        self.t_hi
+    fn reach(&self) -> f32 {
+        self.reach
     }
     #[inline(always)]
     fn t_max(&self, g: usize) -> F8 {
@@ -414,7 +423,7 @@ impl<'a> Traverser64<'a> {
             }
             return;
         };
-        let mut q = Closest64 { best, t_max, active, t_hi: 0.0 };
+        let mut q = Closest64 { best, t_max, active, reach: 0.0 };
         q.settle();
         let mut c = TraversalCounters::default();
         self.packet(&mut q, rays, &bounds, &mut c);
@@ -453,7 +462,7 @@ impl<'a> Traverser64<'a> {
         let t_hi = hmax(
             t_max.iter().zip(active).fold(F8::splat(f32::NEG_INFINITY), |m, (t, &a)| F8::select(a, *t, m).max_cs(m)),
         );
-        let mut q = Occluded64 { blocked, live, t_max, t_hi };
+        let mut q = Occluded64 { blocked, live, t_max, reach: node_limit(t_hi) };
         let mut c = TraversalCounters::default();
         self.packet(&mut q, rays, &bounds, &mut c);
         ctr.add(&c);
@@ -517,7 +526,7 @@ impl<'a> Traverser64<'a> {
             groups &= groups - 1;
             let m = enter[g];
             let t_hi = hmax(F8::select(m, q.limit(g), F8::splat(f32::NEG_INFINITY)));
-            let mut keep = gb[g].cull_boxes(bmin, bmax, t_hi).0.move_mask() as u32 & all;
+            let mut keep = gb[g].cull_boxes(bmin, bmax, node_limit(t_hi)).0.move_mask() as u32 & all;
             tests += keep.count_ones() as u64;
             let ray = &rays[g];
             while keep != 0 {
@@ -578,7 +587,7 @@ impl<'a> Traverser64<'a> {
             enter: f32::NEG_INFINITY,
         });
         while let Some(e) = next.take().or_else(|| stack.pop()) {
-            if e.enter > q.t_hi() {
+            if e.enter > q.reach() {
                 continue;
             }
             let first = Self::first_live(q, e.first as usize, n);
@@ -618,7 +627,7 @@ impl<'a> Traverser64<'a> {
             }
             let node = &wide[e.child as usize];
             ctr.nodes += 1;
-            let (mut bits, enter_lo) = bounds.cull(node, q.t_hi());
+            let (mut bits, enter_lo) = bounds.cull(node, q.reach());
             if bits == 0 {
                 continue;
             }

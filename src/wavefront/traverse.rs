@@ -23,11 +23,12 @@
 //! `t`, so each form's answer equals the reference's traversal and brute
 //! force, bit for bit.
 
-use crate::accel::bvh::{slab, slab_planes, Bvh, STACK};
+use crate::accel::bvh::{slab, Bvh, STACK};
 use crate::accel::wide::{
     clip_rows, meta_count, ClipRows, LeafBlock, WideNode, SLOT_CONES, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES,
     SLOT_USED, WIDTH,
 };
+use crate::geometry::slab::{node_limit, node_planes, scale_out};
 use crate::geometry::{
     intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, Candidate, Ray, RayHit, RayHit1, RayHit8,
     MISS,
@@ -80,6 +81,8 @@ struct WideRay {
     /// The same choice for the leaves' clip boxes.
     clip: ClipRows,
     t_max: F8,
+    /// `scale_out(inv)` per axis, for the far planes of [`node_planes`].
+    inv_far: V3<F8>,
 }
 
 impl WideRay {
@@ -94,6 +97,7 @@ impl WideRay {
             far: [row(0, false), row(1, false), row(2, false)],
             clip: clip_rows(neg),
             t_max: F8::splat(t_max),
+            inv_far: V3::splat(V3::new(scale_out(inv.x), scale_out(inv.y), scale_out(inv.z))),
         }
     }
 }
@@ -134,7 +138,7 @@ impl<'a> Traverser8<'a> {
     /// query of the heat maps (`tools::aov`).
     pub fn intersect1_binary_counted(&self, o: Vec3, d: Vec3, t_max: f32) -> (RayHit1, u64, u64) {
         let ray = Ray::new(o, d);
-        let mut q = Counting { query: Intersect1 { best: RayHit1::miss(t_max), t_max }, tests: 0 };
+        let mut q = Counting { query: Intersect1::new(RayHit1::miss(t_max), t_max), tests: 0 };
         for &i in &self.bvh.unbounded {
             q.test(self, i, &ray);
         }
@@ -312,16 +316,17 @@ impl<'a> Traverser8<'a> {
         vec![(0, 0, 0.0); self.bvh.wide.stack_size()]
     }
 
-    /// The slots of a wide node that one ray enters no later than `t_best`,
-    /// as a bit mask, and the entry distance per slot.
+    /// The slots of a wide node that one ray may enter no later than its
+    /// best `t` ([`node_planes`] with `limit = node_limit(t_best)`), as a
+    /// bit mask, and the entry distance per slot.
     #[inline(always)]
-    fn enter_children(node: &WideNode, ray: &WideRay, t_best: f32) -> (u32, [f32; WIDTH]) {
+    fn enter_children(node: &WideNode, ray: &WideRay, limit: f32) -> (u32, [f32; WIDTH]) {
         let rows = node.rows();
         // `& 7` keeps the index provably in bounds, so no check is emitted.
         let plane = |r: usize| F8::from(rows[r & 7]);
         let near = V3::new(plane(ray.near[0]), plane(ray.near[1]), plane(ray.near[2]));
         let far = V3::new(plane(ray.far[0]), plane(ray.far[1]), plane(ray.far[2]));
-        let (hit, enter) = slab_planes::<F8>(near, far, ray.r.o, ray.r.inv, F8::splat(t_best));
+        let (hit, enter) = node_planes::<F8>(near, far, ray.r.o, ray.r.inv, ray.inv_far, F8::splat(limit));
         // `meta` has its sign bit set in used slots, so as a float mask it
         // keeps exactly those lanes (the boxes of unused slots are not trusted).
         let used: F8 = bytemuck::cast(node.meta);
@@ -418,7 +423,7 @@ impl<'a> Traverser8<'a> {
         stack: &mut Vec<WideEntry>,
         ctr: &mut TraversalCounters,
     ) -> RayHit1 {
-        let mut q = Intersect1 { best: RayHit1::miss(t_max), t_max };
+        let mut q = Intersect1::new(RayHit1::miss(t_max), t_max);
         self.traverse1(&mut q, &Ray::new(o, d), t_max, stack, ctr);
         q.best
     }
@@ -434,7 +439,7 @@ impl<'a> Traverser8<'a> {
         stack: &mut Vec<WideEntry>,
         ctr: &mut TraversalCounters,
     ) -> bool {
-        let mut q = Occluded1 { blocker: MISS, t_max };
+        let mut q = Occluded1::new(t_max);
         self.traverse1(&mut q, &Ray::new(o, d), t_max, stack, ctr);
         q.blocker != MISS
     }
@@ -462,7 +467,7 @@ impl<'a> Traverser8<'a> {
                 return true;
             }
         }
-        let mut q = Occluded1 { blocker: MISS, t_max };
+        let mut q = Occluded1::new(t_max);
         self.traverse1(&mut q, &ray, t_max, stack, ctr);
         *last = q.blocker;
         q.blocker != MISS
@@ -507,7 +512,8 @@ impl<'a> Traverser8<'a> {
         let mut cur: WideEntry = (0, SLOT_USED, f32::NEG_INFINITY);
         loop {
             let (child, meta, t_enter) = cur;
-            let visit = !(Q::ORDERED && t_enter > q.limit());
+            let limit = q.node_limit();
+            let visit = !(Q::ORDERED && t_enter > limit);
             let leaf = meta_count(meta);
             if visit && leaf > 0 {
                 ctr.single_prims += leaf as u64;
@@ -517,7 +523,7 @@ impl<'a> Traverser8<'a> {
             } else if visit {
                 let node = &wide[child as usize];
                 ctr.single_nodes += 1;
-                let (mut bits, enter) = Self::enter_children(node, &ray, q.limit());
+                let (mut bits, enter) = Self::enter_children(node, &ray, limit);
                 if Q::ORDERED && bits != 0 {
                     let s = (bits.trailing_zeros() & 7) as usize;
                     bits &= bits - 1;
@@ -625,7 +631,7 @@ impl PacketQuery for Intersect8 {
     #[inline(always)]
     fn finish1(&mut self, tr: &Traverser8, root: u32, bits: i32, ray: &Ray<F8>) -> u64 {
         let (best, t_max) = (self.best.lanes(), self.t_max.to_array());
-        let mut qs: [Intersect1; LANES] = std::array::from_fn(|l| Intersect1 { best: best[l], t_max: t_max[l] });
+        let mut qs: [Intersect1; LANES] = std::array::from_fn(|l| Intersect1::new(best[l], t_max[l]));
         let n = tr.finish1_lanes(root, bits, ray, &mut qs);
         self.best = RayHit8::from_lanes(qs.map(|q| q.best));
         n
@@ -661,7 +667,7 @@ impl PacketQuery for Occluded8 {
     #[inline(always)]
     fn finish1(&mut self, tr: &Traverser8, root: u32, bits: i32, ray: &Ray<F8>) -> u64 {
         let t_max = self.t_max.to_array();
-        let mut qs: [Occluded1; LANES] = std::array::from_fn(|l| Occluded1 { blocker: MISS, t_max: t_max[l] });
+        let mut qs: [Occluded1; LANES] = std::array::from_fn(|l| Occluded1::new(t_max[l]));
         let n = tr.finish1_lanes(root, bits, ray, &mut qs);
         self.blocked |= F8::from(qs.map(|q| if q.blocker != MISS { f32::from_bits(u32::MAX) } else { 0.0 }));
         n
@@ -680,6 +686,8 @@ trait RayQuery {
     const ORDERED: bool;
     /// The farthest box entry that can still matter.
     fn limit(&self) -> f32;
+    /// [`node_limit`] of [`Self::limit`], kept up to date by the query.
+    fn node_limit(&self) -> f32;
     /// Test primitive `i` against the ray; `true` when the query is done.
     fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<f32>) -> bool;
     /// Take the 8-wide leaf kernel's candidates `h` for the primitives
@@ -692,6 +700,14 @@ trait RayQuery {
 struct Intersect1 {
     best: RayHit1,
     t_max: f32,
+    /// `node_limit(best.t)`, renewed after each primitive test or leaf.
+    reach: f32,
+}
+
+impl Intersect1 {
+    fn new(best: RayHit1, t_max: f32) -> Self {
+        Intersect1 { best, t_max, reach: node_limit(best.t) }
+    }
 }
 
 impl RayQuery for Intersect1 {
@@ -701,21 +717,32 @@ impl RayQuery for Intersect1 {
         self.best.t
     }
     #[inline(always)]
+    fn node_limit(&self) -> f32 {
+        self.reach
+    }
+    #[inline(always)]
     fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<f32>) -> bool {
         let h = tr.scene.prims[i as usize].intersect(ray, self.t_max);
-        self.best.offer(&h, i as i32, true);
+        if h.mask {
+            self.best.offer(&h, i as i32, true);
+            self.reach = node_limit(self.best.t);
+        }
         false
     }
     /// Each hit lane goes through the scalar tie rule, in leaf order.
     #[inline(always)]
     fn leaf8(&mut self, h: &Candidate<F8>, ids: &[u32]) -> bool {
         let mut bits = h.mask.move_mask() as u32 & ((1 << ids.len()) - 1);
+        if bits == 0 {
+            return false;
+        }
         let (t, u, v) = (h.t.to_array(), h.u.to_array(), h.v.to_array());
         while bits != 0 {
             let l = bits.trailing_zeros() as usize;
             bits &= bits - 1;
             self.best.offer(&Candidate { mask: true, t: t[l], u: u[l], v: v[l] }, ids[l] as i32, true);
         }
+        self.reach = node_limit(self.best.t);
         false
     }
 }
@@ -731,6 +758,10 @@ impl<Q: RayQuery> RayQuery for Counting<Q> {
     #[inline(always)]
     fn limit(&self) -> f32 {
         self.query.limit()
+    }
+    #[inline(always)]
+    fn node_limit(&self) -> f32 {
+        self.query.node_limit()
     }
     #[inline(always)]
     fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<f32>) -> bool {
@@ -750,6 +781,14 @@ struct Occluded1 {
     /// The blocker, [`MISS`] while none is found.
     blocker: i32,
     t_max: f32,
+    /// `node_limit(t_max)`.
+    reach: f32,
+}
+
+impl Occluded1 {
+    fn new(t_max: f32) -> Self {
+        Occluded1 { blocker: MISS, t_max, reach: node_limit(t_max) }
+    }
 }
 
 impl RayQuery for Occluded1 {
@@ -757,6 +796,10 @@ impl RayQuery for Occluded1 {
     #[inline(always)]
     fn limit(&self) -> f32 {
         self.t_max
+    }
+    #[inline(always)]
+    fn node_limit(&self) -> f32 {
+        self.reach
     }
     #[inline(always)]
     fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<f32>) -> bool {
