@@ -286,6 +286,7 @@ impl Shape {
     }
 
     /// Point and normals where the ray `o + t·d` hit with parameters `(u, v)`.
+    #[inline(always)]
     pub fn surface_at(&self, o: Vec3, d: Vec3, t: f32, u: f32, v: f32) -> SurfacePoint {
         let p = hit_point(o, d, t);
         let (ng, ns) = match self {

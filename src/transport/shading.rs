@@ -49,7 +49,7 @@ pub struct Surface<T: Real> {
 
 impl Surface<f32> {
     /// Material `m` at the point `p`.
-    #[inline]
+    #[inline(always)]
     pub fn at(m: &Material, p: Vec3) -> Self {
         Surface {
             kd: m.kd_at(p),
@@ -250,7 +250,7 @@ impl HitPoint<f32> {
     /// Where the ray `o + t·d` (throughput `weight`, medium `sigma`) hits
     /// primitive `prim` at `(t, u, v)`, and that primitive's material there.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     pub fn on(
         scene: &Scene,
         prim: u32,

@@ -188,8 +188,9 @@ fn grouped(
 /// gathers closest-hit queries (with `switch`, ray by ray the blocks whose
 /// directions are not [`coherent`] or whose origins are not [`near_origins`]:
 /// on balls_s4 and rings_s7 that test saved 17% and 12% of a frame's
-/// instructions, PERF.md §15): `occ.blocked[i]` is 1 where ray `i` is
-/// blocked below its `tmax`.
+/// instructions, PERF.md §15; those rays test the blocker of the previous
+/// single ray to their light first, as [`Traverser8::occluded1_cached`]
+/// does): `occ.blocked[i]` is 1 where ray `i` is blocked below its `tmax`.
 pub fn occluded_grouped(
     tr: &Traverser8,
     tr64: &Traverser64,
@@ -206,6 +207,7 @@ pub fn occluded_grouped(
     let mut at = [0usize; GROUPS];
     let mut blocked = [F8::ZERO; GROUPS];
     let mut n = 0;
+    let (mut last, mut light) = (MISS, u32::MAX);
     let blocks = q.blocks();
     for b in 0..=blocks {
         if b < blocks {
@@ -214,7 +216,12 @@ pub fn occluded_grouped(
                 stats.switched_blocks += 1;
                 for i in b * LANES..((b + 1) * LANES).min(q.len) {
                     let s = q.get(i);
-                    occ.blocked.set(i, tr.occluded1(s.o, s.d, s.t_max, &mut stack, &mut stats.work) as u32);
+                    // The blocker of the previous single ray to the same light first.
+                    if s.light != light {
+                        (light, last) = (s.light, MISS);
+                    }
+                    let blocked = tr.occluded1_cached(s.o, s.d, s.t_max, &mut last, &mut stack, &mut stats.work);
+                    occ.blocked.set(i, blocked as u32);
                 }
                 continue;
             }
