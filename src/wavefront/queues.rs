@@ -58,9 +58,16 @@ where
         unsafe { self.blocks.get_unchecked_mut(i / LANES).0[i % LANES] = v }
     }
     /// Make room for `n` values (whole blocks, zero-filled padding).
-    #[inline]
+    #[inline(always)]
     pub fn resize(&mut self, n: usize) {
-        self.blocks.resize(n.div_ceil(LANES), Block([T::default(); LANES]));
+        let blocks = n.div_ceil(LANES);
+        let zero = Block([T::default(); LANES]);
+        if blocks == self.blocks.len() + 1 {
+            // One more block, as `push` and `append8` ask for (inlined, no loop).
+            self.blocks.push(zero);
+        } else {
+            self.blocks.resize(blocks, zero);
+        }
     }
     /// Make room for `n` values without reallocating later: the capacity
     /// becomes exactly the blocks `n` needs, if it was less.
@@ -233,6 +240,7 @@ macro_rules! lane_field {
             fn set(c: &mut Column<$t>, i: usize, v: $t) {
                 c.set(i, v)
             }
+            #[inline(always)]
             fn resize(c: &mut Column<$t>, n: usize) {
                 c.resize(n)
             }
@@ -264,6 +272,7 @@ impl Field for Vec3 {
         c.y.set(i, v.y);
         c.z.set(i, v.z);
     }
+    #[inline(always)]
     fn resize(c: &mut V3Column, n: usize) {
         c.x.resize(n);
         c.y.resize(n);
