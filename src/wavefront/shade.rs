@@ -78,8 +78,19 @@ pub fn shade(
             Some(log) => shade1(scene, kind, &ray, prim, &at, &surface, spawn, out, log),
             None => {
                 let model = surface.fresnel;
-                let g = &mut groups[model as usize];
-                g.push(&at, &surface, &ray, spawn);
+                // One arm per group, so that each arm's lane stores go to
+                // fixed places (indexing `groups` by the model made the
+                // compiler select every store's address, ~4 instructions each).
+                let g = match model {
+                    FresnelModel::Schlick => {
+                        groups[0].push(&at, &surface, &ray, spawn);
+                        &mut groups[0]
+                    }
+                    FresnelModel::Exact => {
+                        groups[1].push(&at, &surface, &ray, spawn);
+                        &mut groups[1]
+                    }
+                };
                 if g.n == LANES {
                     flush(scene, g, model, out);
                 }
@@ -194,7 +205,10 @@ struct Group {
 impl Group {
     #[inline(always)]
     fn push(&mut self, h: &HitPoint<f32>, s: &Surface<f32>, ray: &RayItem, spawn: bool) {
-        let l = self.n;
+        // A group is flushed when full, so `n < LANES`; `% LANES` lets the
+        // compiler drop the bounds check of each lane store.
+        debug_assert!(self.n < LANES);
+        let l = self.n % LANES;
         self.p.set(l, h.p);
         self.ng.set(l, h.ng);
         self.ns.set(l, h.ns);
