@@ -338,7 +338,7 @@ impl<'a> Traverser8<'a> {
     /// a mixed leaf each lane keeps its own kind's answer; lanes past the
     /// leaf's count are padding); `None` for a leaf of other primitives.
     #[inline(always)]
-    fn leaf8(&self, meta: u32, first: u32, ray: &WideRay) -> Option<Candidate<F8>> {
+    fn leaf8(&self, meta: u32, first: u32, ray: &WideRay, limit: f32) -> Option<Candidate<F8>> {
         let kinds = meta & SLOT_LANES;
         if kinds == 0 {
             return None;
@@ -355,7 +355,7 @@ impl<'a> Traverser8<'a> {
                 let (near, far) = block.clip8(&ray.clip);
                 intersect_sphere_lanes::<F8>(c, r2, near, far, &ray.r, ray.t_max)
             }
-            _ => Self::leaf8_cones_or_mixed(kinds, block, ray),
+            _ => Self::leaf8_cones_or_mixed(kinds, block, ray, limit),
         })
     }
 
@@ -363,9 +363,22 @@ impl<'a> Traverser8<'a> {
     /// of line: the sphere and triangle leaves stay small and hot). Its
     /// sphere and triangle arms repeat `leaf8`'s on purpose: one shared
     /// dispatch function cost rings_s7 +4% instructions (257², measured).
+    ///
+    /// The primitives' own boxes are tested first ([`node_planes`] with the
+    /// query's `limit`, a node limit): a kind none of whose boxes the ray
+    /// may enter is not tested at all. A primitive accepts a hit only inside
+    /// its box ([`crate::geometry::slab::clip`]), and a box that holds a hit
+    /// at or before the best `t` passes the test, so no hit that could
+    /// count is skipped. (The cone kernel is dear; the triangle and sphere
+    /// leaves of `leaf8` are cheaper than the test would save.)
     #[inline(never)]
-    fn leaf8_cones_or_mixed(kinds: u32, block: &LeafBlock, ray: &WideRay) -> Candidate<F8> {
+    fn leaf8_cones_or_mixed(kinds: u32, block: &LeafBlock, ray: &WideRay, limit: f32) -> Candidate<F8> {
         let (near, far) = block.clip8(&ray.clip);
+        let (boxes, _) = node_planes::<F8>(near, far, ray.r.o, ray.r.inv, ray.inv_far, F8::splat(limit));
+        let none = Candidate { mask: F8::ZERO, t: F8::ZERO, u: F8::ZERO, v: F8::ZERO };
+        if boxes.none() {
+            return none;
+        }
         let test = |kind: u32| match kind {
             SLOT_SPHERES => {
                 let (c, r2) = block.spheres8();
@@ -380,9 +393,9 @@ impl<'a> Traverser8<'a> {
         if kinds == SLOT_CONES {
             return test(SLOT_CONES);
         }
-        let mut h = Candidate { mask: F8::ZERO, t: F8::ZERO, u: F8::ZERO, v: F8::ZERO };
+        let mut h = none;
         for kind in [SLOT_SPHERES, SLOT_TRIANGLES, SLOT_CONES] {
-            if kinds & kind != 0 {
+            if kinds & kind != 0 && (boxes & block.kind_mask(kind)).any() {
                 let (c, m) = (test(kind), block.kind_mask(kind));
                 h = Candidate {
                     mask: F8::select(m, c.mask, h.mask),
@@ -401,7 +414,7 @@ impl<'a> Traverser8<'a> {
     #[inline(always)]
     fn leaf1<Q: RayQuery>(&self, q: &mut Q, meta: u32, first: u32, count: u32, ray: &WideRay, r1: &Ray<f32>) -> bool {
         let ids = &self.bvh.prim_ids[first as usize..(first + count) as usize];
-        if let Some(h) = self.leaf8(meta, first, ray) {
+        if let Some(h) = self.leaf8(meta, first, ray, q.node_limit()) {
             return q.leaf8(&h, ids);
         }
         for &i in ids {
