@@ -13,6 +13,9 @@
 //! before the box. `scripts/broken_builds.sh` shrinks the culled boxes by
 //! one ulp and shows this test failing.
 
+mod common;
+
+use common::targets::{comp, pick, ulps, unit, with};
 use wavetrace::accel::wide::{WideNode, SLOT_USED, WIDTH};
 use wavetrace::geometry::slab::{box_planes, node_limit, node_planes, scale_out, slab};
 use wavetrace::geometry::Ray;
@@ -27,39 +30,6 @@ struct Packet {
     d: Vec<Vec3>,
     t_best: Vec<f32>,
     active: Vec<bool>,
-}
-
-fn pick<T: Copy>(rng: &mut Rng, xs: &[T]) -> T {
-    xs[rng.below(xs.len() as u32) as usize]
-}
-
-/// `v` moved by `k` ulps (towards +∞ for k > 0).
-fn ulps(v: f32, k: i32) -> f32 {
-    let mut x = v;
-    for _ in 0..k.abs() {
-        x = if k > 0 { x.next_up() } else { x.next_down() };
-    }
-    x
-}
-
-fn comp(v: Vec3, a: usize) -> f32 {
-    v.to_array()[a]
-}
-
-fn with(v: Vec3, a: usize, x: f32) -> Vec3 {
-    let mut c = v.to_array();
-    c[a] = x;
-    V3::new(c[0], c[1], c[2])
-}
-
-fn unit(rng: &mut Rng) -> Vec3 {
-    loop {
-        let v = V3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
-        let l2 = v.x * v.x + v.y * v.y + v.z * v.z;
-        if l2 > 1e-4 && l2 <= 1.0 {
-            return normalize(v);
-        }
-    }
 }
 
 /// A packet: a base origin and direction, spread by a scenario.

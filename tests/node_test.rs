@@ -15,46 +15,16 @@
 //! normal float. `scripts/broken_builds.sh` sets [`NODE_SCALE`] to 1 and
 //! shows this test failing.
 
+mod common;
+
+use common::targets::{comp, pick, ulps, unit, with};
 use wavetrace::geometry::slab::{
     box_planes, node_limit, node_planes, scale_out, slab_interval, slab_planes, NODE_SCALE,
 };
 use wavetrace::geometry::Ray;
 use wavetrace::math::lanes::{mask_lane, Real, F8, LANES};
 use wavetrace::math::rng::Rng;
-use wavetrace::math::vec::{normalize, Vec3, V3};
-
-fn pick<T: Copy>(rng: &mut Rng, xs: &[T]) -> T {
-    xs[rng.below(xs.len() as u32) as usize]
-}
-
-/// `v` moved by `k` ulps (towards +∞ for k > 0).
-fn ulps(v: f32, k: i32) -> f32 {
-    let mut x = v;
-    for _ in 0..k.abs() {
-        x = if k > 0 { x.next_up() } else { x.next_down() };
-    }
-    x
-}
-
-fn comp(v: Vec3, a: usize) -> f32 {
-    v.to_array()[a]
-}
-
-fn with(v: Vec3, a: usize, x: f32) -> Vec3 {
-    let mut c = v.to_array();
-    c[a] = x;
-    V3::new(c[0], c[1], c[2])
-}
-
-fn unit(rng: &mut Rng) -> Vec3 {
-    loop {
-        let v = V3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
-        let l2 = v.x * v.x + v.y * v.y + v.z * v.z;
-        if l2 > 1e-4 && l2 <= 1.0 {
-            return normalize(v);
-        }
-    }
-}
+use wavetrace::math::vec::{Vec3, V3};
 
 /// One ray, one box, one best `t`.
 #[derive(Clone, Copy, Debug)]

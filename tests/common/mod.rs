@@ -5,6 +5,7 @@
 #![allow(dead_code)]
 
 pub mod randscene;
+pub mod targets;
 
 use std::path::{Path, PathBuf};
 use wavetrace::frame::film::Image;
