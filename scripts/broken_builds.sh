@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Deliberately broken builds for tests/exactness.rs, tests/frustum.rs and tests/node_test.rs: each edit below breaks
+# Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs and polygon_bands.rs: each edit below breaks
 # one invariant of docs/MODEL.md §3, and the assertion that guards it must
 # fail. The script restores src/ after each (it refuses to run on a dirty src/).
-# Usage: scripts/broken_builds.sh   (about 8 minutes: seven rebuilds)
+# Usage: scripts/broken_builds.sh   (about 9 minutes: eight rebuilds)
 set -u
 cd "$(dirname "$0")/.."
 git diff --quiet -- src || { echo "error: src/ has uncommitted changes; commit or stash them first" >&2; exit 2; }
@@ -84,3 +84,12 @@ s=s.replace(a, "pub const NODE_SCALE: f32 = 1.0;")
 open(p,'w').write(s)
 PY
 cargo test --release --test node_test 2>&1 | grep -E "panicked at|rejects a box|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== node test without its margin done"
+# The wavefront's banded polygon test with each edge left out of its last band (tests/polygon_bands.rs)
+python3 - <<'PY'
+p='src/geometry/polygon.rs'; s=open(p).read()
+a="edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])))).collect();"
+assert a in s
+s=s.replace(a, "edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])).saturating_sub(1).max(b.band(e[1].min_cs(e[2]))))).collect();")
+open(p,'w').write(s)
+PY
+cargo test --release --test polygon_bands 2>&1 | grep -E "panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== polygon bands without each edge's last band done"

@@ -14,7 +14,7 @@ mod triangle;
 
 pub use cone::{intersect_cone_lanes, Cone, ConeLanes};
 pub use plane::Plane;
-pub use polygon::Polygon;
+pub use polygon::{Bands, Polygon};
 pub use ray::Ray;
 pub use sphere::{intersect_sphere_lanes, Sphere};
 pub use triangle::intersect_triangle_lanes;
@@ -259,6 +259,16 @@ impl Shape {
             Shape::Triangle(s) => s.intersect(ray, t_max),
             Shape::Polygon(s) => s.intersect(ray, t_max),
             Shape::Cone(s) => s.intersect(ray, t_max),
+        }
+    }
+
+    /// [`Self::intersect`], bit for bit, by the wavefront engine's faster
+    /// forms where a primitive has one ([`Polygon::intersect_banded`]).
+    #[inline(always)]
+    pub fn intersect_fast<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
+        match self {
+            Shape::Polygon(s) => s.intersect_banded(ray, t_max),
+            _ => self.intersect(ray, t_max),
         }
     }
 

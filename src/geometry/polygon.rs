@@ -20,6 +20,88 @@ pub struct Polygon {
     pub edges: Vec<[f32; 4]>,
     /// The padded box of [`Polygon::bounds`], inside which every hit lies.
     pub clip: Aabb,
+    /// The edges sorted into bands of the projection's `v` axis, for
+    /// [`Polygon::intersect_banded`].
+    pub bands: Bands,
+}
+
+/// The edges of a polygon by bands of `v`: band `b` lists every edge whose
+/// `v` span `[min(a_v, b_v), max(a_v, b_v)]` meets it, where a value's band
+/// is `⌊(v − v0)·scale⌋` clamped to the bands (monotonic in `v`). An edge is crossed at a
+/// point `P` only when `P_v` lies in its span, so in `band(P_v)`'s list.
+#[derive(Clone, Debug, Default)]
+pub struct Bands {
+    /// The least vertex `v`, and bands per unit of `v`.
+    v0: f32,
+    scale: f32,
+    /// Bands (0: none, the polygon is tested edge by edge).
+    n: usize,
+    /// Band `b`'s edges are `ids[starts[b]..starts[b + 1]]` (no bands: empty).
+    starts: Vec<u32>,
+    ids: Vec<u32>,
+}
+
+impl Bands {
+    /// Polygons with fewer edges are tested edge by edge.
+    const MIN_EDGES: usize = 16;
+
+    fn new(edges: &[[f32; 4]]) -> Self {
+        if edges.len() < Self::MIN_EDGES {
+            return Bands::default();
+        }
+        let (lo, hi) = edges.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), e| {
+            (lo.min_cs(e[1]).min_cs(e[2]), hi.max_cs(e[1]).max_cs(e[2]))
+        });
+        let n = (edges.len() / 4).min(64);
+        let scale = n as f32 / (hi - lo);
+        if !(scale.is_finite() && scale > 0.0) {
+            return Bands::default();
+        }
+        let mut b = Bands { v0: lo, scale, n, starts: Vec::new(), ids: Vec::new() };
+        let spans: Vec<(usize, usize)> =
+            edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])))).collect();
+        // Count each band's edges, then place them (edge order within a band).
+        let mut starts = vec![0u32; n + 1];
+        for &(first, last) in &spans {
+            for c in &mut starts[first + 1..=last + 1] {
+                *c += 1;
+            }
+        }
+        for i in 0..n {
+            starts[i + 1] += starts[i];
+        }
+        let mut next = starts.clone();
+        b.ids = vec![0; starts[n] as usize];
+        for (k, &(first, last)) in spans.iter().enumerate() {
+            for slot in &mut next[first..=last] {
+                b.ids[*slot as usize] = k as u32;
+                *slot += 1;
+            }
+        }
+        b.starts = starts;
+        b
+    }
+
+    /// Bands, 0 when the polygon has none.
+    fn count(&self) -> usize {
+        self.n
+    }
+
+    /// The band of `v`: `⌊(v − v0)·scale⌋` clamped to the bands (NaN and
+    /// values below `v0` in band 0). Monotonic in `v`.
+    #[inline(always)]
+    fn band(&self, v: f32) -> usize {
+        let x = (v - self.v0) * self.scale;
+        // `as` saturates and truncates: monotonic, and floor for x ≥ 0.
+        let b = if x >= 0.0 { x as usize } else { 0 };
+        b.min(self.n - 1)
+    }
+
+    /// The edges of band `b`.
+    #[inline(always)]
+    fn edges(&self, b: usize) -> &[u32] {
+        &self.ids[self.starts[b] as usize..self.starts[b + 1] as usize]
+    }
 }
 
 #[inline(always)]
@@ -49,7 +131,7 @@ impl Polygon {
             _ => (0, 1),
         };
         let m = vertices.len();
-        let edges = (0..m)
+        let edges: Vec<[f32; 4]> = (0..m)
             .map(|i| {
                 let a = vertices[i];
                 let b = vertices[(i + 1) % m];
@@ -58,7 +140,8 @@ impl Polygon {
                 [au, av, bv, (bu - au) / (bv - av)]
             })
             .collect();
-        let mut p = Polygon { ng: safe_normalize(n), n, axes, edges, vertices, clip: Aabb::EMPTY };
+        let bands = Bands::new(&edges);
+        let mut p = Polygon { ng: safe_normalize(n), n, axes, edges, vertices, clip: Aabb::EMPTY, bands };
         p.clip = pad(p.bounds());
         p
     }
@@ -89,6 +172,55 @@ impl Polygon {
             let straddle = av.gt(pv) ^ T::splat(e[2]).gt(pv);
             let x = T::splat(e[0]) + (pv - av) * T::splat(e[3]);
             inside = inside ^ (straddle & pu.lt(x));
+        }
+        mask = mask & inside;
+        Candidate { mask, t, u: pu, v: pv }
+    }
+
+    /// Is edge `e` crossed by the ray from `(pu, pv)` towards +u? (The
+    /// half-open test of [`Self::intersect`]'s loop, the same operations.)
+    #[inline(always)]
+    fn crosses<T: Real>(e: &[f32; 4], pu: T, pv: T) -> T::Mask {
+        let av = T::splat(e[1]);
+        let straddle = av.gt(pv) ^ T::splat(e[2]).gt(pv);
+        let x = T::splat(e[0]) + (pv - av) * T::splat(e[3]);
+        straddle & pu.lt(x)
+    }
+
+    /// [`Self::intersect`], bit for bit, testing only the edges that can be
+    /// crossed: when every lane that may hit has its `P_v` in one band of
+    /// [`Bands`], that band's edges (every other edge has both ends on one
+    /// side of each such lane's `P_v`, so it is not crossed; the even–odd
+    /// count is a XOR, whatever the order); else all of them. The wavefront
+    /// engine's test; the reference keeps the plain loop.
+    #[inline(always)]
+    pub fn intersect_banded<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
+        if self.bands.count() == 0 {
+            return self.intersect(ray, t_max);
+        }
+        let (o, d) = (ray.o, ray.d);
+        /* plane (as in `intersect`) */
+        let n = V3::splat(self.n);
+        let t = dot(n, V3::splat(self.vertices[0]) - o) / dot(n, d);
+        let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
+        let mut mask = clip(in_range(t, t_max), near, far, o, ray.inv, t);
+        if !T::mask_any(mask) {
+            return Candidate { mask, t, u: T::zero(), v: T::zero() };
+        }
+        let p = super::hit_point(o, d, t);
+        let pu = comp(p, self.axes.0);
+        let pv = comp(p, self.axes.1);
+        let (lo, hi) = pv.lane_range(mask);
+        let band = self.bands.band(lo);
+        let mut inside = T::mask_splat(false);
+        if lo <= hi && band == self.bands.band(hi) {
+            for &k in self.bands.edges(band) {
+                inside = inside ^ Self::crosses(&self.edges[k as usize], pu, pv);
+            }
+        } else {
+            for e in &self.edges {
+                inside = inside ^ Self::crosses(e, pu, pv);
+            }
         }
         mask = mask & inside;
         Candidate { mask, t, u: pu, v: pv }

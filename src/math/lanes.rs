@@ -62,6 +62,9 @@ pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn mask_any(m: Self::Mask) -> bool;
     fn mask_all(m: Self::Mask) -> bool;
     fn mask_splat(b: bool) -> Self::Mask;
+    /// The least and the greatest value of the lanes in `m` (`(+∞, −∞)`
+    /// when `m` has none), by `min_cs`/`max_cs` (a NaN lane may be skipped).
+    fn lane_range(self, m: Self::Mask) -> (f32, f32);
 
     /// A primitive index per lane (`i32`; [`crate::geometry::MISS`] is a miss), for the tie rule.
     type Index: Copy + std::fmt::Debug + PartialEq;
@@ -166,6 +169,14 @@ impl Real for f32 {
     #[inline(always)]
     fn mask_splat(b: bool) -> bool {
         b
+    }
+    #[inline(always)]
+    fn lane_range(self, m: bool) -> (f32, f32) {
+        if m {
+            (self, self)
+        } else {
+            (f32::INFINITY, f32::NEG_INFINITY)
+        }
     }
     type Index = i32;
     #[inline(always)]
@@ -273,6 +284,11 @@ impl Real for F8 {
     #[inline(always)]
     fn mask_splat(b: bool) -> F8 {
         F8::splat(f32::from_bits(if b { u32::MAX } else { 0 }))
+    }
+    #[inline(always)]
+    fn lane_range(self, m: F8) -> (f32, f32) {
+        let inf = F8::splat(f32::INFINITY);
+        (hmin(F8::select(m, self, inf)), hmax(F8::select(m, self, -inf)))
     }
     type Index = I8;
     #[inline(always)]

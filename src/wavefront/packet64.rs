@@ -511,7 +511,7 @@ impl<'a> Traverser64<'a> {
                 let g = groups.trailing_zeros() as usize;
                 groups &= groups - 1;
                 for &i in ids {
-                    let h = self.scene.prims[i as usize].intersect(&rays[g], q.t_max(g));
+                    let h = self.scene.prims[i as usize].intersect_fast(&rays[g], q.t_max(g));
                     q.take(i, g, &h, enter[g]);
                 }
                 tests += ids.len() as u64;
@@ -562,7 +562,7 @@ impl<'a> Traverser64<'a> {
             for (g, ray) in rays.iter().enumerate() {
                 let live = q.live(g);
                 if live.any() {
-                    let h = self.scene.prims[i as usize].intersect(ray, q.t_max(g));
+                    let h = self.scene.prims[i as usize].intersect_fast(ray, q.t_max(g));
                     q.take(i, g, &h, live);
                     ctr.prims += 1;
                 }

@@ -476,7 +476,7 @@ impl<'a> Traverser8<'a> {
         let ray = Ray::new(o, d);
         if *last != MISS {
             ctr.single_prims += 1;
-            if self.scene.prims[*last as usize].intersect(&ray, t_max).mask {
+            if self.scene.prims[*last as usize].intersect_fast(&ray, t_max).mask {
                 return true;
             }
         }
@@ -638,7 +638,7 @@ impl PacketQuery for Intersect8 {
     }
     #[inline(always)]
     fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<F8>, lanes: F8) {
-        let h = tr.scene.prims[i as usize].intersect(ray, self.t_max);
+        let h = tr.scene.prims[i as usize].intersect_fast(ray, self.t_max);
         self.best.offer(&h, I8::splat(i as i32), lanes);
     }
     #[inline(always)]
@@ -674,7 +674,7 @@ impl PacketQuery for Occluded8 {
     }
     #[inline(always)]
     fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<F8>, lanes: F8) {
-        let h = tr.scene.prims[i as usize].intersect(ray, self.t_max);
+        let h = tr.scene.prims[i as usize].intersect_fast(ray, self.t_max);
         self.blocked |= h.mask & lanes;
     }
     #[inline(always)]
@@ -735,7 +735,7 @@ impl RayQuery for Intersect1 {
     }
     #[inline(always)]
     fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<f32>) -> bool {
-        let h = tr.scene.prims[i as usize].intersect(ray, self.t_max);
+        let h = tr.scene.prims[i as usize].intersect_fast(ray, self.t_max);
         if h.mask {
             self.best.offer(&h, i as i32, true);
             self.reach = node_limit(self.best.t);
@@ -816,7 +816,7 @@ impl RayQuery for Occluded1 {
     }
     #[inline(always)]
     fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<f32>) -> bool {
-        let blocked = tr.scene.prims[i as usize].intersect(ray, self.t_max).mask;
+        let blocked = tr.scene.prims[i as usize].intersect_fast(ray, self.t_max).mask;
         if blocked {
             self.blocker = i as i32;
         }
