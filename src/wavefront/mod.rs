@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! generate → intersect → shade ─┬─ misses, ambient ──────────────→ film
-//!                               ├─ shadow queue → shadow (any hit) → film
+//!                               ├─ shadow queues → shadow (any hit) → film
 //!                               └─ reflection + refraction queues → next wave
 //! ```
 //!
@@ -19,8 +19,9 @@
 //! refilled only when every deeper one is empty, so it holds at most one
 //! chunk's children: `C` reflection and `C` refraction rays. A worker thus
 //! holds at most `(2·(max_depth − 1) + 4)·C` rays, whatever the depth,
-//! samples and branching; the shade stage hands its shadow queue over every
-//! `8C / lights` rays, which bounds the shadow rays by `max(8C, lights)`.
+//! samples and branching; the shade stage hands its shadow queues (one per
+//! light) over every `8C / lights` rays, which bounds the shadow rays by
+//! `max(8C, lights)`.
 //! Every queue is reserved once at these bounds ([`QueueBounds`]), which the
 //! CLI's memory estimate sums. At depth 5 a 32 × 32 tile's levels fit one
 //! chunk each: the waves are those of an unbounded engine.
@@ -201,10 +202,12 @@ struct Workspace {
     /// `levels[d]`: the rays of depth `d` spawned and not yet traced.
     levels: Vec<Level>,
     hits: HitQueue,
-    shadow: ShadowQueue,
+    /// One shadow queue per light: the shade stage appends each shadow ray
+    /// to its light's, so a light's rays come together, in shading order,
+    /// with no regrouping pass.
+    shadow: Vec<ShadowQueue>,
     occlusion: OcclusionQueue,
     scratch_rays: RayQueue,
-    scratch_shadow: ShadowQueue,
     /// Indices of a chunk taken from a level (to copy it out).
     take: Vec<u32>,
     reorder: reorder::Reorder,
@@ -224,10 +227,9 @@ impl Workspace {
             refraction: Default::default(),
             levels: Vec::new(),
             hits: Default::default(),
-            shadow: Default::default(),
+            shadow: Vec::new(),
             occlusion: Default::default(),
             scratch_rays: Default::default(),
-            scratch_shadow: Default::default(),
             take: Vec::new(),
             reorder: Default::default(),
             film: Vec::new(),
@@ -246,8 +248,7 @@ impl Workspace {
             + self.refraction.memory_bytes()
             + self.scratch_rays.memory_bytes()
             + self.hits.memory_bytes()
-            + self.shadow.memory_bytes()
-            + self.scratch_shadow.memory_bytes()
+            + self.shadow.iter().map(|q| q.memory_bytes()).sum::<usize>()
             + self.occlusion.memory_bytes()
             + self.take.capacity() * 4
             + self.reorder.memory_bytes()
@@ -266,11 +267,13 @@ impl Workspace {
             q.reserve(b.rays);
         }
         self.hits.reserve(b.rays);
-        self.shadow.reserve(b.shadows);
-        self.scratch_shadow.reserve(b.shadows);
-        self.occlusion.reserve(b.shadows);
+        self.shadow.resize_with(b.lights.max(1), ShadowQueue::default);
+        for q in &mut self.shadow {
+            q.reserve(b.shadows_per_light);
+        }
+        self.occlusion.reserve(b.shadows_per_light);
         self.take.reserve_exact(b.rays.saturating_sub(self.take.len()));
-        self.reorder.reserve(b.rays, b.shadows);
+        self.reorder.reserve(b.rays);
         self.film.reserve_exact(b.tile_pixels.saturating_sub(self.film.len()));
     }
 
@@ -365,7 +368,7 @@ impl Workspace {
         let run = ctx.bounds.shade_run(lights);
         for start in (0..n).step_by(run) {
             let end = n.min(start + run);
-            self.shadow.clear();
+            self.shadow.iter_mut().for_each(ShadowQueue::clear);
             let lv = &mut self.levels[child];
             let mut out = shade::ShadeOut {
                 film: &mut self.film,
@@ -378,19 +381,20 @@ impl Workspace {
                 shade::shade(ctx.scene, ctx.max_depth, kind, rays, start..end, hits, &mut out, counts, tree)
             });
 
-            counts.shadow += self.shadow.len as u64;
-            count_depth(&mut self.stats, depth, self.shadow.len);
+            let cast: usize = self.shadow.iter().map(|q| q.len).sum();
+            counts.shadow += cast as u64;
+            count_depth(&mut self.stats, depth, cast);
             let shadow_kernel = ctx.shadow_kernel(kind);
-            self.clock.run(Stage::Reorder, || {
-                if ctx.reorder || shadow_kernel == intersect::Kernel::Packet64 {
-                    self.reorder.shadows(&mut self.shadow, &mut self.scratch_shadow, lights);
-                }
-            });
-            capture_shadows(&mut self.capture, &self.shadow);
-            self.clock.run(Stage::Shadow, || {
-                let (occ, film, stats) = (&mut self.occlusion, &mut self.film, &mut self.stats.shadow);
-                shadow::shadow(&ctx.tr, &self.shadow, occ, film, stats, tree, &ctx.tr64, shadow_kernel)
-            });
+            // One shadow stage (one kernel call in the statistics), light by
+            // light (the order a stable grouping by light gave).
+            self.stats.shadow.calls += 1;
+            for q in self.shadow.iter().filter(|q| !q.is_empty()) {
+                capture_shadows(&mut self.capture, q);
+                self.clock.run(Stage::Shadow, || {
+                    let (occ, film, stats) = (&mut self.occlusion, &mut self.film, &mut self.stats.shadow);
+                    shadow::shadow(&ctx.tr, q, occ, film, stats, tree, &ctx.tr64, shadow_kernel)
+                });
+            }
         }
     }
 }
@@ -532,8 +536,11 @@ pub struct QueueBounds {
     /// Most rays one ray queue holds: a chunk, or a tile's whole depth level
     /// when that is smaller (at most `tile²·spp·2^(d−2)` of each kind at depth `d`).
     pub rays: usize,
-    /// Most shadow rays one shadow stage holds.
+    /// Most shadow rays one shadow stage holds, of all lights.
     pub shadows: usize,
+    /// Lights, and the most shadow rays of one light per shadow stage.
+    pub lights: usize,
+    pub shadows_per_light: usize,
     /// Depths with queues of their own (2 to `max_depth`).
     pub levels: usize,
     /// Pixels of a tile.
@@ -561,10 +568,13 @@ impl QueueBounds {
             shadow_capacity,
             rays,
             shadows: 0,
+            lights,
+            shadows_per_light: 0,
             levels: depth.saturating_sub(1) as usize,
             tile_pixels,
         };
-        QueueBounds { shadows: rays.min(b.shade_run(lights)).saturating_mul(lights), ..b }
+        let per_light = rays.min(b.shade_run(lights));
+        QueueBounds { shadows: per_light.saturating_mul(lights), shadows_per_light: per_light, ..b }
     }
 
     /// Rays shaded per shadow stage: as many as keep the shadow queue
@@ -577,16 +587,20 @@ impl QueueBounds {
     /// tile film: what [`WaveStats::queue_bytes`] measures.
     pub fn worker_bytes(&self) -> u64 {
         let round = |n: usize| n.div_ceil(crate::math::lanes::LANES) as u64 * crate::math::lanes::LANES as u64;
-        let (rays, shadows) = (round(self.rays), round(self.shadows));
+        let (rays, per_light) = (round(self.rays), round(self.shadows_per_light));
         // A ray is 15 four-byte columns, a hit 4, a shadow ray 13, an occlusion
         // result 1; four working ray queues (the chunk's three kinds and the
-        // reorder scratch) and two per level; two shadow queues (one scratch).
+        // reorder scratch) and two per level; a shadow queue per light (each
+        // rounded up to whole lane blocks) and one occlusion queue.
         let ray_queues = (4 + 2 * self.levels as u64).saturating_mul(rays * 60);
         let hits = rays * 16;
-        let shadow_queues = shadows * (2 * 52 + 4);
+        let lights = self.lights.max(1) as u64;
+        let shadow_queues = lights
+            .saturating_mul(per_light * 52 + std::mem::size_of::<ShadowQueue>() as u64)
+            .saturating_add(per_light * 4);
         // The indices of a chunk taken from a level; the reorder's keys (two
         // buffers of 8-byte pairs) and order.
-        let index = self.rays as u64 * (4 + 16) + self.rays.max(self.shadows) as u64 * 4;
+        let index = self.rays as u64 * (4 + 16) + self.rays as u64 * 4;
         let levels = (self.levels as u64 + 3) * std::mem::size_of::<Level>() as u64;
         let film = self.tile_pixels as u64 * std::mem::size_of::<PixelSum>() as u64;
         ray_queues.saturating_add(hits + shadow_queues + index + levels + film)

@@ -1,6 +1,7 @@
 //! Queue reordering: before traversal, sort a queue so that each packet of
-//! eight holds similar rays. Shadow rays are grouped by light (they then share
-//! a target and run nearly parallel from neighbouring points); reflection and
+//! eight holds similar rays. Shadow rays need no pass: the shade stage
+//! queues them by light (one queue per light, so a light's rays share a
+//! target and run nearly parallel from neighbouring points); reflection and
 //! refraction rays by direction octant, keeping the order their pixels were
 //! shaded in within an octant, or with `RenderOptions::sort_rays`
 //! (`--sort-rays`) by octant, then by a Morton code of their origin (the
@@ -67,11 +68,11 @@ pub struct Reorder {
 }
 
 impl Reorder {
-    /// Room for sorting `rays` rays and `shadows` shadow rays without reallocating.
-    pub fn reserve(&mut self, rays: usize, shadows: usize) {
+    /// Room for sorting `rays` rays without reallocating.
+    pub fn reserve(&mut self, rays: usize) {
         self.keys.reserve_exact(rays.saturating_sub(self.keys.len()));
         self.spare.reserve_exact(rays.saturating_sub(self.spare.len()));
-        self.order.reserve_exact(rays.max(shadows).saturating_sub(self.order.len()));
+        self.order.reserve_exact(rays.saturating_sub(self.order.len()));
     }
 
     /// Bytes its buffers hold.
@@ -128,17 +129,6 @@ impl Reorder {
             self.order[*slot as usize] = i;
             *slot += 1;
         }
-        scratch.gather_from(q, &self.order);
-        std::mem::swap(q, scratch);
-    }
-
-    /// Group `q` by light, keeping the hit order within a light (a stable
-    /// counting sort, [`light_order`]), via `scratch`.
-    pub fn shadows(&mut self, q: &mut ShadowQueue, scratch: &mut ShadowQueue, lights: usize) {
-        if lights <= 1 || q.len <= crate::math::lanes::LANES {
-            return;
-        }
-        light_order(q, lights, &mut self.order);
         scratch.gather_from(q, &self.order);
         std::mem::swap(q, scratch);
     }

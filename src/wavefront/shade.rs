@@ -28,7 +28,8 @@ use crate::transport::shading::{self, HitPoint, Surface};
 /// Where shading writes: the film, and the queues of the next stages.
 pub struct ShadeOut<'q> {
     pub film: &'q mut [PixelSum],
-    pub shadow: &'q mut ShadowQueue,
+    /// One shadow queue per light.
+    pub shadow: &'q mut [ShadowQueue],
     pub reflection: &'q mut RayQueue,
     pub refraction: &'q mut RayQueue,
 }
@@ -130,7 +131,7 @@ fn shade1(
             if s.mask {
                 let (o, d, t_max, contribution) = (s.o, s.d, s.t_max, s.contribution);
                 let pixel = ray.pixel;
-                out.shadow.push(ShadowItem { o, d, t_max, contribution, pixel, parent: me, light: li as u32 });
+                out.shadow[li].push(ShadowItem { o, d, t_max, contribution, pixel, parent: me, light: li as u32 });
             }
         }
     }
@@ -272,7 +273,7 @@ fn flush(scene: &Scene, g: &mut Group, fresnel: FresnelModel, out: &mut ShadeOut
             }
             let bits = s.mask.move_mask() as u32;
             let (parent, light) = ([NO_PARENT; LANES], [li as u32; LANES]);
-            out.shadow.append8(bits, s.o, s.d, s.t_max.to_array(), s.contribution, g.pixel, parent, light);
+            out.shadow[li].append8(bits, s.o, s.d, s.t_max.to_array(), s.contribution, g.pixel, parent, light);
         }
     }
     for (child, q) in [(sc.reflection, &mut *out.reflection), (sc.refraction, &mut *out.refraction)] {

@@ -64,7 +64,6 @@ pub fn shadow(
             }
         }
     }
-    stats.calls += 1;
     stats.rays += q.len as u64;
     stats.blocks += q.blocks() as u64;
 
