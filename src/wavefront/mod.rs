@@ -536,8 +536,6 @@ pub struct QueueBounds {
     /// Most rays one ray queue holds: a chunk, or a tile's whole depth level
     /// when that is smaller (at most `tile²·spp·2^(d−2)` of each kind at depth `d`).
     pub rays: usize,
-    /// Most shadow rays one shadow stage holds, of all lights.
-    pub shadows: usize,
     /// Lights, and the most shadow rays of one light per shadow stage.
     pub lights: usize,
     pub shadows_per_light: usize,
@@ -567,14 +565,12 @@ impl QueueBounds {
             capacity,
             shadow_capacity,
             rays,
-            shadows: 0,
             lights,
             shadows_per_light: 0,
             levels: depth.saturating_sub(1) as usize,
             tile_pixels,
         };
-        let per_light = rays.min(b.shade_run(lights));
-        QueueBounds { shadows: per_light.saturating_mul(lights), shadows_per_light: per_light, ..b }
+        QueueBounds { shadows_per_light: rays.min(b.shade_run(lights)), ..b }
     }
 
     /// Rays shaded per shadow stage: as many as keep the shadow queue

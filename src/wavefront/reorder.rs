@@ -10,7 +10,7 @@
 //! PERF.md §15).
 //! The order changes no bit of the image: the film sums deposits exactly.
 
-use super::queues::{RayQueue, ShadowQueue};
+use super::queues::RayQueue;
 use crate::geometry::Aabb;
 use crate::math::vec::Vec3;
 
@@ -131,26 +131,6 @@ impl Reorder {
         }
         scratch.gather_from(q, &self.order);
         std::mem::swap(q, scratch);
-    }
-}
-
-/// The indices of `q` grouped by light (`0..lights`), each light's in queue
-/// order: a stable counting sort, written to `order`.
-pub fn light_order(q: &ShadowQueue, lights: usize, order: &mut Vec<u32>) {
-    let light = &q.light.as_slice()[..q.len];
-    let mut start = vec![0u32; lights + 1];
-    for &l in light {
-        start[l as usize + 1] += 1;
-    }
-    for i in 0..lights {
-        start[i + 1] += start[i];
-    }
-    order.clear();
-    order.resize(q.len, 0);
-    for (i, &l) in light.iter().enumerate() {
-        let slot = &mut start[l as usize];
-        order[*slot as usize] = i as u32;
-        *slot += 1;
     }
 }
 

@@ -34,16 +34,12 @@ pub fn shadow(
         let switch = kernel == super::intersect::Kernel::Switch;
         super::intersect::occluded_grouped(tr, tr64, q, occ, stats, switch);
     } else if kernel == super::intersect::Kernel::Ray1 {
-        // One ray at a time through the 8-wide BVH, light by light: a
-        // light's rays in queue order (neighbouring pixels), each first
-        // tested against the primitive that blocked the one before.
-        let lights = (0..q.len).map(|i| q.light.get(i) as usize + 1).max().unwrap_or(0);
-        let mut order = Vec::new();
-        super::reorder::light_order(q, lights, &mut order);
+        // One ray at a time through the 8-wide BVH, in queue order (one
+        // light's rays, neighbouring pixels together), each first tested
+        // against the primitive that blocked the one before to its light.
         let mut last = MISS;
         let mut light = u32::MAX;
-        for &i in &order {
-            let i = i as usize;
+        for i in 0..q.len {
             if q.light.get(i) != light {
                 (light, last) = (q.light.get(i), MISS);
             }
