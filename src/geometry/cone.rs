@@ -115,12 +115,14 @@ pub fn intersect_cone_lanes<T: Real>(
     let h = c.height;
     /* re-origin near the cone: at the ray's closest approach to the axis
     line (at its point nearest the middle for rays along the axis) */
-    let ts_mid = dot(c.mid - o, d) / dot(d, d);
+    let dd = dot(d, d);
     let w0 = o - c.base;
     let dr0 = d - a.scale(dot(d, a));
     let den = dot(dr0, dr0);
-    let ts_axis = dot(w0, dr0).neg() / den;
-    let ts = T::select(den.gt(T::splat(1e-6) * dot(d, d)), ts_axis, ts_mid);
+    // `−(W₀·D⊥)/(D⊥·D⊥)` or `((M − O)·D)/(D·D)`: one division of the chosen
+    // numerator by the chosen denominator, the chosen quotient's bits.
+    let axial = den.gt(T::splat(1e-6) * dd);
+    let ts = T::select(axial, dot(w0, dr0).neg(), dot(c.mid - o, d)) / T::select(axial, den, dd);
     let o2 = o + d.scale(ts);
     /* axial and radial parts */
     let w = o2 - c.base;
@@ -134,6 +136,11 @@ pub fn intersect_cone_lanes<T: Real>(
     let qb = dot(dr, wr) - k * da * rho;
     let qc = dot(wr, wr) - rho * rho;
     let disc = qb * qb - qa * qc;
+    let real = disc.ge(T::zero());
+    if !T::mask_any(real) {
+        // No lane has real roots: the roots' divisions and clips are skipped.
+        return Candidate { mask: real, t: ts, u: ts, v: T::zero() };
+    }
     let sq = disc.sqrt();
     let q = T::select(qb.lt(T::zero()), sq - qb, (qb + sq).neg());
     let u0 = q / qa;
@@ -148,6 +155,6 @@ pub fn intersect_cone_lanes<T: Real>(
     let ok_hi = clip(in_range(hi, t_max) & s_hi.ge(T::zero()) & s_hi.le(h), near, far, o, ray.inv, hi);
     let t = T::select(ok_lo, lo, hi);
     let s = T::select(ok_lo, s_lo, s_hi);
-    let mask = disc.ge(T::zero()) & (ok_lo | ok_hi);
+    let mask = real & (ok_lo | ok_hi);
     Candidate { mask, t, u: s, v: T::zero() }
 }
