@@ -66,6 +66,12 @@ pub fn intersect_sphere_lanes<T: Real>(
     let c = dot(f, f) - r2;
     let p = f - d.scale(b / a);
     let disc = a * (r2 - dot(p, p));
+    let real = disc.ge(T::zero());
+    if T::WIDTH > 1 && !T::mask_any(real) {
+        // No lane has real roots: the roots' divisions and the clip are
+        // skipped (wide tests only: the scalar one runs straight through).
+        return Candidate { mask: real, t: disc, u: T::zero(), v: T::zero() };
+    }
     let s = disc.sqrt();
     let q = T::select(b.lt(T::zero()), s - b, (b + s).neg());
     let ta = c / q;
@@ -74,6 +80,6 @@ pub fn intersect_sphere_lanes<T: Real>(
     let t0 = ta.min_cs(tb);
     let t1 = tb.max_cs(ta);
     let t = T::select(t0.gt(T::zero()), t0, t1);
-    let mask = clip(disc.ge(T::zero()) & in_range(t, t_max), near, far, o, ray.inv, t);
+    let mask = clip(real & in_range(t, t_max), near, far, o, ray.inv, t);
     Candidate { mask, t, u: T::zero(), v: T::zero() }
 }

@@ -31,6 +31,10 @@ pub type I8 = wide::i32x8;
 /// A real number of some lane width. See the module docs for why every
 /// implementation must round exactly like the scalar one.
 pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> {
+    /// Lanes per value: a kernel may skip its remaining work only when it
+    /// is wide, where the scalar test's branch would cost more than it saves
+    /// (the sphere's early exit: balls_s4's reference +5.8% instructions).
+    const WIDTH: usize;
     /// Per-lane boolean.
     type Mask: Copy
         + std::fmt::Debug
@@ -97,6 +101,7 @@ pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
 }
 
 impl Real for f32 {
+    const WIDTH: usize = 1;
     type Mask = bool;
     #[inline(always)]
     fn splat(v: f32) -> Self {
@@ -202,6 +207,7 @@ impl Real for f32 {
 }
 
 impl Real for F8 {
+    const WIDTH: usize = LANES;
     type Mask = F8;
     #[inline(always)]
     fn splat(v: f32) -> Self {
