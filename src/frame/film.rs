@@ -52,17 +52,25 @@ pub fn to_fixed(c: f32) -> i128 {
 /// true quotient, because the true value lies strictly between `2q` and
 /// `2q + 2` exactly when the sticky bit is set and `q ≥ 2^24`. Scaling by a
 /// power of two is exact, so the final `as f32` is the one rounding.
-#[inline]
+#[inline(always)]
 pub fn fixed_to_f32(n: i128, spp: u32) -> f32 {
-    if n == 0 {
-        return 0.0;
-    }
     let spp = spp.max(1);
     if spp.is_power_of_two() && n.unsigned_abs() < (1u128 << 53) {
         // |n| < 2^53 is exact in f64 and so is the power-of-two scale
-        // 2^-(32 + log2 spp): the conversion to f32 is the one rounding.
+        // 2^-(32 + log2 spp): the conversion to f32 is the one rounding
+        // (and 0 stays +0).
         let scale = f64::from_bits(((1023 - FRAC_BITS as i32 - spp.trailing_zeros() as i32) as u64) << 52);
         return (n as i64 as f64 * scale) as f32; // via i64: one instruction, not a libcall
+    }
+    fixed_to_f32_divided(n, spp)
+}
+
+/// [`fixed_to_f32`] for the rest: a large sum, or `spp` not a power of two
+/// (out of line, so that the common case inlines small).
+#[inline(never)]
+fn fixed_to_f32_divided(n: i128, spp: u32) -> f32 {
+    if n == 0 {
+        return 0.0;
     }
     let a = n.unsigned_abs();
     let d = spp as u128;
@@ -158,10 +166,22 @@ impl PixelSum {
         if self.non_finite {
             return V3::new(f32::NAN, f32::NAN, f32::NAN);
         }
-        let channel = |sum: i128, carry: i32| match carry.signum() {
-            1 => f32::INFINITY,
-            -1 => f32::NEG_INFINITY,
-            _ => fixed_to_f32(sum, spp),
+        // The scale of `fixed_to_f32`'s common case, found once per pixel
+        // (and once per tile where a loop inlines this).
+        let spp = spp.max(1);
+        let pow2 = spp.is_power_of_two();
+        let scale = f64::from_bits(((1023 - FRAC_BITS as i32 - spp.trailing_zeros() as i32) as u64) << 52);
+        let channel = |sum: i128, carry: i32| {
+            let lo = sum as i64;
+            if pow2 && carry == 0 && lo as i128 == sum && lo.unsigned_abs() < 1 << 53 {
+                // `fixed_to_f32`'s first case, its bits: a sum that fits an i64.
+                return (lo as f64 * scale) as f32;
+            }
+            match carry.signum() {
+                1 => f32::INFINITY,
+                -1 => f32::NEG_INFINITY,
+                _ => fixed_to_f32(sum, spp),
+            }
         };
         V3::new(channel(self.r, self.carry[0]), channel(self.g, self.carry[1]), channel(self.b, self.carry[2]))
     }
