@@ -32,7 +32,11 @@ pub fn thread_pool(threads: usize) -> Arc<rayon::ThreadPool> {
     if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
         return p.clone();
     }
-    let p = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool"));
+    let mut builder = rayon::ThreadPoolBuilder::new().num_threads(threads);
+    if let Some(cpus) = affinity::allowed().filter(|c| threads > 1 && threads <= c.len()) {
+        builder = builder.start_handler(move |i| affinity::pin(cpus[i]));
+    }
+    let p = Arc::new(builder.build().expect("thread pool"));
     pools.push((threads, p.clone()));
     p
 }
@@ -82,4 +86,38 @@ fn render_checked(scene: &Scene, opts: &RenderOptions, engine: Engine) -> Render
         }
     });
     RenderResult { image, counts, seconds: start.elapsed().as_secs_f64(), build_seconds, wave, trace }
+}
+
+/// One pool worker per CPU. Unpinned, a worker woken for a frame was at
+/// times put on its waker's CPU and started its first tile milliseconds
+/// late (tetra_s6, a 10 ms frame on two threads: 3.7 ms in one run of six).
+mod affinity {
+    /// The CPUs this process may run on, in order (`None` where unknown).
+    #[cfg(target_os = "linux")]
+    pub fn allowed() -> Option<Vec<usize>> {
+        // SAFETY: `set` is a plain bit set the call fills; 0 is this thread.
+        let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        let ok = unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) } == 0;
+        // SAFETY: reading bits of the set filled above.
+        ok.then(|| (0..libc::CPU_SETSIZE as usize).filter(|&c| unsafe { libc::CPU_ISSET(c, &set) }).collect())
+    }
+
+    /// Run the calling thread on `cpu` only (a failure leaves it unpinned).
+    #[cfg(target_os = "linux")]
+    pub fn pin(cpu: usize) {
+        // SAFETY: as above; the set names one allowed CPU.
+        unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_SET(cpu, &mut set);
+            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+        }
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    pub fn allowed() -> Option<Vec<usize>> {
+        None
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    pub fn pin(_cpu: usize) {}
 }
