@@ -18,6 +18,8 @@ pub struct Polygon {
     /// Edges in the projection: `(a_u, a_v, b_v, slope)` with
     /// `slope = (b_u − a_u)/(b_v − a_v)`, precomputed once.
     pub edges: Vec<[f32; 4]>,
+    /// [`Polygon::bounds`], found once (each of its vertices costs a division).
+    pub lifted: Aabb,
     /// The padded box of [`Polygon::bounds`], inside which every hit lies.
     pub clip: Aabb,
     /// The edges sorted into bands of the projection's `v` axis, for
@@ -141,8 +143,10 @@ impl Polygon {
             })
             .collect();
         let bands = Bands::new(&edges);
-        let mut p = Polygon { ng: safe_normalize(n), n, axes, edges, vertices, clip: Aabb::EMPTY, bands };
-        p.clip = pad(p.bounds());
+        let mut p =
+            Polygon { ng: safe_normalize(n), n, axes, edges, vertices, lifted: Aabb::EMPTY, clip: Aabb::EMPTY, bands };
+        p.lifted = p.lifted_bounds();
+        p.clip = pad(p.lifted);
         p
     }
 
@@ -231,6 +235,11 @@ impl Polygon {
     /// within the lifted vertices' hull even when a vertex is off the plane
     /// (a non-planar NFF polygon), where the vertices' own box would miss them.
     pub fn bounds(&self) -> Aabb {
+        self.lifted
+    }
+
+    /// [`Polygon::bounds`] computed from the vertices.
+    fn lifted_bounds(&self) -> Aabb {
         let mut b = Aabb::EMPTY;
         let (u, v) = self.axes;
         let w = 3 - u - v;

@@ -3,6 +3,7 @@
 //! [`SceneBuilder`], which validates and precomputes what the engines need.
 
 pub mod background;
+pub mod decimal;
 pub mod envmap;
 pub mod error;
 pub mod format;

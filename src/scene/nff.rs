@@ -15,6 +15,7 @@
 //! | `pp n` + `n` × (vertex, normal) | | smooth triangle, or a fan of them |
 //! | `c` `bx by bz r0` `ax ay az r1` | | open cone or cylinder |
 
+use super::decimal::parse_f32;
 use super::{Background, Falloff, Light, Material, Scene, SceneBuilder, SceneError, MAX_TEXT_FILE_BYTES};
 use crate::geometry::{Cone, Polygon, Shape, Sphere, Triangle};
 use crate::math::vec::{cross, dot, Vec3, V3};
@@ -110,6 +111,23 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
 
 /// Whitespace-separated tokens with their 1-based line; `#` to end of line
 /// is a comment, wherever it starts.
+/// Byte classes of the lexer: ASCII whitespace (what `is_ascii_whitespace`
+/// accepts) ends a token and is skipped, `#` ends a token and starts a comment.
+const SPACE: u8 = 1;
+const HASH: u8 = 2;
+const CLASS: [u8; 256] = {
+    let mut t = [0u8; 256];
+    let mut c = 0;
+    while c < 256 {
+        if (c as u8).is_ascii_whitespace() {
+            t[c] = SPACE;
+        }
+        c += 1;
+    }
+    t[b'#' as usize] = HASH;
+    t
+};
+
 struct Lexer<'a> {
     text: &'a str,
     pos: usize,
@@ -126,16 +144,12 @@ impl<'a> Lexer<'a> {
         let b = self.text.as_bytes();
         /* skip whitespace and comments */
         loop {
-            while self.pos < b.len() && b[self.pos].is_ascii_whitespace() {
-                if b[self.pos] == b'\n' {
-                    self.line += 1;
-                }
+            while let Some(&c) = b.get(self.pos).filter(|&&c| CLASS[c as usize] & SPACE != 0) {
+                self.line += usize::from(c == b'\n');
                 self.pos += 1;
             }
-            if self.pos < b.len() && b[self.pos] == b'#' {
-                while self.pos < b.len() && b[self.pos] != b'\n' {
-                    self.pos += 1;
-                }
+            if b.get(self.pos) == Some(&b'#') {
+                self.pos += b[self.pos..].iter().position(|&c| c == b'\n').unwrap_or(b.len() - self.pos);
                 continue;
             }
             break;
@@ -143,11 +157,9 @@ impl<'a> Lexer<'a> {
         if self.pos >= b.len() {
             return None;
         }
-        /* the token */
+        /* the token: up to whitespace or a comment */
         let start = self.pos;
-        while self.pos < b.len() && !b[self.pos].is_ascii_whitespace() && b[self.pos] != b'#' {
-            self.pos += 1;
-        }
+        self.pos += b[start..].iter().position(|&c| CLASS[c as usize] != 0).unwrap_or(b.len() - start);
         Some((&self.text[start..self.pos], self.line))
     }
 
@@ -218,7 +230,7 @@ impl<'a, 'p> Parser<'a, 'p> {
     fn number(&mut self, what: &str, need: &dyn Fn() -> String) -> R<f32> {
         match self.lex.peek() {
             None => Err(self.err(self.last_line, format!("unexpected end of file in '{what}' ({})", need()))),
-            Some((t, line)) => match t.parse::<f32>() {
+            Some((t, line)) => match parse_f32(t) {
                 Ok(x) => {
                     self.take();
                     if x.is_finite() {
@@ -289,7 +301,7 @@ impl<'a, 'p> Parser<'a, 'p> {
                 }
                 "l" => {
                     let position = self.vec3("l", &|| "'l' needs 3 numbers (or 6, with a colour)".into())?;
-                    let has_colour = matches!(self.lex.peek(), Some((t, _)) if t.parse::<f32>().is_ok());
+                    let has_colour = matches!(self.lex.peek(), Some((t, _)) if parse_f32(t).is_ok());
                     let color = if has_colour {
                         let c = self.vec3("l", &|| "'l' needs 3 numbers (or 6, with a colour)".into())?;
                         Some(self.colour(c, line, "light colour")?)

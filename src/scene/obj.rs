@@ -18,6 +18,7 @@
 //! - dissolve `d < 1` (or `Tr = 1 − d`) on a non-glass material:
 //!   `kd`, `ks`, `kr` scaled by `d`, `kt = 1 − d` (white).
 
+use super::decimal::parse_f32;
 use super::nff::shown;
 use super::{Material, SceneBuilder, SceneError};
 use crate::geometry::{Shape, Triangle};
@@ -297,7 +298,7 @@ fn parse_obj(text: &str, path: &Path, read_mtl: bool, place: &Placement) -> Resu
         let args: Vec<&str> = words.collect();
         let numbers = |what: &str, args: &[&str], finite: bool| -> Result<Vec<f32>, SceneError> {
             args.iter()
-                .map(|a| match a.parse::<f32>() {
+                .map(|a| match parse_f32(a) {
                     Ok(x) if finite && !x.is_finite() => {
                         Err(err(ln, format!("NaN or infinite value {} in '{what}'", shown(a))))
                     }
@@ -505,7 +506,7 @@ fn read_mtl_file(path: &Path) -> Result<Vec<(String, Material)>, SceneError> {
             return Err(err(ln, format!("'{key}' before any 'newmtl'")));
         };
         let num = |a: &str| -> Result<f32, SceneError> {
-            match a.parse::<f32>() {
+            match parse_f32(a) {
                 Ok(x) if x.is_finite() => Ok(x),
                 Ok(_) => Err(err(ln, format!("NaN or infinite value {} in '{key}'", shown(a)))),
                 Err(_) => Err(err(ln, format!("expected a number in '{key}', found {}", shown(a)))),

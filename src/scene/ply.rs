@@ -22,6 +22,7 @@
 //! never past the memory limit or [`MAX_TEXT_FILE_BYTES`] (a gzip bomb is
 //! refused once it passes the bound, not read to its end).
 
+use super::decimal::parse_f32;
 use super::nff::shown;
 use super::obj::{push_triangles, MeshMaterial, MeshStats, MeshTransform};
 use super::{SceneBuilder, SceneError, MAX_TEXT_FILE_BYTES};
@@ -378,7 +379,7 @@ impl<'a> Body<'a> {
                     _ => Err(self.err(format!("{what}: expected an integer from {lo} to {hi}, found {}", shown(s)))),
                 }
             } else if ty == Ty::F32 {
-                s.parse::<f32>()
+                parse_f32(s)
                     .map(Value::F32)
                     .map_err(|_| self.err(format!("{what}: expected a number, found {}", shown(s))))
             } else {
