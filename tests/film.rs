@@ -460,3 +460,57 @@ fn a_sum_that_leaves_the_i128_range_and_returns_is_exact_in_every_order() {
         }
     }
 }
+
+/// A channel value aimed at `deposit8`'s edges: exact halves of the film's
+/// unit (`k + 1/2` after scaling, both signs), values a few ulps around the
+/// 2^19 switch to the lane-by-lane path, ±0, subnormals, NaN, ±∞, huge.
+fn edge_channel(r: &mut Rng) -> f32 {
+    let sign = if r.below(2) == 0 { 1.0 } else { -1.0 };
+    match r.below(10) {
+        0 => sign * 0.0,
+        1 => sign * (r.below(1 << 20) as f32 + 0.5) / 4_294_967_296.0, // k + 1/2 units
+        2 => sign * (r.below(1 << 22) as f32 + 0.5) * 2f32.powi(-(r.below(40) as i32)), // halves at many scales
+        3 => {
+            let b = 524_288f32.to_bits() as i64 + r.below(9) as i64 - 4;
+            sign * f32::from_bits(b as u32) // 2^19 ± 4 ulps
+        }
+        4 => sign * f32::from_bits(1 + r.below(0x7F_FFFF)),
+        5 => [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, f32::MAX, -f32::MAX][r.below(5) as usize],
+        6 => sign * r.f() * 1e9,
+        7 => sign * r.f() * 5e5,
+        _ => sign * random_channel(r),
+    }
+}
+
+/// `deposit8` is eight `deposit` calls, bit for bit: sums, carries and the
+/// non-finite flag, for any lane mask, with pixels repeated across lanes.
+#[test]
+fn deposit8_is_eight_deposits() {
+    use wavetrace::frame::film::deposit8;
+    use wavetrace::math::lanes::F8;
+    let mut r = Rng::new(0xf11e8);
+    for trial in 0..200_000 {
+        let pixels = 1 + r.below(12) as usize;
+        let mut fast = vec![PixelSum::default(); pixels];
+        // Start from sums near the i128 limits now and then, so that wraps happen.
+        if trial % 97 == 0 {
+            fast[0].r = i128::MAX - (1 << 40);
+            fast[0].g = i128::MIN + (1 << 40);
+        }
+        let mut slow = fast.clone();
+        let pixel: [u32; 8] = std::array::from_fn(|_| r.below(pixels as u32));
+        let lanes = r.below(256) | if r.below(4) == 0 { 0xff } else { 0 };
+        let ch = |r: &mut Rng| -> [f32; 8] {
+            let mode = r.below(3);
+            std::array::from_fn(|_| if mode == 0 { random_channel(r) } else { edge_channel(r) })
+        };
+        let (x, y, z) = (ch(&mut r), ch(&mut r), ch(&mut r));
+        deposit8(&mut fast, &pixel, lanes, V3::new(F8::from(x), F8::from(y), F8::from(z)));
+        for l in 0..8 {
+            if lanes & (1 << l) != 0 {
+                slow[pixel[l] as usize].deposit(V3::new(x[l], y[l], z[l]));
+            }
+        }
+        assert_eq!(fast, slow, "trial {trial}: lanes {lanes:#x} pixels {pixel:?} x {x:?} y {y:?} z {z:?}");
+    }
+}

@@ -17,6 +17,7 @@
 //! value is the sum divided by `spp`, rounded once (to nearest, ties to
 //! even) to f32 by [`fixed_to_f32`].
 
+use crate::math::lanes::{Real, F8, LANES};
 use crate::math::vec::{Vec3, V3};
 
 /// Fractional bits of the fixed-point film.
@@ -41,6 +42,78 @@ pub fn to_fixed(c: f32) -> i128 {
         x as i64 as i128
     } else {
         x as i128
+    }
+}
+
+/// Below this magnitude a channel value `c` has `|c·2^32| < 2^51`:
+/// [`to_fixed8`] converts it exactly.
+const SMALL: f32 = 524_288.0; // 2^19
+
+/// [`to_fixed`] of eight values, each below [`SMALL`] in magnitude (so the
+/// clamp does nothing and the result fits an `i64`): per lane
+/// `round(c·2^32)`, half away from zero, the same integers. With AVX2 four
+/// lanes at a time in `f64`: `t = trunc(x)`, `x − t` (exact), one added
+/// away from zero where `|x − t| ≥ 1/2`; then `r + 1.5·2^52` holds the
+/// integer `r` in its low mantissa bits (`|r| < 2^51`). Elsewhere lane by
+/// lane by [`to_fixed`].
+#[inline(always)]
+fn to_fixed8(c: F8) -> [i64; LANES] {
+    #[cfg(target_feature = "avx2")]
+    {
+        use core::arch::x86_64::*;
+        let v: __m256 = bytemuck::cast(c);
+        // SAFETY: the crate is built with AVX2 here; register operations only.
+        unsafe {
+            let half = |h: __m128| -> __m256i {
+                let x = _mm256_mul_pd(_mm256_cvtps_pd(h), _mm256_set1_pd(SCALE));
+                let t = _mm256_round_pd::<{ _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC }>(x);
+                let sign = _mm256_set1_pd(-0.0);
+                let frac = _mm256_andnot_pd(sign, _mm256_sub_pd(x, t));
+                let up = _mm256_cmp_pd::<_CMP_GE_OQ>(frac, _mm256_set1_pd(0.5));
+                let away = _mm256_or_pd(_mm256_and_pd(x, sign), _mm256_set1_pd(1.0));
+                let r = _mm256_add_pd(t, _mm256_and_pd(up, away));
+                let magic = _mm256_set1_pd(6_755_399_441_055_744.0); // 1.5·2^52
+                _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(r, magic)), _mm256_castpd_si256(magic))
+            };
+            let (lo, hi) = (half(_mm256_castps256_ps128(v)), half(_mm256_extractf128_ps::<1>(v)));
+            let (lo, hi): ([i64; 4], [i64; 4]) = (bytemuck::cast(lo), bytemuck::cast(hi));
+            [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]]
+        }
+    }
+    #[cfg(not(target_feature = "avx2"))]
+    {
+        c.to_array().map(|x| to_fixed(x) as i64)
+    }
+}
+
+/// `film[pixel[l]].deposit(c_l)` for each lane `l` set in `lanes`, in lane
+/// order: the same sums, carries and flags bit for bit. When every such
+/// channel is below [`SMALL`] (finite, so no flag to raise) the conversions
+/// run eight at a time ([`to_fixed8`]); otherwise each lane deposits alone.
+#[inline(always)]
+pub fn deposit8(film: &mut [PixelSum], pixel: &[u32; LANES], lanes: u32, c: V3<F8>) {
+    let lanes = lanes & ((1 << LANES) - 1);
+    let small = F8::splat(SMALL);
+    let ok = c.x.abs().lt(small) & c.y.abs().lt(small) & c.z.abs().lt(small);
+    if ok.move_mask() as u32 & lanes != lanes {
+        let (x, y, z) = (c.x.to_array(), c.y.to_array(), c.z.to_array());
+        let mut bits = lanes;
+        while bits != 0 {
+            let l = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            film[pixel[l] as usize].deposit(V3::new(x[l], y[l], z[l]));
+        }
+        return;
+    }
+    let (fx, fy, fz) = (to_fixed8(c.x), to_fixed8(c.y), to_fixed8(c.z));
+    let mut bits = lanes;
+    while bits != 0 {
+        let l = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let s = &mut film[pixel[l] as usize];
+        add_exact(&mut s.r, &mut s.carry[0], fx[l] as i128);
+        add_exact(&mut s.g, &mut s.carry[1], fy[l] as i128);
+        add_exact(&mut s.b, &mut s.carry[2], fz[l] as i128);
     }
 }
 

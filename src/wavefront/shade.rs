@@ -16,7 +16,7 @@
 
 use super::queues::{HitQueue, RayItem, RayQueue, ShadowItem, ShadowQueue, NO_PARENT};
 use super::TreeLog;
-use crate::frame::film::PixelSum;
+use crate::frame::film::{deposit8, PixelSum};
 use crate::frame::stats::{RayCounts, RayKind};
 use crate::math::lanes::{mask_first, F8, LANES};
 use crate::math::optics::FresnelModel;
@@ -51,6 +51,7 @@ pub fn shade(
 ) {
     // One group per Fresnel model (`Schlick`, `Exact`).
     let mut groups: [Group; 2] = Default::default();
+    let mut sky = Deposits::default();
     let end = range.end;
     for i in range {
         // The primitive a later hit needs, fetched into cache ahead of time:
@@ -63,9 +64,12 @@ pub fn shade(
         /* miss: the sky */
         let Some(prim) = hit.hit() else {
             let c = ray.weight.hadamard(scene.background.eval(ray.d));
-            out.film[ray.pixel as usize].deposit(c);
-            if let Some(log) = tree.as_mut() {
-                log.push(node(kind, &ray, None, f32::INFINITY, c), ray.weight);
+            match tree.as_mut() {
+                Some(log) => {
+                    out.film[ray.pixel as usize].deposit(c);
+                    log.push(node(kind, &ray, None, f32::INFINITY, c), ray.weight);
+                }
+                None => sky.push(out.film, ray.pixel, c),
             }
             continue;
         };
@@ -102,6 +106,33 @@ pub fn shade(
         if g.n > 0 {
             flush(scene, g, model, out);
         }
+    }
+    sky.flush(out.film);
+}
+
+/// Film deposits waiting to be made eight at a time ([`deposit8`]; the
+/// film's sums do not depend on the order of deposits).
+#[derive(Default)]
+struct Deposits {
+    n: usize,
+    pixel: [u32; LANES],
+    c: Lanes3,
+}
+
+impl Deposits {
+    #[inline(always)]
+    fn push(&mut self, film: &mut [PixelSum], pixel: u32, c: Vec3) {
+        let l = self.n % LANES;
+        (self.pixel[l], self.n) = (pixel, l + 1);
+        self.c.set(l, c);
+        if self.n == LANES {
+            self.flush(film);
+        }
+    }
+    #[inline(always)]
+    fn flush(&mut self, film: &mut [PixelSum]) {
+        deposit8(film, &self.pixel, (1 << self.n) - 1, self.c.load());
+        self.n = 0;
     }
 }
 
@@ -262,9 +293,7 @@ fn flush(scene: &Scene, g: &mut Group, fresnel: FresnelModel, out: &mut ShadeOut
     };
     let sc = shading::scatter::<F8>(&hit, &surface, scene.ambient, spawn);
 
-    for (&pixel, a) in g.pixel.iter().zip(sc.ambient.lanes()).take(n) {
-        out.film[pixel as usize].deposit(a);
-    }
+    deposit8(out.film, &g.pixel, (1 << n) - 1, sc.ambient);
     if sc.lit() {
         for (li, light) in scene.lights.iter().enumerate() {
             let s = sc.shadow_ray(light);

@@ -9,7 +9,7 @@
 use super::queues::{active, OcclusionQueue, ShadowQueue};
 use super::traverse::{TraversalCounters, Traverser8};
 use super::{KernelStats, TreeLog};
-use crate::frame::film::PixelSum;
+use crate::frame::film::{deposit8, PixelSum};
 use crate::frame::stats::RayKind;
 use crate::geometry::{RayHit1, MISS};
 use crate::math::lanes::{mask_lane, LANES};
@@ -63,7 +63,16 @@ pub fn shadow(
     stats.rays += q.len as u64;
     stats.blocks += q.blocks() as u64;
 
-    /* film: unblocked rays deposit */
+    /* film: unblocked rays deposit, eight at a time */
+    if tree.is_none() {
+        for b in 0..q.blocks() {
+            let blocked: [u32; LANES] = occ.blocked.blocks()[b].0;
+            let lanes = (0..LANES).filter(|&l| blocked[l] == 0).fold(0, |m, l| m | 1 << l);
+            let lanes = lanes & active(q.len, b).move_mask() as u32;
+            deposit8(film, &q.pixel.blocks()[b].0, lanes, q.contribution.load8(b));
+        }
+        return;
+    }
     for i in 0..q.len {
         let s = q.get(i);
         let blocked = occ.blocked.get(i) != 0;
