@@ -12,7 +12,7 @@ use crate::transport::camera::{sample_offset, PrimaryRays};
 /// turn, rows of eight within a block), so at one sample per pixel a large
 /// packet of 64 ([`super::packet64`]) covers a square footprint, and each
 /// of its 8-ray groups one row of it.
-const BLOCK_W: u32 = 8;
+const BLOCK_W: u32 = LANES as u32;
 const BLOCK_H: u32 = 8;
 
 /// Where generation of a tile's eye rays stands: the next block (its
@@ -38,6 +38,19 @@ pub fn generate(cam: &PrimaryRays, tile: &Tile, spp: u32, cur: &mut Cursor, max:
     while cur.by < tile.h {
         let (x_end, y_end) = ((cur.bx + BLOCK_W).min(tile.w), (cur.by + BLOCK_H).min(tile.h));
         while cur.ty < y_end {
+            if spp == 1 && cur.tx == cur.bx && x_end - cur.bx == BLOCK_W && batch.n == 0 && rays.len + LANES <= max {
+                // A whole row of the block, one sample per pixel: its eight
+                // rays at once, as the loop below would add them.
+                let (x0, y) = (tile.x0 + cur.tx, tile.y0 + cur.ty);
+                for k in 0..LANES {
+                    let x = x0 + k as u32;
+                    let (sx, sy) = sample_offset(cam.seed, x, y, 0, cam.spp);
+                    batch.add(x as f32 + sx, y as f32 + sy, cur.ty * tile.w + cur.tx + k as u32);
+                }
+                batch.flush(cam, rays);
+                cur.ty += 1;
+                continue;
+            }
             while cur.tx < x_end {
                 let pixel = cur.ty * tile.w + cur.tx;
                 while cur.sample < spp {

@@ -126,6 +126,10 @@ impl Append {
     #[inline(always)]
     pub fn new(bits: u32, at: usize) -> Self {
         let bits = bits & ((1 << LANES) - 1);
+        if bits == (1 << LANES) - 1 && at % LANES == 0 {
+            // A whole block in place: every lane to itself.
+            return Append { at, n: LANES, perm: std::array::from_fn(|j| j as u32) };
+        }
         let (mut perm, mut rest, r) = ([0u32; LANES], bits, at % LANES);
         let mut k = 0;
         while rest != 0 {
@@ -155,6 +159,11 @@ where
                 return;
             }
             let (b, r) = (a.at / LANES, a.at % LANES);
+            if a.n == LANES && r == 0 {
+                // A whole block in place (`perm` is then the identity).
+                self.blocks[b] = Block(v);
+                return;
+            }
             // Lane masks: `r ≤ j < r + n` in this block, `j < r + n − 8` in the next.
             let lanes = |lo: usize, hi: usize| -> __m256 {
                 bytemuck::cast(std::array::from_fn::<u32, LANES, _>(|j| if j >= lo && j < hi { u32::MAX } else { 0 }))
