@@ -126,7 +126,7 @@ impl Append {
     #[inline(always)]
     pub fn new(bits: u32, at: usize) -> Self {
         let bits = bits & ((1 << LANES) - 1);
-        if bits == (1 << LANES) - 1 && at % LANES == 0 {
+        if bits == (1 << LANES) - 1 && at.is_multiple_of(LANES) {
             // A whole block in place: every lane to itself.
             return Append { at, n: LANES, perm: std::array::from_fn(|j| j as u32) };
         }
