@@ -18,6 +18,7 @@ use super::queues::{HitQueue, RayItem, RayQueue, ShadowItem, ShadowQueue, NO_PAR
 use super::TreeLog;
 use crate::frame::film::{deposit8, PixelSum};
 use crate::frame::stats::{RayCounts, RayKind};
+use crate::geometry::MISS;
 use crate::math::lanes::{mask_first, F8, LANES};
 use crate::math::optics::FresnelModel;
 use crate::math::vec::{Vec3, Vec3x8, V3};
@@ -53,7 +54,24 @@ pub fn shade(
     let mut groups: [Group; 2] = Default::default();
     let mut sky = Deposits::default();
     let end = range.end;
+    // A constant sky: a whole block of misses deposits `T ⊙ sky` at once.
+    let constant_sky = match (&scene.background, tree.is_none()) {
+        (crate::scene::Background::Constant(c), true) => Some(V3::splat(*c)),
+        _ => None,
+    };
+    let mut next = range.start;
     for i in range {
+        if i < next {
+            continue;
+        }
+        if let Some(c) = constant_sky {
+            let b = i / LANES;
+            if i % LANES == 0 && i + LANES <= end && hits.prim.blocks()[b].0 == [MISS; LANES] {
+                deposit8(out.film, &rays.pixel.blocks()[b].0, (1 << LANES) - 1, rays.weight.load8(b).hadamard(c));
+                next = i + LANES;
+                continue;
+            }
+        }
         // The primitive a later hit needs, fetched into cache ahead of time:
         // hits come in queue order, and each reads its primitive's record.
         if i + PREFETCH < end {
