@@ -514,3 +514,31 @@ fn deposit8_is_eight_deposits() {
         assert_eq!(fast, slow, "trial {trial}: lanes {lanes:#x} pixels {pixel:?} x {x:?} y {y:?} z {z:?}");
     }
 }
+
+/// `resolve` takes its fast path only where one rounding gives the nearest
+/// f32: sums just inside and outside ±2^53, and sums whose f64 rounding
+/// would land on an f32 tie (`2^k + 2^(k−24) + 1`, a double rounding trap),
+/// against the independent rational rounding, at several `spp`.
+#[test]
+fn resolve_is_exact_at_the_fast_paths_edges() {
+    let mut sums: Vec<i128> = Vec::new();
+    for d in -3000i128..3000 {
+        sums.push((1 << 53) + d);
+        sums.push(-(1 << 53) + d);
+    }
+    for k in 53..100 {
+        let tie = (1i128 << k) + (1i128 << (k - 24));
+        for d in [-1i128, 1, 2, 3] {
+            sums.push(tie + d);
+            sums.push(-(tie + d));
+        }
+    }
+    for (i, &n) in sums.iter().enumerate() {
+        let spp = [1u32, 2, 4, 3][i % 4];
+        let s = PixelSum { r: n, g: -n, b: n / 3, ..Default::default() };
+        let v = s.resolve(spp);
+        assert_eq!(v.x.to_bits(), nearest_f32(n, spp).to_bits(), "r {n} spp {spp}");
+        assert_eq!(v.y.to_bits(), nearest_f32(-n, spp).to_bits(), "g {} spp {spp}", -n);
+        assert_eq!(v.z.to_bits(), nearest_f32(n / 3, spp).to_bits(), "b {} spp {spp}", n / 3);
+    }
+}

@@ -236,25 +236,36 @@ impl PixelSum {
     /// deposit was not finite; ±∞ in a saturated channel.
     #[inline(always)]
     pub fn resolve(&self, spp: u32) -> Vec3 {
+        let spp = spp.max(1);
+        // The common case, tested for the whole pixel at once: finite
+        // deposits, no wrap, every sum strictly within ±2^53, `spp` a power of
+        // two. Then each channel is `fixed_to_f32`'s first case: the sum is
+        // exact in f64, the scale 2^-(32 + log2 spp) exact, one rounding.
+        let within = |n: i128| (n as u128).wrapping_add((1 << 53) - 1) < (1 << 54) - 1;
+        if spp.is_power_of_two()
+            && !self.non_finite
+            && self.carry == [0; 3]
+            && within(self.r)
+            && within(self.g)
+            && within(self.b)
+        {
+            let scale = f64::from_bits(((1023 - FRAC_BITS as i32 - spp.trailing_zeros() as i32) as u64) << 52);
+            let channel = |n: i128| (n as i64 as f64 * scale) as f32;
+            return V3::new(channel(self.r), channel(self.g), channel(self.b));
+        }
+        self.resolve_rest(spp)
+    }
+
+    /// [`Self::resolve`] for the rest (out of line).
+    #[inline(never)]
+    fn resolve_rest(&self, spp: u32) -> Vec3 {
         if self.non_finite {
             return V3::new(f32::NAN, f32::NAN, f32::NAN);
         }
-        // The scale of `fixed_to_f32`'s common case, found once per pixel
-        // (and once per tile where a loop inlines this).
-        let spp = spp.max(1);
-        let pow2 = spp.is_power_of_two();
-        let scale = f64::from_bits(((1023 - FRAC_BITS as i32 - spp.trailing_zeros() as i32) as u64) << 52);
-        let channel = |sum: i128, carry: i32| {
-            let lo = sum as i64;
-            if pow2 && carry == 0 && lo as i128 == sum && lo.unsigned_abs() < 1 << 53 {
-                // `fixed_to_f32`'s first case, its bits: a sum that fits an i64.
-                return (lo as f64 * scale) as f32;
-            }
-            match carry.signum() {
-                1 => f32::INFINITY,
-                -1 => f32::NEG_INFINITY,
-                _ => fixed_to_f32(sum, spp),
-            }
+        let channel = |sum: i128, carry: i32| match carry.signum() {
+            1 => f32::INFINITY,
+            -1 => f32::NEG_INFINITY,
+            _ => fixed_to_f32(sum, spp),
         };
         V3::new(channel(self.r, self.carry[0]), channel(self.g, self.carry[1]), channel(self.b, self.carry[2]))
     }
