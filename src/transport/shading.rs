@@ -260,10 +260,25 @@ impl HitPoint<f32> {
         weight: Vec3,
         sigma: Vec3,
     ) -> (Self, Surface<f32>) {
+        let hit = Self::at(scene, prim, o, d, (t, u, v), weight, sigma);
+        (hit, Surface::at(scene.material_of(prim), hit.p))
+    }
+
+    /// [`HitPoint::on`] without the material.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn at(
+        scene: &Scene,
+        prim: u32,
+        o: Vec3,
+        d: Vec3,
+        (t, u, v): (f32, f32, f32),
+        weight: Vec3,
+        sigma: Vec3,
+    ) -> Self {
         let sp = scene.prims[prim as usize].surface_at(o, d, t, u, v);
         let eps = scene.epsilon(sp.p);
-        let hit = HitPoint { p: sp.p, ng: sp.ng, ns: sp.ns, d, t, weight, sigma, eps };
-        (hit, Surface::at(scene.material_of(prim), sp.p))
+        HitPoint { p: sp.p, ng: sp.ng, ns: sp.ns, d, t, weight, sigma, eps }
     }
 }
 

@@ -22,7 +22,7 @@ use crate::geometry::MISS;
 use crate::math::lanes::{mask_first, F8, LANES};
 use crate::math::optics::FresnelModel;
 use crate::math::vec::{Vec3, Vec3x8, V3};
-use crate::scene::Scene;
+use crate::scene::{Material, Scene};
 use crate::transport::raytree::TreeNode;
 use crate::transport::shading::{self, HitPoint, Surface};
 
@@ -95,22 +95,29 @@ pub fn shade(
             counts.primary_hits += 1;
         }
         /* the surface */
-        let (at, surface) = HitPoint::on(scene, prim, ray.o, ray.d, (hit.t, hit.u, hit.v), ray.weight, ray.sigma);
+        let at = HitPoint::at(scene, prim, ray.o, ray.d, (hit.t, hit.u, hit.v), ray.weight, ray.sigma);
         let spawn = ray.depth < max_depth;
         match tree.as_mut() {
-            Some(log) => shade1(scene, kind, &ray, prim, &at, &surface, spawn, out, log),
+            Some(log) => {
+                let surface = Surface::at(scene.material_of(prim), at.p);
+                shade1(scene, kind, &ray, prim, &at, &surface, spawn, out, log)
+            }
             None => {
-                let model = surface.fresnel;
+                // The group keeps the material's index, and the material's
+                // values join the lanes when the group is shaded.
+                let mi = scene.prim_material[prim as usize];
+                let material = &scene.materials[mi as usize];
+                let (model, kd) = (material.fresnel, material.kd_at(at.p));
                 // One arm per group, so that each arm's lane stores go to
                 // fixed places (indexing `groups` by the model made the
                 // compiler select every store's address, ~4 instructions each).
                 let g = match model {
                     FresnelModel::Schlick => {
-                        groups[0].push(&at, &surface, &ray, spawn);
+                        groups[0].push(&at, mi, kd, &ray, spawn);
                         &mut groups[0]
                     }
                     FresnelModel::Exact => {
-                        groups[1].push(&at, &surface, &ray, spawn);
+                        groups[1].push(&at, mi, kd, &ray, spawn);
                         &mut groups[1]
                     }
                 };
@@ -239,22 +246,19 @@ struct Group {
     sigma: Lanes3,
     t: [f32; LANES],
     eps: [f32; LANES],
+    /// The material's `kd` at the hit (a checker's colour there).
     kd: Lanes3,
-    ks: Lanes3,
-    kr: Lanes3,
-    kt: Lanes3,
-    inside: Lanes3,
-    shininess: [f32; LANES],
-    ior: [f32; LANES],
-    /// Mask lanes: dielectric, glossy, lit, within the depth cap.
-    flags: [[f32; LANES]; 4],
+    /// Index of the material, in `Scene::materials`.
+    material: [u32; LANES],
+    /// Mask lanes: within the depth cap.
+    spawn: [f32; LANES],
     pixel: [u32; LANES],
     depth: [u32; LANES],
 }
 
 impl Group {
     #[inline(always)]
-    fn push(&mut self, h: &HitPoint<f32>, s: &Surface<f32>, ray: &RayItem, spawn: bool) {
+    fn push(&mut self, h: &HitPoint<f32>, material: u32, kd: Vec3, ray: &RayItem, spawn: bool) {
         // A group is flushed when full, so `n < LANES`; `% LANES` lets the
         // compiler drop the bounds check of each lane store.
         debug_assert!(self.n < LANES);
@@ -266,15 +270,9 @@ impl Group {
         self.weight.set(l, h.weight);
         self.sigma.set(l, h.sigma);
         (self.t[l], self.eps[l]) = (h.t, h.eps);
-        self.kd.set(l, s.kd);
-        self.ks.set(l, s.ks);
-        self.kr.set(l, s.kr);
-        self.kt.set(l, s.kt);
-        self.inside.set(l, s.sigma);
-        (self.shininess[l], self.ior[l]) = (s.shininess, s.ior);
-        for (f, b) in self.flags.iter_mut().zip([s.dielectric, s.glossy, s.lit, spawn]) {
-            f[l] = f32::from_bits(if b { u32::MAX } else { 0 });
-        }
+        self.kd.set(l, kd);
+        self.material[l] = material;
+        self.spawn[l] = f32::from_bits(if spawn { u32::MAX } else { 0 });
         (self.pixel[l], self.depth[l]) = (ray.pixel, ray.depth);
         self.n = l + 1;
     }
@@ -285,7 +283,7 @@ fn flush(scene: &Scene, g: &mut Group, fresnel: FresnelModel, out: &mut ShadeOut
     let n = g.n;
     g.n = 0;
     let live = mask_first(n);
-    let [dielectric, glossy, lit, spawn] = g.flags.map(|f| live & F8::from(f));
+    let spawn = live & F8::from(g.spawn);
     let hit = HitPoint {
         p: g.p.load(),
         ng: g.ng.load(),
@@ -296,19 +294,7 @@ fn flush(scene: &Scene, g: &mut Group, fresnel: FresnelModel, out: &mut ShadeOut
         sigma: g.sigma.load(),
         eps: F8::from(g.eps),
     };
-    let surface = Surface {
-        kd: g.kd.load(),
-        ks: g.ks.load(),
-        shininess: F8::from(g.shininess),
-        kr: g.kr.load(),
-        kt: g.kt.load(),
-        ior: F8::from(g.ior),
-        sigma: g.inside.load(),
-        fresnel,
-        dielectric,
-        glossy,
-        lit,
-    };
+    let surface = surface8(&scene.materials, &g.material, n, g.kd.load(), fresnel, live);
     let sc = shading::scatter::<F8>(&hit, &surface, scene.ambient, spawn);
 
     deposit8(out.film, &g.pixel, (1 << n) - 1, sc.ambient);
@@ -330,6 +316,59 @@ fn flush(scene: &Scene, g: &mut Group, fresnel: FresnelModel, out: &mut ShadeOut
         let bits = child.mask.move_mask() as u32;
         let depth = g.depth.map(|k| k + 1);
         q.append8(bits, child.o, child.d, child.weight, child.sigma, g.pixel, depth, [NO_PARENT; LANES]);
+    }
+}
+
+/// The lanes' materials as [`Surface::at`] gives each (`kd` already looked
+/// up at the hits), the masks within `live`: splatted when the group's `n`
+/// hits share one material (the common case), else gathered lane by lane.
+#[inline(always)]
+fn surface8(
+    materials: &[Material],
+    index: &[u32; LANES],
+    n: usize,
+    kd: Vec3x8,
+    fresnel: FresnelModel,
+    live: F8,
+) -> Surface<F8> {
+    let mask = |b: bool| F8::splat(f32::from_bits(if b { u32::MAX } else { 0 }));
+    if index[..n].iter().all(|&m| m == index[0]) {
+        let m = &materials[index[0] as usize];
+        return Surface {
+            kd,
+            ks: V3::splat(m.ks),
+            shininess: F8::splat(m.shininess),
+            kr: V3::splat(m.kr),
+            kt: V3::splat(m.kt),
+            ior: F8::splat(m.ior),
+            sigma: V3::splat(m.sigma),
+            fresnel,
+            dielectric: live & mask(m.is_dielectric()),
+            glossy: live & mask(m.ks.is_nonzero()),
+            lit: live & mask(m.casts_shadow_rays()),
+        };
+    }
+    let m: [&Material; LANES] = std::array::from_fn(|l| &materials[index[l] as usize]);
+    let v3 = |f: fn(&Material) -> Vec3| {
+        let mut v = Lanes3::default();
+        for (l, m) in m.iter().enumerate() {
+            v.set(l, f(m));
+        }
+        v.load()
+    };
+    let flag = |f: fn(&Material) -> bool| live & F8::from(m.map(|m| f32::from_bits(if f(m) { u32::MAX } else { 0 })));
+    Surface {
+        kd,
+        ks: v3(|m| m.ks),
+        shininess: F8::from(m.map(|m| m.shininess)),
+        kr: v3(|m| m.kr),
+        kt: v3(|m| m.kt),
+        ior: F8::from(m.map(|m| m.ior)),
+        sigma: v3(|m| m.sigma),
+        fresnel,
+        dielectric: flag(Material::is_dielectric),
+        glossy: flag(|m| m.ks.is_nonzero()),
+        lit: flag(Material::casts_shadow_rays),
     }
 }
 
