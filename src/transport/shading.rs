@@ -47,23 +47,33 @@ pub struct Surface<T: Real> {
     pub lit: T::Mask,
 }
 
+impl<T: Real> Surface<T> {
+    /// Material `m` in every lane, with the diffuse colour `kd` per lane
+    /// (the checker already applied): the one definition of a surface's
+    /// values and flags.
+    #[inline(always)]
+    pub fn of(m: &Material, kd: V3<T>) -> Self {
+        Surface {
+            kd,
+            ks: V3::splat(m.ks),
+            shininess: T::splat(m.shininess),
+            kr: V3::splat(m.kr),
+            kt: V3::splat(m.kt),
+            ior: T::splat(m.ior),
+            sigma: V3::splat(m.sigma),
+            fresnel: m.fresnel,
+            dielectric: T::mask_splat(m.is_dielectric()),
+            glossy: T::mask_splat(m.ks.is_nonzero()),
+            lit: T::mask_splat(m.casts_shadow_rays()),
+        }
+    }
+}
+
 impl Surface<f32> {
     /// Material `m` at the point `p`.
     #[inline(always)]
     pub fn at(m: &Material, p: Vec3) -> Self {
-        Surface {
-            kd: m.kd_at(p),
-            ks: m.ks,
-            shininess: m.shininess,
-            kr: m.kr,
-            kt: m.kt,
-            ior: m.ior,
-            sigma: m.sigma,
-            fresnel: m.fresnel,
-            dielectric: m.is_dielectric(),
-            glossy: m.ks.is_nonzero(),
-            lit: m.casts_shadow_rays(),
-        }
+        Self::of(m, m.kd_at(p))
     }
 }
 

@@ -22,7 +22,7 @@ use crate::geometry::MISS;
 use crate::math::lanes::{mask_first, F8, LANES};
 use crate::math::optics::FresnelModel;
 use crate::math::vec::{Vec3, Vec3x8, V3};
-use crate::scene::{Material, Scene};
+use crate::scene::{Background, Material, Scene};
 use crate::transport::raytree::TreeNode;
 use crate::transport::shading::{self, HitPoint, Surface};
 
@@ -56,7 +56,7 @@ pub fn shade(
     let end = range.end;
     // A constant sky: a whole block of misses deposits `T ⊙ sky` at once.
     let constant_sky = match (&scene.background, tree.is_none()) {
-        (crate::scene::Background::Constant(c), true) => Some(V3::splat(*c)),
+        (Background::Constant(c), true) => Some(V3::splat(*c)),
         _ => None,
     };
     let mut next = range.start;
@@ -122,14 +122,14 @@ pub fn shade(
                     }
                 };
                 if g.n == LANES {
-                    flush(scene, g, model, out);
+                    flush(scene, g, out);
                 }
             }
         }
     }
-    for (g, model) in groups.iter_mut().zip([FresnelModel::Schlick, FresnelModel::Exact]) {
+    for g in groups.iter_mut() {
         if g.n > 0 {
-            flush(scene, g, model, out);
+            flush(scene, g, out);
         }
     }
     sky.flush(out.film);
@@ -279,7 +279,7 @@ impl Group {
 }
 
 /// Shade the group's hits in one [`shading::scatter`] call and queue what it sends on.
-fn flush(scene: &Scene, g: &mut Group, fresnel: FresnelModel, out: &mut ShadeOut) {
+fn flush(scene: &Scene, g: &mut Group, out: &mut ShadeOut) {
     let n = g.n;
     g.n = 0;
     let live = mask_first(n);
@@ -294,7 +294,7 @@ fn flush(scene: &Scene, g: &mut Group, fresnel: FresnelModel, out: &mut ShadeOut
         sigma: g.sigma.load(),
         eps: F8::from(g.eps),
     };
-    let surface = surface8(&scene.materials, &g.material, n, g.kd.load(), fresnel, live);
+    let surface = surface8(&scene.materials, &g.material, n, g.kd.load(), live);
     let sc = shading::scatter::<F8>(&hit, &surface, scene.ambient, spawn);
 
     deposit8(out.film, &g.pixel, (1 << n) - 1, sc.ambient);
@@ -319,57 +319,41 @@ fn flush(scene: &Scene, g: &mut Group, fresnel: FresnelModel, out: &mut ShadeOut
     }
 }
 
-/// The lanes' materials as [`Surface::at`] gives each (`kd` already looked
-/// up at the hits), the masks within `live`: splatted when the group's `n`
-/// hits share one material (the common case), else gathered lane by lane.
+/// The lanes' surfaces as [`Surface::of`] gives each (`kd` already looked
+/// up at the hits), the masks within `live`: in one call when the group's
+/// `n` hits share one material (the common case), else lane by lane.
 #[inline(always)]
-fn surface8(
-    materials: &[Material],
-    index: &[u32; LANES],
-    n: usize,
-    kd: Vec3x8,
-    fresnel: FresnelModel,
-    live: F8,
-) -> Surface<F8> {
-    let mask = |b: bool| F8::splat(f32::from_bits(if b { u32::MAX } else { 0 }));
-    if index[..n].iter().all(|&m| m == index[0]) {
-        let m = &materials[index[0] as usize];
-        return Surface {
-            kd,
-            ks: V3::splat(m.ks),
-            shininess: F8::splat(m.shininess),
-            kr: V3::splat(m.kr),
-            kt: V3::splat(m.kt),
-            ior: F8::splat(m.ior),
-            sigma: V3::splat(m.sigma),
-            fresnel,
-            dielectric: live & mask(m.is_dielectric()),
-            glossy: live & mask(m.ks.is_nonzero()),
-            lit: live & mask(m.casts_shadow_rays()),
+fn surface8(materials: &[Material], index: &[u32; LANES], n: usize, kd: Vec3x8, live: F8) -> Surface<F8> {
+    let mut s = if index[..n].iter().all(|&m| m == index[0]) {
+        Surface::of(&materials[index[0] as usize], kd)
+    } else {
+        let s: [Surface<f32>; LANES] = std::array::from_fn(|l| Surface::of(&materials[index[l] as usize], Vec3::ZERO));
+        let v3 = |f: fn(&Surface<f32>) -> Vec3| {
+            let mut v = Lanes3::default();
+            for (l, s) in s.iter().enumerate() {
+                v.set(l, f(s));
+            }
+            v.load()
         };
-    }
-    let m: [&Material; LANES] = std::array::from_fn(|l| &materials[index[l] as usize]);
-    let v3 = |f: fn(&Material) -> Vec3| {
-        let mut v = Lanes3::default();
-        for (l, m) in m.iter().enumerate() {
-            v.set(l, f(m));
+        let flag = |f: fn(&Surface<f32>) -> bool| {
+            F8::from(s.each_ref().map(|s| f32::from_bits(if f(s) { u32::MAX } else { 0 })))
+        };
+        Surface {
+            kd,
+            ks: v3(|s| s.ks),
+            shininess: F8::from(s.each_ref().map(|s| s.shininess)),
+            kr: v3(|s| s.kr),
+            kt: v3(|s| s.kt),
+            ior: F8::from(s.each_ref().map(|s| s.ior)),
+            sigma: v3(|s| s.sigma),
+            fresnel: s[0].fresnel,
+            dielectric: flag(|s| s.dielectric),
+            glossy: flag(|s| s.glossy),
+            lit: flag(|s| s.lit),
         }
-        v.load()
     };
-    let flag = |f: fn(&Material) -> bool| live & F8::from(m.map(|m| f32::from_bits(if f(m) { u32::MAX } else { 0 })));
-    Surface {
-        kd,
-        ks: v3(|m| m.ks),
-        shininess: F8::from(m.map(|m| m.shininess)),
-        kr: v3(|m| m.kr),
-        kt: v3(|m| m.kt),
-        ior: F8::from(m.map(|m| m.ior)),
-        sigma: v3(|m| m.sigma),
-        fresnel,
-        dielectric: flag(Material::is_dielectric),
-        glossy: flag(|m| m.ks.is_nonzero()),
-        lit: flag(Material::casts_shadow_rays),
-    }
+    (s.dielectric, s.glossy, s.lit) = (s.dielectric & live, s.glossy & live, s.lit & live);
+    s
 }
 
 /// How many hits ahead [`shade`] fetches a primitive's record.
