@@ -24,29 +24,38 @@ pub fn parse_f32(s: &str) -> Result<f32, std::num::ParseFloatError> {
 
 /// `-?D*(.D*)?` with at least one digit, `m ≤ 2^24`, `k ≤ 10`; else `None`.
 #[inline]
-fn short_decimal(b: &[u8]) -> Option<f32> {
-    let (negative, digits) = match b.split_first() {
-        Some((b'-', rest)) => (true, rest),
-        _ => (false, b),
-    };
-    if digits.is_empty() || digits.len() > 20 {
-        return None;
-    }
+pub(crate) fn short_decimal(b: &[u8]) -> Option<f32> {
+    short_decimal_prefix(b, |_| false).map(|(x, _)| x)
+}
+
+/// [`short_decimal`] of the bytes of `b` before the first byte `end`
+/// accepts (or all of `b`), and how many bytes that is; `None` when those
+/// bytes are not such a decimal. One pass over the bytes.
+#[inline(always)]
+pub(crate) fn short_decimal_prefix(b: &[u8], end: impl Fn(u8) -> bool) -> Option<(f32, usize)> {
+    let negative = b.first() == Some(&b'-');
+    let mut i = usize::from(negative);
     let (mut m, mut count, mut after_point, mut point) = (0u64, 0usize, 0usize, false);
-    for &c in digits {
+    while let Some(&c) = b.get(i) {
         if c.is_ascii_digit() {
+            if count == 19 {
+                return None; // more digits than `m` holds, and far more than 2^24 needs
+            }
             m = m * 10 + u64::from(c - b'0');
             count += 1;
             after_point += usize::from(point);
         } else if c == b'.' && !point {
             point = true;
+        } else if end(c) {
+            break;
         } else {
             return None;
         }
+        i += 1;
     }
     if count == 0 || m > 1 << 24 || after_point >= POW10.len() {
         return None;
     }
     let x = m as f32 / POW10[after_point];
-    Some(if negative { -x } else { x })
+    Some((if negative { -x } else { x }, i))
 }

@@ -15,7 +15,7 @@
 //! | `pp n` + `n` × (vertex, normal) | | smooth triangle, or a fan of them |
 //! | `c` `bx by bz r0` `ax ay az r1` | | open cone or cylinder |
 
-use super::decimal::parse_f32;
+use super::decimal::{parse_f32, short_decimal_prefix};
 use super::{Background, Falloff, Light, Material, Scene, SceneBuilder, SceneError, MAX_TEXT_FILE_BYTES};
 use crate::geometry::{Cone, Polygon, Shape, Sphere, Triangle};
 use crate::math::vec::{cross, dot, Vec3, V3};
@@ -140,9 +140,10 @@ impl<'a> Lexer<'a> {
         Lexer { text, pos: 0, line: 1, peeked: None }
     }
 
-    fn scan(&mut self) -> Option<(&'a str, usize)> {
+    /// Skip whitespace and comments, counting lines.
+    #[inline(always)]
+    fn skip_space(&mut self) {
         let b = self.text.as_bytes();
-        /* skip whitespace and comments */
         loop {
             while let Some(&c) = b.get(self.pos).filter(|&&c| CLASS[c as usize] & SPACE != 0) {
                 self.line += usize::from(c == b'\n');
@@ -154,13 +155,37 @@ impl<'a> Lexer<'a> {
             }
             break;
         }
-        if self.pos >= b.len() {
+    }
+
+    /// The length of the token at `pos`: up to whitespace or a comment.
+    #[inline(always)]
+    fn token_len(&self) -> usize {
+        let b = &self.text.as_bytes()[self.pos..];
+        b.iter().position(|&c| CLASS[c as usize] != 0).unwrap_or(b.len())
+    }
+
+    fn scan(&mut self) -> Option<(&'a str, usize)> {
+        self.skip_space();
+        if self.pos >= self.text.len() {
             return None;
         }
-        /* the token: up to whitespace or a comment */
         let start = self.pos;
-        self.pos += b[start..].iter().position(|&c| CLASS[c as usize] != 0).unwrap_or(b.len() - start);
+        self.pos += self.token_len();
         Some((&self.text[start..self.pos], self.line))
+    }
+
+    /// The next token, consumed, with its line, when it is a short decimal
+    /// (`scene::decimal`'s fast path; most of a scene file's tokens); else
+    /// nothing but whitespace and comments is consumed.
+    #[inline]
+    fn short_number(&mut self) -> Option<(f32, usize)> {
+        if self.peeked.is_some() {
+            return None;
+        }
+        self.skip_space();
+        let (x, len) = short_decimal_prefix(&self.text.as_bytes()[self.pos..], |c| CLASS[c as usize] != 0)?;
+        self.pos += len;
+        Some((x, self.line))
     }
 
     fn next(&mut self) -> Option<(&'a str, usize)> {
@@ -228,6 +253,10 @@ impl<'a, 'p> Parser<'a, 'p> {
     /// One number of entity `what`; `need` describes the whole entity for the
     /// message when the number is missing.
     fn number(&mut self, what: &str, need: &dyn Fn() -> String) -> R<f32> {
+        if let Some((x, line)) = self.lex.short_number() {
+            self.last_line = line;
+            return Ok(x);
+        }
         match self.lex.peek() {
             None => Err(self.err(self.last_line, format!("unexpected end of file in '{what}' ({})", need()))),
             Some((t, line)) => match parse_f32(t) {
