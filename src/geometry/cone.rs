@@ -140,7 +140,9 @@ pub fn intersect_cone_lanes<T: Real>(
     if !T::mask_any(real) {
         // No lane has real roots: the roots' divisions and clips are skipped
         // (in the scalar test too: rings_s7's reference, -5% instructions).
-        return Candidate { mask: real, t: ts, u: ts, v: T::zero() };
+        // A miss reports t = u = 0 either way, so a lane whose scalar test
+        // exits here has its bits whatever the other lanes do.
+        return Candidate { mask: real, t: T::zero(), u: T::zero(), v: T::zero() };
     }
     let sq = disc.sqrt();
     let q = T::select(qb.lt(T::zero()), sq - qb, (qb + sq).neg());
@@ -157,5 +159,5 @@ pub fn intersect_cone_lanes<T: Real>(
     let t = T::select(ok_lo, lo, hi);
     let s = T::select(ok_lo, s_lo, s_hi);
     let mask = real & (ok_lo | ok_hi);
-    Candidate { mask, t, u: s, v: T::zero() }
+    Candidate { mask, t: T::select(mask, t, T::zero()), u: T::select(mask, s, T::zero()), v: T::zero() }
 }

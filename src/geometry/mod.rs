@@ -25,7 +25,10 @@ use crate::math::vec::{Vec3, V3};
 
 /// A primitive's candidate hit for some rays, before the tie rule: hit
 /// mask, distance, surface parameters. It becomes a [`RayHit`] through
-/// [`RayHit::offer`].
+/// [`RayHit::offer`]. Every lane, hit or miss, has the bits of the scalar
+/// test of its ray and primitive (`tests/lanes.rs`); the tests that skip
+/// work once every lane has failed (spheres, cones) report a miss as
+/// `t = u = v = 0`, so that skipping changes no lane.
 #[derive(Clone, Copy, Debug)]
 pub struct Candidate<T: Real> {
     pub mask: T::Mask,

@@ -70,7 +70,8 @@ pub fn intersect_sphere_lanes<T: Real>(
     if T::WIDTH > 1 && !T::mask_any(real) {
         // No lane has real roots: the roots' divisions and the clip are
         // skipped (wide tests only: the scalar one runs straight through).
-        return Candidate { mask: real, t: disc, u: T::zero(), v: T::zero() };
+        // A miss reports t = 0 either way, so every lane keeps the scalar bits.
+        return Candidate { mask: real, t: T::zero(), u: T::zero(), v: T::zero() };
     }
     let s = disc.sqrt();
     let q = T::select(b.lt(T::zero()), s - b, (b + s).neg());
@@ -81,5 +82,5 @@ pub fn intersect_sphere_lanes<T: Real>(
     let t1 = tb.max_cs(ta);
     let t = T::select(t0.gt(T::zero()), t0, t1);
     let mask = clip(real & in_range(t, t_max), near, far, o, ray.inv, t);
-    Candidate { mask, t, u: T::zero(), v: T::zero() }
+    Candidate { mask, t: T::select(mask, t, T::zero()), u: T::zero(), v: T::zero() }
 }
