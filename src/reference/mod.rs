@@ -17,7 +17,7 @@ use crate::math::vec::Vec3;
 use crate::scene::Scene;
 use crate::transport::camera::PrimaryRays;
 use crate::transport::raytree::{RayTree, TreeNode};
-use crate::transport::shading::{self, HitPoint, Scatter};
+use crate::transport::shading::{self, HitPoint, Scatter, Surface};
 use rayon::prelude::*;
 pub use traverse::Traverser;
 
@@ -82,7 +82,8 @@ impl<'a> Tracer<'a> {
         if ray.kind == RayKind::Primary {
             st.counts.primary_hits += 1;
         }
-        let (at, surface) = HitPoint::on(scene, prim, ray.o, ray.d, (hit.t, hit.u, hit.v), ray.weight, ray.sigma);
+        let at = HitPoint::at(scene, prim, ray.o, ray.d, (hit.t, hit.u, hit.v), ray.weight, ray.sigma);
+        let surface = Surface::at(scene.material_of(prim), at.p);
         let sc = shading::scatter(&at, &surface, scene.ambient, ray.depth < self.max_depth);
 
         // L = A ⊙ kd …

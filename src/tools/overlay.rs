@@ -15,7 +15,7 @@ use crate::math::vec::{dot, Vec3};
 use crate::reference::Traverser;
 use crate::scene::{CameraFrame, Scene};
 use crate::transport::camera::PrimaryRays;
-use crate::transport::shading::{self, HitPoint};
+use crate::transport::shading::{self, HitPoint, Surface};
 
 /// One ray of the tree in world space.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,7 +53,8 @@ pub fn segments(scene: &Scene, opts: &RenderOptions, x: u32, y: u32, sample: u32
             out.push(Segment { kind, a: o, b: o + d.scale(far), prim: None, t: f32::INFINITY });
             continue;
         };
-        let (at, surface) = HitPoint::on(scene, prim, o, d, (hit.t, hit.u, hit.v), weight, sigma);
+        let at = HitPoint::at(scene, prim, o, d, (hit.t, hit.u, hit.v), weight, sigma);
+        let surface = Surface::at(scene.material_of(prim), at.p);
         out.push(Segment { kind, a: o, b: at.p, prim: Some(prim), t: hit.t });
         // What the hit sends on, by the function both engines call.
         let sc = shading::scatter(&at, &surface, scene.ambient, depth < opts.max_depth.max(1));

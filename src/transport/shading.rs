@@ -258,23 +258,8 @@ pub struct HitPoint<T: Real> {
 
 impl HitPoint<f32> {
     /// Where the ray `o + t·d` (throughput `weight`, medium `sigma`) hits
-    /// primitive `prim` at `(t, u, v)`, and that primitive's material there.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    pub fn on(
-        scene: &Scene,
-        prim: u32,
-        o: Vec3,
-        d: Vec3,
-        (t, u, v): (f32, f32, f32),
-        weight: Vec3,
-        sigma: Vec3,
-    ) -> (Self, Surface<f32>) {
-        let hit = Self::at(scene, prim, o, d, (t, u, v), weight, sigma);
-        (hit, Surface::at(scene.material_of(prim), hit.p))
-    }
-
-    /// [`HitPoint::on`] without the material.
+    /// primitive `prim` at `(t, u, v)`; its material there is
+    /// `Surface::at(scene.material_of(prim), hit.p)`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn at(
