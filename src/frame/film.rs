@@ -88,8 +88,9 @@ fn to_fixed8(c: F8) -> [i64; LANES] {
 
 /// `film[pixel[l]].deposit(c_l)` for each lane `l` set in `lanes`, in lane
 /// order: the same sums, carries and flags bit for bit. When every such
-/// channel is below [`SMALL`] (finite, so no flag to raise) the conversions
-/// run eight at a time ([`to_fixed8`]); otherwise each lane deposits alone.
+/// channel is below 2^19 in magnitude (finite, so no flag to raise) the
+/// conversions run eight at a time (with AVX2); otherwise each lane
+/// deposits alone.
 #[inline(always)]
 pub fn deposit8(film: &mut [PixelSum], pixel: &[u32; LANES], lanes: u32, c: V3<F8>) {
     let lanes = lanes & ((1 << LANES) - 1);
