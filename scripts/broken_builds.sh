@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs and polygon_bands.rs: each edit below breaks
-# one invariant of docs/MODEL.md §3, and the assertion that guards it must
-# fail. The script restores src/ after each (it refuses to run on a dirty src/).
-# Usage: scripts/broken_builds.sh   (about 9 minutes: eight rebuilds)
+# Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs, polygon_bands.rs, film.rs, decimal.rs and lanes.rs: each edit below breaks
+# one invariant (of docs/MODEL.md §3, of the exact film of §7, or the scene
+# loaders' number parsing), and the assertion that guards it must fail. The script restores src/ after each (it refuses to run on a dirty src/).
+# Usage: scripts/broken_builds.sh   (about 13 minutes: twelve rebuilds)
 set -u
 cd "$(dirname "$0")/.."
 git diff --quiet -- src || { echo "error: src/ has uncommitted changes; commit or stash them first" >&2; exit 2; }
@@ -93,3 +93,39 @@ s=s.replace(a, "edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max
 open(p,'w').write(s)
 PY
 cargo test --release --test polygon_bands 2>&1 | grep -E "panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== polygon bands without each edge's last band done"
+# The film's eight-lane deposit rounding halves down instead of away from zero (tests/film.rs)
+python3 - <<'PY'
+p='src/frame/film.rs'; s=open(p).read()
+a="let up = _mm256_cmp_pd::<_CMP_GE_OQ>(frac, _mm256_set1_pd(0.5));"
+assert a in s
+s=s.replace(a, "let up = _mm256_cmp_pd::<_CMP_GT_OQ>(frac, _mm256_set1_pd(0.5));")
+open(p,'w').write(s)
+PY
+cargo test --release --test film deposit8 2>&1 | grep -E "panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== deposit8 halves rounded down done"
+# The resolve's fast path taken for sums up to 2^62, rounding twice (tests/film.rs)
+python3 - <<'PY'
+p='src/frame/film.rs'; s=open(p).read()
+a="let within = |n: i128| (n as u128).wrapping_add((1 << 53) - 1) < (1 << 54) - 1;"
+assert a in s
+s=s.replace(a, "let within = |n: i128| (n as u128).wrapping_add((1 << 62) - 1) < (1 << 63) - 1;")
+open(p,'w').write(s)
+PY
+cargo test --release --test film resolve_is_exact 2>&1 | grep -E "panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== resolve fast path too wide done"
+# Scene numbers by a reciprocal multiply, two roundings (tests/decimal.rs)
+python3 - <<'PY'
+p='src/scene/decimal.rs'; s=open(p).read()
+a="let x = m as f32 / POW10[after_point];"
+assert a in s
+s=s.replace(a, "let x = m as f32 * (1.0 / POW10[after_point]);")
+open(p,'w').write(s)
+PY
+cargo test --release --test decimal 2>&1 | grep -E "panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== decimals by a reciprocal done"
+# A sphere miss that reports its unfinished t when every lane fails (tests/lanes.rs)
+python3 - <<'PY'
+p='src/geometry/sphere.rs'; s=open(p).read()
+a="return Candidate { mask: real, t: T::zero(), u: T::zero(), v: T::zero() };"
+assert a in s
+s=s.replace(a, "return Candidate { mask: real, t: disc, u: T::zero(), v: T::zero() };")
+open(p,'w').write(s)
+PY
+cargo test --release --test lanes sphere 2>&1 | grep -E "panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== sphere miss with its unfinished t done"
