@@ -75,57 +75,37 @@ s=s.replace(a, a+"""
 open(p,'w').write(s)
 PY
 cargo test --release --test frustum 2>&1 | grep -E "panicked at|culled box|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== packet64 cull shrunk by 1 ulp done"
+# The breaks below each replace one exact piece of a source file (`swap FILE
+# OLD NEW`; OLD must occur), then run the guarding test, which must fail
+# (`expect NAME cargo-test-args...`), and restore src/.
+swap() {
+    python3 - "$@" <<'PY'
+import sys
+p, old, new = sys.argv[1:4]
+s = open(p).read()
+assert old in s, f"{p}: the text to break is not there"
+open(p, "w").write(s.replace(old, new, 1))
+PY
+}
+expect() { name=$1; shift; cargo test --release "$@" 2>&1 | grep -E "panicked at|rejects a box|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== $name done"; }
 # The traversals' node test without its margin (tests/node_test.rs): far distances and limits unscaled
-python3 - <<'PY'
-p='src/geometry/slab.rs'; s=open(p).read()
-a="pub const NODE_SCALE: f32 = 1.0 + 1.0 / (1u32 << 18) as f32;"
-assert a in s
-s=s.replace(a, "pub const NODE_SCALE: f32 = 1.0;")
-open(p,'w').write(s)
-PY
-cargo test --release --test node_test 2>&1 | grep -E "panicked at|rejects a box|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== node test without its margin done"
+swap src/geometry/slab.rs 'pub const NODE_SCALE: f32 = 1.0 + 1.0 / (1u32 << 18) as f32;' 'pub const NODE_SCALE: f32 = 1.0;'
+expect "node test without its margin" --test node_test
 # The wavefront's banded polygon test with each edge left out of its last band (tests/polygon_bands.rs)
-python3 - <<'PY'
-p='src/geometry/polygon.rs'; s=open(p).read()
-a="edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])))).collect();"
-assert a in s
-s=s.replace(a, "edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])).saturating_sub(1).max(b.band(e[1].min_cs(e[2]))))).collect();")
-open(p,'w').write(s)
-PY
-cargo test --release --test polygon_bands 2>&1 | grep -E "panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== polygon bands without each edge's last band done"
+swap src/geometry/polygon.rs 'edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])))).collect();' \
+    'edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])).saturating_sub(1).max(b.band(e[1].min_cs(e[2]))))).collect();'
+expect "polygon bands without each edge's last band" --test polygon_bands
 # The film's eight-lane deposit rounding halves down instead of away from zero (tests/film.rs)
-python3 - <<'PY'
-p='src/frame/film.rs'; s=open(p).read()
-a="let up = _mm256_cmp_pd::<_CMP_GE_OQ>(frac, _mm256_set1_pd(0.5));"
-assert a in s
-s=s.replace(a, "let up = _mm256_cmp_pd::<_CMP_GT_OQ>(frac, _mm256_set1_pd(0.5));")
-open(p,'w').write(s)
-PY
-cargo test --release --test film deposit8 2>&1 | grep -E "panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== deposit8 halves rounded down done"
+swap src/frame/film.rs 'let up = _mm256_cmp_pd::<_CMP_GE_OQ>(frac, _mm256_set1_pd(0.5));' 'let up = _mm256_cmp_pd::<_CMP_GT_OQ>(frac, _mm256_set1_pd(0.5));'
+expect "deposit8 halves rounded down" --test film deposit8
 # The resolve's fast path taken for sums up to 2^62, rounding twice (tests/film.rs)
-python3 - <<'PY'
-p='src/frame/film.rs'; s=open(p).read()
-a="let within = |n: i128| (n as u128).wrapping_add((1 << 53) - 1) < (1 << 54) - 1;"
-assert a in s
-s=s.replace(a, "let within = |n: i128| (n as u128).wrapping_add((1 << 62) - 1) < (1 << 63) - 1;")
-open(p,'w').write(s)
-PY
-cargo test --release --test film resolve_is_exact 2>&1 | grep -E "panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== resolve fast path too wide done"
+swap src/frame/film.rs 'let within = |n: i128| (n as u128).wrapping_add((1 << 53) - 1) < (1 << 54) - 1;' \
+    'let within = |n: i128| (n as u128).wrapping_add((1 << 62) - 1) < (1 << 63) - 1;'
+expect "resolve fast path too wide" --test film resolve_is_exact
 # Scene numbers by a reciprocal multiply, two roundings (tests/decimal.rs)
-python3 - <<'PY'
-p='src/scene/decimal.rs'; s=open(p).read()
-a="let x = m as f32 / POW10[after_point];"
-assert a in s
-s=s.replace(a, "let x = m as f32 * (1.0 / POW10[after_point]);")
-open(p,'w').write(s)
-PY
-cargo test --release --test decimal 2>&1 | grep -E "panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== decimals by a reciprocal done"
+swap src/scene/decimal.rs 'let x = m as f32 / POW10[after_point];' 'let x = m as f32 * (1.0 / POW10[after_point]);'
+expect "decimals by a reciprocal" --test decimal
 # A sphere miss that reports its unfinished t when every lane fails (tests/lanes.rs)
-python3 - <<'PY'
-p='src/geometry/sphere.rs'; s=open(p).read()
-a="return Candidate { mask: real, t: T::zero(), u: T::zero(), v: T::zero() };"
-assert a in s
-s=s.replace(a, "return Candidate { mask: real, t: disc, u: T::zero(), v: T::zero() };")
-open(p,'w').write(s)
-PY
-cargo test --release --test lanes sphere 2>&1 | grep -E "panicked at|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== sphere miss with its unfinished t done"
+swap src/geometry/sphere.rs 'return Candidate { mask: real, t: T::zero(), u: T::zero(), v: T::zero() };' \
+    'return Candidate { mask: real, t: disc, u: T::zero(), v: T::zero() };'
+expect "sphere miss with its unfinished t" --test lanes sphere
