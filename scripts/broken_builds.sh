@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs, polygon_bands.rs, film.rs, decimal.rs and lanes.rs: each edit below breaks
+# Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs, polygon_bands.rs, film.rs, decimal.rs, lanes.rs and image_written.rs: each edit below breaks
 # one invariant (of docs/MODEL.md §3, of the exact film of §7, or the scene
 # loaders' number parsing), and the assertion that guards it must fail. The script restores src/ after each (it refuses to run on a dirty src/).
-# Usage: scripts/broken_builds.sh   (about 13 minutes: twelve rebuilds)
+# Usage: scripts/broken_builds.sh   (about 15 minutes: fourteen rebuilds)
 set -u
 cd "$(dirname "$0")/.."
 git diff --quiet -- src || { echo "error: src/ has uncommitted changes; commit or stash them first" >&2; exit 2; }
@@ -109,3 +109,8 @@ expect "decimals by a reciprocal" --test decimal
 swap src/geometry/sphere.rs 'return Candidate { mask: real, t: T::zero(), u: T::zero(), v: T::zero() };' \
     'return Candidate { mask: real, t: disc, u: T::zero(), v: T::zero() };'
 expect "sphere miss with its unfinished t" --test lanes sphere
+# The unzeroed image: a tile that skips the first pixel of each row, and a cancelled tile that writes nothing (tests/image_written.rs)
+swap src/wavefront/mod.rs 'for (px, sum) in row.iter_mut().zip(film) {' 'for (px, sum) in row.iter_mut().zip(film).skip(1) {'
+expect "a pixel left unwritten" --test image_written every_pixel
+swap src/wavefront/mod.rs 'row.fill(MaybeUninit::new([0.0; 3]));' 'let _ = row;'
+expect "a cancelled tile left unwritten" --test image_written cancelled

@@ -55,8 +55,12 @@ use profile::Stage;
 use queues::{HitQueue, OcclusionQueue, RayQueue, ShadowQueue};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::mem::MaybeUninit;
 use std::time::Instant;
 use traverse::Traverser8;
+
+/// A pixel of the image before its tile writes it.
+type Unwritten = MaybeUninit<[f32; 3]>;
 
 /// A rectangle of the full frame rendered as one unit.
 #[derive(Clone, Copy, Debug)]
@@ -689,25 +693,28 @@ pub fn render_with_stats(
     let win: Crop = opts.window();
     let (w, h) = (win.x1 - win.x0, win.y1 - win.y0);
     let ts = opts.tile.max(1);
-    let mut image = Image::new(w, h);
     if w == 0 || h == 0 {
-        return (image, RayCounts::default(), WaveStats::default(), Vec::new());
+        return (Image::new(w, h), RayCounts::default(), WaveStats::default(), Vec::new());
     }
+    // The image is not zeroed first: every tile writes each of its pixels
+    // once (a cancelled tile writes zeros), and the tiles partition the
+    // image. Zeroing 3 MB (a 513² frame) that the tiles overwrite took
+    // 0.1–0.5 ms per frame before any tile could start.
+    let n = w as usize * h as usize;
+    let mut pixels: Vec<[f32; 3]> = Vec::with_capacity(n);
     // One task per tile, not per band of tiles: a small or uneven frame (a
     // band holding most of the work, a last band of one row) would leave a
     // thread idle; rayon's work stealing balances tiles. Each tile gets its
     // rows of the image as disjoint slices.
     let cols = w.div_ceil(ts) as usize;
-    let mut tiles: Vec<(Tile, Vec<&mut [[f32; 3]]>)> = Vec::with_capacity(cols * h.div_ceil(ts) as usize);
-    for (y, row) in image.pixels.chunks_mut(w as usize).enumerate() {
+    let mut tiles: Vec<(Tile, Vec<&mut [Unwritten]>)> = Vec::with_capacity(cols * h.div_ceil(ts) as usize);
+    for (y, row) in pixels.spare_capacity_mut()[..n].chunks_mut(w as usize).enumerate() {
         let (ty, y) = (y / ts as usize, y as u32);
         for (tx, piece) in row.chunks_mut(ts as usize).enumerate() {
             if y % ts == 0 {
                 let (x0, y0) = (tx as u32 * ts, y);
-                tiles.push((
-                    Tile { x0: win.x0 + x0, y0: win.y0 + y0, w: ts.min(w - x0), h: ts.min(h - y0) },
-                    Vec::new(),
-                ));
+                let tile = Tile { x0: win.x0 + x0, y0: win.y0 + y0, w: ts.min(w - x0), h: ts.min(h - y0) };
+                tiles.push((tile, Vec::with_capacity(tile.h as usize)));
             }
             tiles[ty * cols + tx].1.push(piece);
         }
@@ -726,6 +733,9 @@ pub fn render_with_stats(
                 let ws: &mut Workspace = ws;
                 let mut counts = RayCounts::default();
                 if opts.is_cancelled() {
+                    for row in rows.iter_mut() {
+                        row.fill(MaybeUninit::new([0.0; 3]));
+                    }
                     return (counts, WaveStats::default(), Vec::new());
                 }
                 // Counting from `i` makes the trace's tile label the tile's
@@ -735,10 +745,14 @@ pub fn render_with_stats(
                 ws.render_tile(&ctx, &tile, &mut counts, &mut None);
                 ws.stats.tiles -= i as u64;
                 let film = &ws.film;
+                // The tile film has the tile's `h` rows of `w` sums, and
+                // `rows` its `h` pieces of the image of `w` pixels each: every
+                // pixel is written (checked, since the image is not zeroed).
+                assert!(film.len() == (tile.w * tile.h) as usize && rows.iter().all(|r| r.len() == tile.w as usize));
                 ws.clock.run(Stage::Film, || {
                     for (row, film) in rows.iter_mut().zip(film.chunks_exact(tile.w as usize)) {
                         for (px, sum) in row.iter_mut().zip(film) {
-                            *px = sum.resolve(ctx.spp).to_array();
+                            px.write(sum.resolve(ctx.spp).to_array());
                         }
                     }
                 });
@@ -757,6 +771,13 @@ pub fn render_with_stats(
                 (c, s, e)
             },
         );
+    // SAFETY: the first `n` elements are initialized: the tiles' pieces
+    // partition them (rows of `w` cut into tile columns, each row's pieces
+    // given to the tiles of its band), and each tile wrote every pixel of
+    // its pieces, rendered or (cancelled) zero; a panic in a tile would
+    // have unwound past this point with the length still 0.
+    unsafe { pixels.set_len(n) };
+    let image = Image { width: w, height: h, pixels };
     let stats = WaveStats {
         primary_by_ray: ctx.primary_by_ray,
         secondary_by_ray: ctx.secondary_by_ray,
