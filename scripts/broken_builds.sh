@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs, polygon_bands.rs, film.rs, decimal.rs, lanes.rs and image_written.rs: each edit below breaks
+# Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs, polygon_bands.rs, film.rs, decimal.rs, lanes.rs, image_written.rs and bvh.rs: each edit below breaks
 # one invariant (of docs/MODEL.md §3, of the exact film of §7, or the scene
 # loaders' number parsing), and the assertion that guards it must fail. The script restores src/ after each (it refuses to run on a dirty src/).
-# Usage: scripts/broken_builds.sh   (about 15 minutes: fourteen rebuilds)
+# Usage: scripts/broken_builds.sh   (about 16 minutes: fifteen rebuilds)
 set -u
 cd "$(dirname "$0")/.."
 git diff --quiet -- src || { echo "error: src/ has uncommitted changes; commit or stash them first" >&2; exit 2; }
@@ -114,3 +114,6 @@ swap src/wavefront/mod.rs 'for (px, sum) in row.iter_mut().zip(film) {' 'for (px
 expect "a pixel left unwritten" --test image_written every_pixel
 swap src/wavefront/mod.rs 'row.fill(MaybeUninit::new([0.0; 3]));' 'let _ = row;'
 expect "a cancelled tile left unwritten" --test image_written cancelled
+# The SAH sweep uniting empty bins (their box makes every split past them cost ∞, so nodes fell back to median splits) (tests/bvh.rs)
+swap src/accel/bvh.rs 'if bin.1 == 0 { acc } else { (acc.0.union(&bin.0), acc.1 + bin.1) }' '(acc.0.union(&bin.0), acc.1 + bin.1)'
+expect "SAH through empty bins" --test bvh sah_splits_across_empty_bins

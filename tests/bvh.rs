@@ -843,3 +843,41 @@ fn traversal_small_spheres_far_packets_equal_single_ray() {
     );
     assert_eq!(diff8, 0, "{diff8} of {rays} rays: packet lane differs from the single-ray traversal ({diff_brute} differ from brute force), e.g. {}", example.unwrap_or_default());
 }
+
+/// The binned SAH sees splits across empty bins: two clusters far apart on
+/// x (10 spheres and 30), so every bin between them is empty. The root must
+/// split between the clusters (an object-median split would cut the larger
+/// one: that is what the builder did while uniting an empty bin's box made
+/// every such split cost ∞).
+#[test]
+fn sah_splits_across_empty_bins() {
+    let mut r = Rng::new(0x5a4);
+    let mut shapes = Vec::new();
+    for (n, x) in [(10, 0.0), (30, 100.0)] {
+        for _ in 0..n {
+            let c = V3::new(x + r.range(0.0, 1.0), r.range(0.0, 1.0), r.range(0.0, 1.0));
+            shapes.push(Shape::Sphere(Sphere::new(c, 0.1)));
+        }
+    }
+    let scene = scene_of("two clusters", shapes);
+    let bvh = Bvh::build(&scene.prims);
+    let root = &bvh.nodes[0];
+    assert!(!root.is_leaf());
+    let (a, b) = (&bvh.nodes[root.first as usize], &bvh.nodes[root.first as usize + 1]);
+    let (lo, hi) = if a.min[0] < b.min[0] { (a, b) } else { (b, a) };
+    assert!(
+        lo.max[0] < 50.0 && hi.min[0] > 50.0,
+        "the root's children overlap the gap: x {:?}..{:?} and {:?}..{:?}",
+        lo.min[0],
+        lo.max[0],
+        hi.min[0],
+        hi.max[0]
+    );
+    // And in every interior node with an empty middle bin, the same holds: no
+    // node's children both reach into the gap.
+    for n in bvh.nodes.iter().filter(|n| !n.is_leaf()) {
+        let (a, b) = (&bvh.nodes[n.first as usize], &bvh.nodes[n.first as usize + 1]);
+        let spans_gap = |m: &wavetrace::accel::bvh::Node| m.min[0] < 50.0 && m.max[0] > 50.0;
+        assert!(!(spans_gap(a) || spans_gap(b)), "a node below the root spans the gap");
+    }
+}

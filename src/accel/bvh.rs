@@ -165,14 +165,19 @@ fn best_split(items: &[Item], bounds: &Aabb, axis: usize, lo: f32, span: f32) ->
     // Sweep the split planes with suffix boxes, then prefix boxes: O(BINS).
     let mut right = [(Aabb::EMPTY, 0usize); BINS];
     let mut acc = (Aabb::EMPTY, 0usize);
+    // An empty bin is skipped, not united: `Aabb::union` with an empty box
+    // gives all of space (its `max` grows to +∞ with the empty `min`), which
+    // made every split past an empty bin cost ∞.
+    let add =
+        |acc: (Aabb, usize), bin: &(Aabb, usize)| if bin.1 == 0 { acc } else { (acc.0.union(&bin.0), acc.1 + bin.1) };
     for k in (1..BINS).rev() {
-        acc = (acc.0.union(&bins[k].0), acc.1 + bins[k].1);
+        acc = add(acc, &bins[k]);
         right[k] = acc;
     }
     let mut best = (f32::INFINITY, 0);
     let mut left = (Aabb::EMPTY, 0usize);
     for s in 1..BINS {
-        left = (left.0.union(&bins[s - 1].0), left.1 + bins[s - 1].1);
+        left = add(left, &bins[s - 1]);
         let (rb, rn) = right[s];
         if left.1 == 0 || rn == 0 {
             continue;
