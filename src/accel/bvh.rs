@@ -46,10 +46,13 @@ impl Node {
     }
 }
 
-/// Largest number of primitives in a leaf.
-pub const MAX_LEAF: usize = 4;
-/// SAH cost of one box test relative to one primitive test.
-const TRAVERSAL_COST: f32 = 1.0;
+/// Largest number of primitives in a leaf (the SAH decides below it; one
+/// 8-wide leaf kernel call covers a leaf of eight).
+pub const MAX_LEAF: usize = 8;
+/// SAH cost of one box test relative to one primitive test. Chosen from
+/// 0.5, 1, 2, 3, 4 (with leaves of at most 4 or 8) by the instructions of
+/// whole frames on the seven SPD scenes, both engines (PERF.md §18).
+const TRAVERSAL_COST: f32 = 2.0;
 /// Traversal stack size: the build keeps the tree shallower than this.
 pub const STACK: usize = 128;
 /// SAH bins per axis.
