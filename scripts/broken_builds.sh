@@ -115,5 +115,5 @@ expect "a pixel left unwritten" --test image_written every_pixel
 swap src/wavefront/mod.rs 'row.fill(MaybeUninit::new([0.0; 3]));' 'let _ = row;'
 expect "a cancelled tile left unwritten" --test image_written cancelled
 # The SAH sweep uniting empty bins (their box makes every split past them cost ∞, so nodes fell back to median splits) (tests/bvh.rs)
-swap src/accel/bvh.rs 'if bin.1 == 0 { acc } else { (acc.0.union(&bin.0), acc.1 + bin.1) }' '(acc.0.union(&bin.0), acc.1 + bin.1)'
+swap src/accel/bvh.rs 'if bin.1 == 0 { acc } else { (join(&acc.0, &bin.0), acc.1 + bin.1) }' '(acc.0.union(&bin.0), acc.1 + bin.1)'
 expect "SAH through empty bins" --test bvh sah_splits_across_empty_bins

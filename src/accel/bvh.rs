@@ -12,6 +12,7 @@
 use super::wide::WideBvh;
 use crate::geometry::Aabb;
 use crate::geometry::Shape;
+use crate::math::lanes::Real;
 use crate::math::vec::Vec3;
 use bytemuck::{Pod, Zeroable};
 
@@ -149,6 +150,21 @@ impl Bvh {
     }
 }
 
+/// The box around two non-empty boxes, per axis `min` of the minima and
+/// `max` of the maxima: half the compare-and-selects of [`Aabb::union`]
+/// (which grows by both corners of its argument, so that it also takes a
+/// box given by any two corners), the same values (a bound that ties may
+/// differ only in the sign of a zero, which no box test can tell).
+#[inline(always)]
+fn join(a: &Aabb, b: &Aabb) -> Aabb {
+    let (x, y) = (a.min, b.min);
+    let (p, q) = (a.max, b.max);
+    Aabb {
+        min: Vec3::new(x.x.min_cs(y.x), x.y.min_cs(y.y), x.z.min_cs(y.z)),
+        max: Vec3::new(p.x.max_cs(q.x), p.y.max_cs(q.y), p.z.max_cs(q.z)),
+    }
+}
+
 /// The SAH bin of centroid `c` along `axis`, of [`BINS`] over `[lo, lo + span]`.
 #[inline(always)]
 fn bin_of(c: Vec3, axis: usize, lo: f32, span: f32) -> usize {
@@ -162,7 +178,7 @@ fn best_split(items: &[Item], bounds: &Aabb, axis: usize, lo: f32, span: f32) ->
     let mut bins = [(Aabb::EMPTY, 0usize); BINS];
     for it in items {
         let b = &mut bins[bin_of(it.centroid, axis, lo, span)];
-        b.0 = b.0.union(&it.bounds);
+        b.0 = join(&b.0, &it.bounds);
         b.1 += 1;
     }
     // Sweep the split planes with suffix boxes, then prefix boxes: O(BINS).
@@ -172,7 +188,7 @@ fn best_split(items: &[Item], bounds: &Aabb, axis: usize, lo: f32, span: f32) ->
     // gives all of space (its `max` grows to +∞ with the empty `min`), which
     // made every split past an empty bin cost ∞.
     let add =
-        |acc: (Aabb, usize), bin: &(Aabb, usize)| if bin.1 == 0 { acc } else { (acc.0.union(&bin.0), acc.1 + bin.1) };
+        |acc: (Aabb, usize), bin: &(Aabb, usize)| if bin.1 == 0 { acc } else { (join(&acc.0, &bin.0), acc.1 + bin.1) };
     for k in (1..BINS).rev() {
         acc = add(acc, &bins[k]);
         right[k] = acc;
@@ -201,7 +217,7 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
     let mut bounds = Aabb::EMPTY;
     let mut cb = Aabb::EMPTY;
     for it in items.iter() {
-        bounds = bounds.union(&it.bounds);
+        bounds = join(&bounds, &it.bounds);
         cb.grow(it.centroid);
     }
     let leaf = |items: &[Item]| {
