@@ -152,6 +152,10 @@ impl Aabb {
         self.min = V3::new(self.min.x.min_cs(p.x), self.min.y.min_cs(p.y), self.min.z.min_cs(p.z));
         self.max = V3::new(self.max.x.max_cs(p.x), self.max.y.max_cs(p.y), self.max.z.max_cs(p.z));
     }
+    /// The box grown by both corners of `o`. For a non-empty `o` that is the
+    /// union; an empty `o` (min +∞, max −∞) gives all of space, so callers
+    /// that may meet empty boxes skip them (the BVH builder's SAH sweep does,
+    /// and joins its non-empty boxes with half the compare-and-selects).
     pub fn union(&self, o: &Aabb) -> Aabb {
         let mut b = *self;
         b.grow(o.min);
