@@ -29,7 +29,7 @@
 
 use super::traverse::{TraversalCounters, Traverser8};
 use crate::accel::bvh::Bvh;
-use crate::accel::wide::{meta_count, WideNode, CLIP, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
+use crate::accel::wide::{meta_count, WideNode, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
 #[cfg(doc)]
 use crate::geometry::slab::node_planes;
 use crate::geometry::slab::{box_planes, node_limit, scale_out, slab, slab_planes, NODE_FLOOR};
@@ -518,26 +518,42 @@ impl<'a> Traverser64<'a> {
             }
             return tests;
         }
-        let col8 = |c: usize| F8::from(<[f32; LANES]>::try_from(&lanes.cols[c][k0..k0 + LANES]).expect("padded"));
-        let (bmin, bmax) =
-            ([col8(CLIP), col8(CLIP + 1), col8(CLIP + 2)], [col8(CLIP + 3), col8(CLIP + 4), col8(CLIP + 5)]);
-        while groups != 0 {
-            let g = groups.trailing_zeros() as usize;
-            groups &= groups - 1;
-            let m = enter[g];
-            let t_hi = hmax(F8::select(m, q.limit(g), F8::splat(f32::NEG_INFINITY)));
-            let mut keep = gb[g].cull_boxes(bmin, bmax, node_limit(t_hi)).0.move_mask() as u32 & all;
-            tests += keep.count_ones() as u64;
-            let ray = &rays[g];
-            while keep != 0 {
-                let j = keep.trailing_zeros() as usize;
-                keep &= keep - 1;
-                let k = k0 + j;
-                let v = |c: usize| V3::splat(V3::new(lanes.cols[c][k], lanes.cols[c + 1][k], lanes.cols[c + 2][k]));
-                let (near, far) = box_planes(v(CLIP), v(CLIP + 3), ray.inv);
-                let x = |c: usize| F8::splat(lanes.cols[c][k]);
-                // The leaf's one kind, or in a mixed leaf this primitive's.
-                let kind = if (meta & SLOT_LANES).is_power_of_two() { meta & SLOT_LANES } else { lanes.kind[k] };
+        let block = lanes.block(first);
+        let row = |r: usize| F8::from(block.clip[r & 7]);
+        let (bmin, bmax) = ([row(0), row(1), row(2)], [row(3), row(4), row(5)]);
+        // First each group's cull of the eight boxes, then primitive by
+        // primitive the groups that keep it: a primitive's values are
+        // loaded and splat once per leaf, not once per group. (Each group's
+        // answer is the same in any order of its tests: the tie rule.)
+        let mut keep = [0u32; GROUPS];
+        let mut any = 0u32;
+        let mut gs = groups;
+        while gs != 0 {
+            let g = gs.trailing_zeros() as usize;
+            gs &= gs - 1;
+            let t_hi = hmax(F8::select(enter[g], q.limit(g), F8::splat(f32::NEG_INFINITY)));
+            keep[g] = gb[g].cull_boxes(bmin, bmax, node_limit(t_hi)).0.move_mask() as u32 & all;
+            tests += keep[g].count_ones() as u64;
+            any |= keep[g];
+        }
+        while any != 0 {
+            let j = (any.trailing_zeros() & 7) as usize;
+            any &= any - 1;
+            let x = |r: usize| F8::splat(block.data[r & 15][j]);
+            let v = |r: usize| V3::new(x(r), x(r + 1), x(r + 2));
+            let c = |r: usize| F8::splat(block.clip[r & 7][j]);
+            let (lo, hi) = (V3::new(c(0), c(1), c(2)), V3::new(c(3), c(4), c(5)));
+            // The leaf's one kind, or in a mixed leaf this primitive's.
+            let kind = if (meta & SLOT_LANES).is_power_of_two() { meta & SLOT_LANES } else { lanes.kind[k0 + j] };
+            let mut gs = groups;
+            while gs != 0 {
+                let g = gs.trailing_zeros() as usize;
+                gs &= gs - 1;
+                if keep[g] & (1 << j) == 0 {
+                    continue;
+                }
+                let ray = &rays[g];
+                let (near, far) = box_planes(lo, hi, ray.inv);
                 let h = if kind == SLOT_TRIANGLES {
                     intersect_triangle_lanes::<F8>(v(0), v(3), v(6), near, far, ray, q.t_max(g))
                 } else if kind == SLOT_SPHERES {
@@ -546,7 +562,7 @@ impl<'a> Traverser64<'a> {
                     let c = ConeLanes { base: v(0), axis: v(3), mid: v(6), height: x(9), r0: x(10), slope: x(11) };
                     cone_splat(&c, near, far, ray, q.t_max(g))
                 };
-                q.take(ids[j], g, &h, m);
+                q.take(ids[j], g, &h, enter[g]);
             }
         }
         tests
