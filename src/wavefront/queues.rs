@@ -69,6 +69,31 @@ where
             self.blocks.resize(blocks, zero);
         }
     }
+    /// Become the values of `src` at the indices `order` (each below
+    /// `src`'s queue length), in that order, zero-padded to whole blocks.
+    /// Block by block: eight indices, one gather, one store (AVX2's
+    /// `vpgatherdd`; elsewhere eight loads). A `resize` and then a `set`
+    /// per value had zero-filled every block before writing it, and cost
+    /// 6.6% of a mount_s6 frame's instructions (257², with the reorder).
+    pub fn gather(&mut self, src: &Self, order: &[u32]) {
+        let words: &[u32] = bytemuck::cast_slice(&src.blocks);
+        debug_assert!(order.iter().all(|&j| (j as usize) < words.len()));
+        self.blocks.clear();
+        self.blocks.reserve(order.len().div_ceil(LANES));
+        let mut chunks = order.chunks_exact(LANES);
+        for c in &mut chunks {
+            let idx: &[u32; LANES] = c.try_into().expect("a whole chunk");
+            self.blocks.push(bytemuck::cast(gather8(words, idx)));
+        }
+        let tail = chunks.remainder();
+        if !tail.is_empty() {
+            let mut b = [0u32; LANES];
+            for (x, &j) in b.iter_mut().zip(tail) {
+                *x = words[j as usize];
+            }
+            self.blocks.push(bytemuck::cast(b));
+        }
+    }
     /// Make room for `n` values without reallocating later: the capacity
     /// becomes exactly the blocks `n` needs, if it was less.
     pub fn reserve(&mut self, n: usize) {
@@ -220,12 +245,38 @@ impl V3Column {
     }
 }
 
+/// `words[idx[l]]` for each lane `l`; every index is below `words.len()`
+/// (a debug assertion of [`Column::gather`]; checked by the indexing where
+/// no gather instruction is used).
+#[inline(always)]
+fn gather8(words: &[u32], idx: &[u32; LANES]) -> [u32; LANES] {
+    #[cfg(target_feature = "avx2")]
+    {
+        use core::arch::x86_64::*;
+        // SAFETY: AVX2 is enabled at compile time here; the callers pass
+        // indices below `words.len()` (a reorder's permutation of a queue's
+        // positions, below its length, which its columns cover), so each
+        // lane reads a `u32` inside `words`; the offsets fit an `i32`
+        // (queues hold far fewer than 2^31 values).
+        unsafe {
+            let vi = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
+            bytemuck::cast(_mm256_i32gather_epi32::<4>(words.as_ptr() as *const i32, vi))
+        }
+    }
+    #[cfg(not(target_feature = "avx2"))]
+    {
+        idx.map(|j| words[j as usize])
+    }
+}
+
 /// A type a queue field can hold, and the column that stores it.
 pub trait Field: Copy {
     type Column: Clone + std::fmt::Debug + Default;
     fn get(c: &Self::Column, i: usize) -> Self;
     fn set(c: &mut Self::Column, i: usize, v: Self);
     fn resize(c: &mut Self::Column, n: usize);
+    /// [`Column::gather`].
+    fn gather(c: &mut Self::Column, src: &Self::Column, order: &[u32]);
     fn reserve(c: &mut Self::Column, n: usize);
     fn capacity_bytes(c: &Self::Column) -> usize;
     /// Eight values side by side, as an 8-wide stage holds them.
@@ -252,6 +303,9 @@ macro_rules! lane_field {
             #[inline(always)]
             fn resize(c: &mut Column<$t>, n: usize) {
                 c.resize(n)
+            }
+            fn gather(c: &mut Column<$t>, src: &Column<$t>, order: &[u32]) {
+                c.gather(src, order)
             }
             fn reserve(c: &mut Column<$t>, n: usize) {
                 c.reserve(n)
@@ -286,6 +340,11 @@ impl Field for Vec3 {
         c.x.resize(n);
         c.y.resize(n);
         c.z.resize(n);
+    }
+    fn gather(c: &mut V3Column, src: &V3Column, order: &[u32]) {
+        c.x.gather(&src.x, order);
+        c.y.gather(&src.y, order);
+        c.z.gather(&src.z, order);
     }
     fn reserve(c: &mut V3Column, n: usize) {
         c.x.reserve(n);
@@ -393,10 +452,8 @@ macro_rules! soa_queue {
             }
             /// Fill `self` with `src`'s entries in the order `order` (indices into `src`).
             pub fn gather_from(&mut self, src: &Self, order: &[u32]) {
-                self.resize(order.len());
-                for (i, &j) in order.iter().enumerate() {
-                    self.set(i, src.get(j as usize));
-                }
+                $(<$ty as $crate::wavefront::queues::Field>::gather(&mut self.$field, &src.$field, order);)*
+                self.len = order.len();
             }
             pub fn memory_bytes(&self) -> usize {
                 0 $(+ <$ty as $crate::wavefront::queues::Field>::capacity_bytes(&self.$field))*
@@ -550,6 +607,57 @@ mod tests {
             assert_eq!(bits_of(&sa.contribution.x), bits_of(&sp.contribution.x));
             assert_eq!(sa.light.as_slice(), sp.light.as_slice());
             assert_eq!(sa.parent.as_slice(), sp.parent.as_slice());
+        }
+    }
+
+    /// `gather_from` leaves the queue as reading each item of `src` at
+    /// `order` and pushing it would, padding lanes zero and blocks exactly
+    /// as many as its length needs, whatever the queue held before: random
+    /// orders with repeats, lengths of whole and partial blocks, empty ones.
+    #[test]
+    fn gather_from_equals_pushing_each_gathered_item() {
+        let mut x = 0x9E37_79B9u32;
+        let mut rnd = move || {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            x
+        };
+        let bits = |r: &RayItem| {
+            let v = |v: Vec3| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+            (v(r.o), v(r.d), v(r.weight), v(r.sigma), r.pixel, r.depth, r.parent)
+        };
+        let mut dst = RayQueue::default();
+        for trial in 0..400 {
+            let n = (rnd() % 150) as usize;
+            let mut src = RayQueue::default();
+            for _ in 0..n {
+                let mut f = || f32::from_bits(rnd() >> 1);
+                let mut v = || V3::new(f(), f(), f());
+                let (o, d, weight, sigma) = (v(), v(), v(), v());
+                src.push(RayItem { o, d, weight, sigma, pixel: rnd(), depth: rnd(), parent: rnd() });
+            }
+            let m = if n == 0 { 0 } else { (rnd() % 170) as usize };
+            let order: Vec<u32> = (0..m).map(|_| rnd() % n as u32).collect();
+            let mut want = RayQueue::default();
+            for &j in &order {
+                want.push(src.get(j as usize));
+            }
+            dst.gather_from(&src, &order);
+            assert_eq!(dst.len, m, "trial {trial}");
+            for i in 0..m {
+                assert_eq!(bits(&dst.get(i)), bits(&want.get(i)), "trial {trial}, item {i}");
+            }
+            let f = |c: &Column<f32>| c.as_slice().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            for (a, b) in [(&dst.o, &want.o), (&dst.d, &want.d), (&dst.weight, &want.weight), (&dst.sigma, &want.sigma)]
+            {
+                for (ca, cb) in [(&a.x, &b.x), (&a.y, &b.y), (&a.z, &b.z)] {
+                    assert_eq!(f(ca), f(cb), "trial {trial}: blocks and padding");
+                }
+            }
+            assert_eq!(dst.pixel.as_slice(), want.pixel.as_slice(), "trial {trial}");
+            assert_eq!(dst.depth.as_slice(), want.depth.as_slice(), "trial {trial}");
+            assert_eq!(dst.parent.as_slice(), want.parent.as_slice(), "trial {trial}");
         }
     }
 }
