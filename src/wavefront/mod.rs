@@ -507,7 +507,7 @@ fn take(src: &mut RayQueue, dst: &mut RayQueue, max: usize, idx: &mut Vec<u32>) 
         idx.clear();
         idx.extend(first as u32..src.len as u32);
         dst.gather_from(src, idx);
-        src.len = first;
+        src.resize(first);
     }
 }
 

@@ -63,7 +63,7 @@ where
         let blocks = n.div_ceil(LANES);
         let zero = Block([T::default(); LANES]);
         if blocks == self.blocks.len() + 1 {
-            // One more block, as `push` and `append8` ask for (inlined, no loop).
+            // One more block, as `push` asks for (inlined, no loop).
             self.blocks.push(zero);
         } else {
             self.blocks.resize(blocks, zero);
@@ -170,13 +170,16 @@ impl<T: Copy + Pod + Default> Column<T>
 where
     Block<T>: Pod,
 {
-    /// Write the lanes `a` selects of `v` at `a.at ..` (the column already
-    /// holds room for them: [`Column::resize`]). With AVX2 one lane
-    /// permute and at most two block blends; elsewhere lane by lane. Either
-    /// moves the same bits; padding lanes past the end stay zero.
+    /// Write the lanes `a` selects of `v` at `a.at ..`, where the column's
+    /// blocks end at the block holding `a.at − 1` (exactly what its length
+    /// `a.at` needs), and grow it by the blocks they start: with AVX2 one
+    /// lane permute and at most two block blends, a new block pushed
+    /// whole (not zero-filled first); elsewhere [`Column::resize`] and lane
+    /// by lane. Either moves the same bits; padding lanes past the end are
+    /// zero.
     #[inline(always)]
     pub fn append(&mut self, a: &Append, v: [T; LANES]) {
-        debug_assert!((a.at + a.n).div_ceil(LANES) <= self.blocks.len());
+        debug_assert_eq!(self.blocks.len(), a.at.div_ceil(LANES));
         #[cfg(target_feature = "avx2")]
         {
             use core::arch::x86_64::{__m256, __m256i, _mm256_blendv_ps, _mm256_permutevar8x32_ps, _mm256_setzero_ps};
@@ -185,8 +188,8 @@ where
             }
             let (b, r) = (a.at / LANES, a.at % LANES);
             if a.n == LANES && r == 0 {
-                // A whole block in place (`perm` is then the identity).
-                self.blocks[b] = Block(v);
+                // A whole new block (`perm` is then the identity).
+                self.blocks.push(Block(v));
                 return;
             }
             // Lane masks: `r ≤ j < r + n` in this block, `j < r + n − 8` in the next.
@@ -197,19 +200,29 @@ where
             let perm: __m256i = bytemuck::cast(a.perm);
             // SAFETY: the crate is built with AVX2 here; register operations only.
             let rotated = unsafe { _mm256_permutevar8x32_ps(src, perm) };
+            if r == 0 {
+                // The lanes start a new block, zero past them.
+                // SAFETY: as above.
+                let first = unsafe { _mm256_blendv_ps(_mm256_setzero_ps(), rotated, lanes(0, a.n)) };
+                self.blocks.push(bytemuck::cast(first));
+                return;
+            }
             let here: __m256 = bytemuck::cast(self.blocks[b]);
             // SAFETY: as above.
             self.blocks[b] = bytemuck::cast(unsafe { _mm256_blendv_ps(here, rotated, lanes(r, r + a.n)) });
             if r + a.n > LANES {
                 // SAFETY: as above.
                 let next = unsafe { _mm256_blendv_ps(_mm256_setzero_ps(), rotated, lanes(0, r + a.n - LANES)) };
-                self.blocks[b + 1] = bytemuck::cast(next);
+                self.blocks.push(bytemuck::cast(next));
             }
         }
         #[cfg(not(target_feature = "avx2"))]
-        for k in 0..a.n {
-            let j = (a.at + k) % LANES;
-            self.set(a.at + k, v[a.perm[j] as usize]);
+        {
+            self.resize(a.at + a.n);
+            for k in 0..a.n {
+                let j = (a.at + k) % LANES;
+                self.set(a.at + k, v[a.perm[j] as usize]);
+            }
         }
     }
 }
@@ -408,15 +421,10 @@ macro_rules! soa_queue {
             #[inline(always)]
             pub fn append8(&mut self, bits: u32, $($field: <$ty as $crate::wavefront::queues::Field>::Lanes),*) {
                 let a = $crate::wavefront::queues::Append::new(bits, self.len);
-                let new = self.len + a.n;
-                // New blocks only where they are needed (every column keeps
-                // exactly the blocks its length needs).
-                if new.div_ceil($crate::math::lanes::LANES) > self.len.div_ceil($crate::math::lanes::LANES) {
-                    self.resize(new);
-                } else {
-                    self.len = new;
-                }
+                // Each column grows by the blocks the new lanes start (every
+                // column keeps exactly the blocks its length needs).
                 $(<$ty as $crate::wavefront::queues::Field>::append(&mut self.$field, &a, $field);)*
+                self.len += a.n;
             }
             /// Item `i` (below the length).
             #[inline(always)]
@@ -428,10 +436,11 @@ macro_rules! soa_queue {
             pub fn set(&mut self, i: usize, item: $item) {
                 $(<$ty as $crate::wavefront::queues::Field>::set(&mut self.$field, i, item.$field);)*
             }
-            /// Empty the queue, keeping its memory.
+            /// Empty the queue, keeping its memory (its columns hold no
+            /// blocks, as its length needs).
             #[inline]
             pub fn clear(&mut self) {
-                self.len = 0;
+                self.resize(0);
             }
             /// Lane blocks in use.
             #[inline(always)]
@@ -551,11 +560,10 @@ mod tests {
             (RayQueue::default(), RayQueue::default(), ShadowQueue::default(), ShadowQueue::default());
         for step in 0..3000 {
             if step % 500 == 0 {
-                (ra.len, rp.len, sa.len, sp.len) = (0, 0, 0, 0);
-                ra.resize(0);
-                rp.resize(0);
-                sa.resize(0);
-                sp.resize(0);
+                ra.clear();
+                rp.clear();
+                sa.clear();
+                sp.clear();
             }
             let bits = if step % 7 == 0 { 0xFF } else { rnd() & 0xFF };
             let mut f = || f32::from_bits(rnd() >> 2);
