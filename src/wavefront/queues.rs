@@ -155,16 +155,30 @@ impl Append {
             // A whole block in place: every lane to itself.
             return Append { at, n: LANES, perm: std::array::from_fn(|j| j as u32) };
         }
-        let (mut perm, mut rest, r) = ([0u32; LANES], bits, at % LANES);
-        let mut k = 0;
-        while rest != 0 {
-            perm[(r + k) % LANES] = rest.trailing_zeros();
-            rest &= rest - 1;
-            k += 1;
-        }
+        // Byte `k` of the table's entry is the `k`-th set lane; rotating the
+        // word by `r` bytes puts it at output lane `(r + k) mod 8`.
+        let c = COMPRESS[bits as usize].rotate_left(8 * (at % LANES) as u32);
+        let perm = std::array::from_fn(|j| (c >> (8 * j)) as u8 as u32);
         Append { at, n: bits.count_ones() as usize, perm }
     }
 }
+
+/// Per 8-lane mask: its set lanes in order, one per byte (the rest zero).
+static COMPRESS: [u64; 1 << LANES] = {
+    let mut t = [0u64; 1 << LANES];
+    let mut bits = 0;
+    while bits < 1 << LANES {
+        let (mut rest, mut k, mut w) = (bits as u32, 0, 0u64);
+        while rest != 0 {
+            w |= (rest.trailing_zeros() as u64) << (8 * k);
+            rest &= rest - 1;
+            k += 1;
+        }
+        t[bits] = w;
+        bits += 1;
+    }
+    t
+};
 
 impl<T: Copy + Pod + Default> Column<T>
 where
