@@ -52,7 +52,7 @@ impl MortonGrid {
     }
 }
 
-/// The octant of a direction: its three sign bits (x lowest; −0 counts as negative).
+/// The octant of a direction: its three sign bits (x lowest; −0 counts as positive, as `< 0` says).
 #[inline]
 fn octant(d: Vec3) -> u32 {
     (d.x < 0.0) as u32 | ((d.y < 0.0) as u32) << 1 | ((d.z < 0.0) as u32) << 2
