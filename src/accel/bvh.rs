@@ -171,6 +171,9 @@ fn bin_of(c: Vec3, axis: usize, lo: f32, span: f32) -> usize {
     (((comp(c, axis) - lo) / span * BINS as f32) as usize).min(BINS - 1)
 }
 
+/// A bin of the SAH: the box of its items' boxes and their count.
+type Bin = (Aabb, usize);
+
 /// The cheapest SAH split of `items` (inside `bounds`) between bins along
 /// `axis`: `(cost, first bin of the right side)`; cost ∞ when no split
 /// leaves both sides non-empty.
@@ -181,31 +184,75 @@ fn best_split(items: &[Item], bounds: &Aabb, axis: usize, lo: f32, span: f32) ->
         b.0 = join(&b.0, &it.bounds);
         b.1 += 1;
     }
-    // Sweep the split planes with suffix boxes, then prefix boxes: O(BINS).
-    let mut right = [(Aabb::EMPTY, 0usize); BINS];
-    let mut acc = (Aabb::EMPTY, 0usize);
-    // An empty bin is skipped, not united: `Aabb::union` with an empty box
-    // gives all of space (its `max` grows to +∞ with the empty `min`), which
-    // made every split past an empty bin cost ∞.
-    let add =
-        |acc: (Aabb, usize), bin: &(Aabb, usize)| if bin.1 == 0 { acc } else { (join(&acc.0, &bin.0), acc.1 + bin.1) };
-    for k in (1..BINS).rev() {
-        acc = add(acc, &bins[k]);
-        right[k] = acc;
+    sweep(&bins, bounds)
+}
+
+/// [`best_split`] along all three axes in one pass over `items` (centroid
+/// box from `lo` with extent `ext`): per item one 4-wide division gives the
+/// three bins, each lane the division [`bin_of`] does, so the bins and
+/// splits are the same. An axis with no usable extent gets cost ∞.
+fn best_splits3(items: &[Item], bounds: &Aabb, lo: Vec3, ext: Vec3) -> [(f32, usize); 3] {
+    use wide::f32x4;
+    let usable = |span: f32| span > 0.0 && span.is_finite();
+    let span = [ext.x, ext.y, ext.z].map(|e| if usable(e) { e } else { 1.0 });
+    let (lo4, span4) = (f32x4::from([lo.x, lo.y, lo.z, 0.0]), f32x4::from([span[0], span[1], span[2], 1.0]));
+    let scale = f32x4::splat(BINS as f32);
+    let mut bins = [[(Aabb::EMPTY, 0usize); BINS]; 3];
+    for it in items {
+        let c = it.centroid;
+        let q = ((f32x4::from([c.x, c.y, c.z, 0.0]) - lo4) / span4 * scale).to_array();
+        for (a, axis_bins) in bins.iter_mut().enumerate() {
+            let b = &mut axis_bins[(q[a] as usize).min(BINS - 1)];
+            b.0 = join(&b.0, &it.bounds);
+            b.1 += 1;
+        }
+    }
+    let ext = [ext.x, ext.y, ext.z];
+    std::array::from_fn(|a| if usable(ext[a]) { sweep(&bins[a], bounds) } else { (f32::INFINITY, 0) })
+}
+
+/// The cheapest split between the `bins` of one axis (of a node inside
+/// `bounds`): `(cost, first bin of the right side)`, cost ∞ when no split
+/// leaves both sides non-empty.
+///
+/// Only the planes just after a non-empty bin are tried: a plane after an
+/// empty bin splits the items as the plane before that bin does, at the
+/// same cost, and the sweep keeps the first of equal costs, so the answer
+/// is that of trying all `BINS − 1` planes (and costs `O(non-empty bins)`,
+/// which for the many small nodes deep in a tree is a few). An empty bin is
+/// skipped, not united: `Aabb::union` with an empty box gives all of space
+/// (its `max` grows to +∞ with the empty `min`), which made every split
+/// past an empty bin cost ∞.
+fn sweep(bins: &[Bin; BINS], bounds: &Aabb) -> (f32, usize) {
+    let mut full = [0usize; BINS];
+    let mut m = 0;
+    for (k, bin) in bins.iter().enumerate() {
+        if bin.1 > 0 {
+            full[m] = k;
+            m += 1;
+        }
     }
     let mut best = (f32::INFINITY, 0);
+    if m < 2 {
+        return best;
+    }
+    // Suffix boxes: `right[i]` holds the non-empty bins `full[i..m]`.
+    let mut right = [(Aabb::EMPTY, 0usize); BINS];
+    let mut acc = (Aabb::EMPTY, 0usize);
+    for i in (1..m).rev() {
+        let bin = &bins[full[i]];
+        acc = (join(&acc.0, &bin.0), acc.1 + bin.1);
+        right[i] = acc;
+    }
+    let base = TRAVERSAL_COST * bounds.surface_area();
     let mut left = (Aabb::EMPTY, 0usize);
-    for s in 1..BINS {
-        left = add(left, &bins[s - 1]);
-        let (rb, rn) = right[s];
-        if left.1 == 0 || rn == 0 {
-            continue;
-        }
-        let cost = TRAVERSAL_COST * bounds.surface_area()
-            + left.0.surface_area() * left.1 as f32
-            + rb.surface_area() * rn as f32;
+    for i in 1..m {
+        let bin = &bins[full[i - 1]];
+        left = (join(&left.0, &bin.0), left.1 + bin.1);
+        let (rb, rn) = right[i];
+        let cost = base + left.0.surface_area() * left.1 as f32 + rb.surface_area() * rn as f32;
         if cost < best.0 {
-            best = (cost, s);
+            best = (cost, full[i - 1] + 1);
         }
     }
     best
@@ -248,12 +295,20 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
     // Past a depth of 48, object-median splits bound the depth (and the traversal stacks).
     if depth < 48 {
         let mut best = (f32::INFINITY, 0, longest);
-        for &a in axes {
-            let (lo, span) = (comp(cb.min, a), comp(ext, a));
-            if span > 0.0 && span.is_finite() {
-                let (cost, s) = best_split(items, &bounds, a, lo, span);
+        if axes.len() == 3 {
+            for (a, (cost, s)) in best_splits3(items, &bounds, cb.min, ext).into_iter().enumerate() {
                 if cost < best.0 {
                     best = (cost, s, a);
+                }
+            }
+        } else {
+            for &a in axes {
+                let (lo, span) = (comp(cb.min, a), comp(ext, a));
+                if span > 0.0 && span.is_finite() {
+                    let (cost, s) = best_split(items, &bounds, a, lo, span);
+                    if cost < best.0 {
+                        best = (cost, s, a);
+                    }
                 }
             }
         }
