@@ -2,7 +2,7 @@
 # Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs, polygon_bands.rs, film.rs, decimal.rs, lanes.rs, image_written.rs and bvh.rs: each edit below breaks
 # one invariant (of docs/MODEL.md §3, of the exact film of §7, or the scene
 # loaders' number parsing), and the assertion that guards it must fail. The script restores src/ after each (it refuses to run on a dirty src/).
-# Usage: scripts/broken_builds.sh   (about 17 minutes: sixteen rebuilds)
+# Usage: scripts/broken_builds.sh   (about 18 minutes: seventeen rebuilds)
 set -u
 cd "$(dirname "$0")/.."
 git diff --quiet -- src || { echo "error: src/ has uncommitted changes; commit or stash them first" >&2; exit 2; }
@@ -115,8 +115,15 @@ expect "a pixel left unwritten" --test image_written every_pixel
 swap src/wavefront/mod.rs 'row.fill(MaybeUninit::new([0.0; 3]));' 'let _ = row;'
 expect "a cancelled tile left unwritten" --test image_written cancelled
 # The SAH sweep uniting empty bins (their box makes every split past them cost ∞, so nodes fell back to median splits) (tests/bvh.rs)
-swap src/accel/bvh.rs 'if bin.1 == 0 { acc } else { (join(&acc.0, &bin.0), acc.1 + bin.1) }' '(acc.0.union(&bin.0), acc.1 + bin.1)'
+swap src/accel/bvh.rs 'if bin.1 > 0 {' 'if bin.1 > 0 || k < BINS {'
+swap src/accel/bvh.rs 'acc = (join(&acc.0, &bin.0), acc.1 + bin.1);' 'acc = (acc.0.union(&bin.0), acc.1 + bin.1);'
+swap src/accel/bvh.rs 'left = (join(&left.0, &bin.0), left.1 + bin.1);' 'left = (left.0.union(&bin.0), left.1 + bin.1);'
 expect "SAH through empty bins" --test bvh sah_splits_across_empty_bins
+# The SAH sweep keeping the last of equal costs instead of the first (src/accel/bvh.rs unit test against trying every plane)
+swap src/accel/bvh.rs 'if cost < best.0 {
+            best = (cost, full[i - 1] + 1);' 'if cost <= best.0 {
+            best = (cost, full[i - 1] + 1);'
+expect "SAH sweep keeps the last tie" --lib sweep_over_full_bins
 # A queue's gather with two lanes of each block swapped, and with non-zero padding in its last block (src/wavefront/queues.rs unit test)
 swap src/wavefront/queues.rs 'let vi = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);' \
     'let sw = [idx[1], idx[0], idx[2], idx[3], idx[4], idx[5], idx[6], idx[7]]; let vi = _mm256_loadu_si256(sw.as_ptr() as *const __m256i);'

@@ -377,3 +377,73 @@ fn build_subtree(items: &mut [Item], depth: u32) -> (Vec<Node>, Vec<u32>) {
     ids.extend(ri);
     (nodes, ids)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every plane `s` in `1..BINS` tried in turn (the sweep before it
+    /// skipped the planes after empty bins): the definition `sweep` keeps.
+    fn sweep_every_plane(bins: &[Bin; BINS], bounds: &Aabb) -> (f32, usize) {
+        let add = |acc: Bin, bin: &Bin| if bin.1 == 0 { acc } else { (join(&acc.0, &bin.0), acc.1 + bin.1) };
+        let mut right = [(Aabb::EMPTY, 0usize); BINS];
+        let mut acc = (Aabb::EMPTY, 0usize);
+        for k in (1..BINS).rev() {
+            acc = add(acc, &bins[k]);
+            right[k] = acc;
+        }
+        let mut best = (f32::INFINITY, 0);
+        let mut left = (Aabb::EMPTY, 0usize);
+        for s in 1..BINS {
+            left = add(left, &bins[s - 1]);
+            let (rb, rn) = right[s];
+            if left.1 == 0 || rn == 0 {
+                continue;
+            }
+            let cost = TRAVERSAL_COST * bounds.surface_area()
+                + left.0.surface_area() * left.1 as f32
+                + rb.surface_area() * rn as f32;
+            if cost < best.0 {
+                best = (cost, s);
+            }
+        }
+        best
+    }
+
+    /// `sweep`, which tries only the planes after non-empty bins, picks the
+    /// same plane at the same cost (bit for bit) as trying every plane, over
+    /// random bins: mostly empty, all full, one or two full, repeated
+    /// boxes (equal costs, where the first plane must win).
+    #[test]
+    fn sweep_over_full_bins_equals_trying_every_plane() {
+        let mut x = 0x243F_6A88u32;
+        let mut rnd = move || {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            x
+        };
+        let mut ties = 0;
+        for trial in 0..20_000 {
+            let fill = [1, 3, 8, 16][(rnd() % 4) as usize];
+            let same = rnd() % 3 == 0;
+            let fixed = Aabb { min: Vec3::new(0.0, 0.0, 0.0), max: Vec3::new(1.0, 2.0, 3.0) };
+            let mut bins = [(Aabb::EMPTY, 0usize); BINS];
+            let mut bounds = Aabb::EMPTY;
+            for bin in bins.iter_mut() {
+                if rnd() % 16 >= fill {
+                    continue;
+                }
+                let mut f = || (rnd() % 1000) as f32 / 100.0;
+                let (lo, e) = (Vec3::new(f(), f(), f()), Vec3::new(f(), f(), f()));
+                let b = if same { fixed } else { Aabb { min: lo, max: lo + e } };
+                *bin = (b, 1 + if same { 2 } else { (rnd() % 5) as usize });
+                bounds = join(&bounds, &b);
+            }
+            let (got, want) = (sweep(&bins, &bounds), sweep_every_plane(&bins, &bounds));
+            assert_eq!((got.0.to_bits(), got.1), (want.0.to_bits(), want.1), "trial {trial}: {bins:?}");
+            ties += same as u32;
+        }
+        assert!(ties > 1000);
+    }
+}
