@@ -416,13 +416,8 @@ mod tests {
     /// boxes (equal costs, where the first plane must win).
     #[test]
     fn sweep_over_full_bins_equals_trying_every_plane() {
-        let mut x = 0x243F_6A88u32;
-        let mut rnd = move || {
-            x ^= x << 13;
-            x ^= x >> 17;
-            x ^= x << 5;
-            x
-        };
+        let mut r = crate::math::rng::Rng::new(0x243F_6A88);
+        let mut rnd = move || r.next_u64() as u32;
         let mut ties = 0;
         for trial in 0..20_000 {
             let fill = [1, 3, 8, 16][(rnd() % 4) as usize];

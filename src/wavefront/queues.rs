@@ -563,13 +563,8 @@ mod tests {
     /// padding lanes included.
     #[test]
     fn append8_equals_pushing_each_set_lane() {
-        let mut x = 0x2545_F491u32;
-        let mut rnd = move || {
-            x ^= x << 13;
-            x ^= x >> 17;
-            x ^= x << 5;
-            x
-        };
+        let mut r = crate::math::rng::Rng::new(0x2545_F491);
+        let mut rnd = move || r.next_u64() as u32;
         let (mut ra, mut rp, mut sa, mut sp) =
             (RayQueue::default(), RayQueue::default(), ShadowQueue::default(), ShadowQueue::default());
         for step in 0..3000 {
@@ -638,13 +633,8 @@ mod tests {
     /// orders with repeats, lengths of whole and partial blocks, empty ones.
     #[test]
     fn gather_from_equals_pushing_each_gathered_item() {
-        let mut x = 0x9E37_79B9u32;
-        let mut rnd = move || {
-            x ^= x << 13;
-            x ^= x >> 17;
-            x ^= x << 5;
-            x
-        };
+        let mut r = crate::math::rng::Rng::new(0x9E37_79B9);
+        let mut rnd = move || r.next_u64() as u32;
         let bits = |r: &RayItem| {
             let v = |v: Vec3| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
             (v(r.o), v(r.d), v(r.weight), v(r.sigma), r.pixel, r.depth, r.parent)
