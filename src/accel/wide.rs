@@ -106,21 +106,16 @@ fn lane_kind(s: &Shape) -> u32 {
 /// The kind bit of primitives without an 8-wide kernel (never in `meta`).
 const OTHER: u32 = 1 << 27;
 
-/// Columns of [`LeafLanes`] holding a primitive's own values (a cone's
-/// twelve are the most).
+/// Rows of a [`LeafBlock`]'s `data` holding a primitive's own values (a
+/// cone's twelve are the most).
 const DATA: usize = 12;
 /// The rows of [`LeafBlock::data`] that mark, as float masks, the lanes
 /// holding spheres, triangles and cones (one leaf may mix the three).
 const KIND_ROWS: usize = DATA;
-/// Column of the clip boxes in [`LeafLanes`]: `min` in `CLIP..CLIP + 3`,
-/// `max` in `CLIP + 3..CLIP + 6`.
-pub const CLIP: usize = DATA;
-/// Columns of [`LeafLanes`].
-const COLUMNS: usize = CLIP + 6;
 
-/// A primitive's values as its 8-wide kernel takes them (columns `0..DATA`
-/// of [`LeafLanes`], zero past its own) and its clip box; `None` for a
-/// kind without one.
+/// A primitive's values as its 8-wide kernel takes them (rows `0..DATA` of
+/// its lane in a [`LeafBlock`], zero past its own) and its clip box; `None`
+/// for a kind without one.
 fn lane_values(s: &Shape) -> Option<([f32; DATA], crate::geometry::Aabb)> {
     let mut v = [0.0; DATA];
     let (vals, clip): (Vec<f32>, _) = match s {
@@ -139,13 +134,13 @@ fn lane_values(s: &Shape) -> Option<([f32; DATA], crate::geometry::Aabb)> {
 
 /// One wide leaf of spheres, triangles or cones as one contiguous, cache-line
 /// aligned block of eight lanes (lanes past the leaf's count are zero and
-/// never read): the columns of [`LeafLanes`] as rows, a primitive's own
-/// values in `data` (a sphere's centre and `r²` in rows 0–3, a triangle's
-/// vertices in rows 0–8, a cone's base, axis, middle, height, `r0` and
-/// slope in rows 0–11) and its clip box in `clip` (`min` in rows 0–2, `max`
-/// in 3–5; the rest pads). One leaf test touches the block's few cache
-/// lines instead of one 32-byte piece of each column, which is what
-/// incoherent single rays pay for.
+/// never read): a primitive's own values in `data` (a sphere's centre and
+/// `r²` in rows 0–3, a triangle's vertices in rows 0–8, a cone's base,
+/// axis, middle, height, `r0` and slope in rows 0–11; rows 12–14 mark each
+/// lane's kind) and its clip box in `clip` (`min` in rows 0–2, `max` in
+/// 3–5; the rest pads). One leaf test touches the block's few cache lines
+/// (the layout replaced columns per value, one 32-byte piece of each per
+/// leaf, which is what incoherent single rays paid for).
 #[repr(C, align(64))]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct LeafBlock {
@@ -231,19 +226,15 @@ pub fn clip_rows(neg: [bool; 3]) -> ClipRows {
     ClipRows { near: [row(0, true), row(1, true), row(2, true)], far: [row(0, false), row(1, false), row(2, false)] }
 }
 
-/// The spheres, triangles and cones of the leaves, by position in `prim_ids`
-/// (structure of arrays, padded by `LANES − 1` so eight lanes can be loaded
-/// from any leaf start), exactly as their [`Shape`]s hold them: a sphere's
-/// centre and `r²` in columns 0–3, a triangle's vertices `a, b, c` in
-/// columns 0–8, a cone's base, unit axis, middle, height, `r0` and slope
-/// in columns 0–11, and each one's padded clip box (`min`, `max`) in
-/// columns [`CLIP`]`..CLIP + 6`. Positions of other primitives are zero and
-/// never read. The same data once more as one [`LeafBlock`] per wide leaf
-/// of one of these kinds, found through `block_at` (by the leaf's first
-/// position).
+/// The spheres, triangles and cones of the wide leaves whose primitives all
+/// have an 8-wide kernel, one [`LeafBlock`] per such leaf (found through
+/// `block_at`, by the leaf's first position in `prim_ids`), exactly as their
+/// [`Shape`]s hold them: a sphere's centre and `r²` in rows 0–3, a
+/// triangle's vertices `a, b, c` in rows 0–8, a cone's base, unit axis,
+/// middle, height, `r0` and slope in rows 0–11, each one's padded clip box
+/// in the block's `clip` rows; and every position's kind.
 #[derive(Clone, Debug, Default)]
 pub struct LeafLanes {
-    pub cols: [Vec<f32>; COLUMNS],
     /// Per position: the primitive's kind bit (as in `meta`; 0 for other kinds).
     pub kind: Vec<u32>,
     pub blocks: Vec<LeafBlock>,
@@ -254,32 +245,24 @@ pub struct LeafLanes {
 
 impl LeafLanes {
     fn new(prims: &[Shape], prim_ids: &[u32], leaves: &[(u32, u32)]) -> Self {
-        let n = prim_ids.len() + LANES - 1;
         let mut s = LeafLanes {
-            cols: std::array::from_fn(|_| vec![0.0; n]),
             kind: prim_ids.iter().map(|&i| lane_kind(&prims[i as usize]) & SLOT_LANES).collect(),
             blocks: Vec::with_capacity(leaves.len()),
             block_at: vec![u32::MAX; prim_ids.len()],
         };
-        for (k, &i) in prim_ids.iter().enumerate() {
-            let Some((v, clip)) = lane_values(&prims[i as usize]) else { continue };
-            for (col, &x) in s.cols.iter_mut().zip(&v) {
-                col[k] = x;
-            }
-            for (a, (lo, hi)) in clip.min.to_array().into_iter().zip(clip.max.to_array()).enumerate() {
-                s.cols[CLIP + a][k] = lo;
-                s.cols[CLIP + 3 + a][k] = hi;
-            }
-        }
         for &(first, count) in leaves {
             let mut b = LeafBlock::zeroed();
-            let range = first as usize..(first + count) as usize;
-            for (r, col) in s.cols.iter().enumerate() {
-                let row = if r < CLIP { &mut b.data[r] } else { &mut b.clip[r - CLIP] };
-                row[..count as usize].copy_from_slice(&col[range.clone()]);
-            }
-            for (l, &kind) in s.kind[range].iter().enumerate() {
-                b.data[KIND_ROWS + kind_index(kind)][l] = f32::from_bits(u32::MAX);
+            for l in 0..count as usize {
+                let k = first as usize + l;
+                let Some((v, clip)) = lane_values(&prims[prim_ids[k] as usize]) else { continue };
+                for (r, &x) in v.iter().enumerate() {
+                    b.data[r][l] = x;
+                }
+                for (a, (lo, hi)) in clip.min.to_array().into_iter().zip(clip.max.to_array()).enumerate() {
+                    b.clip[a][l] = lo;
+                    b.clip[3 + a][l] = hi;
+                }
+                b.data[KIND_ROWS + kind_index(s.kind[k])][l] = f32::from_bits(u32::MAX);
             }
             s.block_at[first as usize] = s.blocks.len() as u32;
             s.blocks.push(b);

@@ -73,8 +73,8 @@ where
     /// `src`'s queue length), in that order, zero-padded to whole blocks.
     /// Block by block: eight indices, one gather, one store (AVX2's
     /// `vpgatherdd`; elsewhere eight loads). A `resize` and then a `set`
-    /// per value had zero-filled every block before writing it, and cost
-    /// 6.6% of a mount_s6 frame's instructions (257², with the reorder).
+    /// per value had zero-filled every block before writing it; that
+    /// gather was 4.6% of a mount_s6 frame's instructions (257²).
     pub fn gather(&mut self, src: &Self, order: &[u32]) {
         let words: &[u32] = bytemuck::cast_slice(&src.blocks);
         debug_assert!(order.iter().all(|&j| (j as usize) < words.len()));
