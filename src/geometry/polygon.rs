@@ -38,9 +38,14 @@ pub struct Bands {
     scale: f32,
     /// Bands (0: none, the polygon is tested edge by edge).
     n: usize,
-    /// Band `b`'s edges are `ids[starts[b]..starts[b + 1]]` (no bands: empty).
+    /// Band `b`'s edges are `edges[starts[b]..starts[b + 1]]`, copies of
+    /// the polygon's (contiguous per band; no bands: empty).
     starts: Vec<u32>,
-    ids: Vec<u32>,
+    edges: Vec<[f32; 4]>,
+    /// Band `b`'s list holds first the edges that also meet band `b − 1`,
+    /// then from `edges[fresh[b]]` on those whose span starts in band `b`
+    /// (so that a walk over a run of bands takes each edge once).
+    fresh: Vec<u32>,
 }
 
 impl Bands {
@@ -59,7 +64,7 @@ impl Bands {
         if !(scale.is_finite() && scale > 0.0) {
             return Bands::default();
         }
-        let mut b = Bands { v0: lo, scale, n, starts: Vec::new(), ids: Vec::new() };
+        let mut b = Bands { v0: lo, scale, n, starts: Vec::new(), edges: Vec::new(), fresh: Vec::new() };
         let spans: Vec<(usize, usize)> =
             edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])))).collect();
         // Count each band's edges, then place them (edge order within a band).
@@ -73,14 +78,23 @@ impl Bands {
             starts[i + 1] += starts[i];
         }
         let mut next = starts.clone();
-        b.ids = vec![0; starts[n] as usize];
+        let mut ids = vec![0u32; starts[n] as usize];
         for (k, &(first, last)) in spans.iter().enumerate() {
             for slot in &mut next[first..=last] {
-                b.ids[*slot as usize] = k as u32;
+                ids[*slot as usize] = k as u32;
                 *slot += 1;
             }
         }
+        // Within each band, the edges that continue from the band below
+        // go first (a stable partition: edge order otherwise kept).
+        b.fresh = vec![0; n];
+        for band in 0..n {
+            let list = &mut ids[starts[band] as usize..starts[band + 1] as usize];
+            list.sort_by_key(|&k| spans[k as usize].0 == band);
+            b.fresh[band] = starts[band] + list.iter().filter(|&&k| spans[k as usize].0 < band).count() as u32;
+        }
         b.starts = starts;
+        b.edges = ids.iter().map(|&k| edges[k as usize]).collect();
         b
     }
 
@@ -101,8 +115,14 @@ impl Bands {
 
     /// The edges of band `b`.
     #[inline(always)]
-    fn edges(&self, b: usize) -> &[u32] {
-        &self.ids[self.starts[b] as usize..self.starts[b + 1] as usize]
+    fn edges(&self, b: usize) -> &[[f32; 4]] {
+        &self.edges[self.starts[b] as usize..self.starts[b + 1] as usize]
+    }
+
+    /// The edges of band `b` whose span starts there (not in band `b − 1`).
+    #[inline(always)]
+    fn fresh_edges(&self, b: usize) -> &[[f32; 4]] {
+        &self.edges[self.fresh[b] as usize..self.starts[b + 1] as usize]
     }
 }
 
@@ -192,11 +212,11 @@ impl Polygon {
     }
 
     /// [`Self::intersect`], bit for bit, testing only the edges that can be
-    /// crossed: when every lane that may hit has its `P_v` in one band of
-    /// [`Bands`], that band's edges (every other edge has both ends on one
-    /// side of each such lane's `P_v`, so it is not crossed; the even–odd
-    /// count is a XOR, whatever the order); else all of them. The wavefront
-    /// engine's test; the reference keeps the plain loop.
+    /// crossed: the edges of the bands of [`Bands`] from the least to the
+    /// greatest `P_v` of the lanes that may hit, each once (every other edge
+    /// has both ends on one side of each such lane's `P_v`, so it is not
+    /// crossed; the even–odd count is a XOR, whatever the order). The
+    /// wavefront engine's test; the reference keeps the plain loop.
     #[inline(always)]
     pub fn intersect_banded<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
         if self.bands.count() == 0 {
@@ -214,12 +234,21 @@ impl Polygon {
         let p = super::hit_point(o, d, t);
         let pu = comp(p, self.axes.0);
         let pv = comp(p, self.axes.1);
-        let (lo, hi) = pv.lane_range(mask);
-        let band = self.bands.band(lo);
+        // The range of `P_v` over the lanes that may hit (a NaN `P_v`
+        // crosses no edge, so it is left out of the range).
+        let (lo, hi) = pv.lane_range(mask & pv.eq(pv));
         let mut inside = T::mask_splat(false);
-        if lo <= hi && band == self.bands.band(hi) {
-            for &k in self.bands.edges(band) {
-                inside = inside ^ Self::crosses(&self.edges[k as usize], pu, pv);
+        if lo <= hi {
+            // Each edge listed in the bands from `lo`'s to `hi`'s, once:
+            // all of the first band's, then those that start in each next.
+            let (first, last) = (self.bands.band(lo), self.bands.band(hi));
+            for e in self.bands.edges(first) {
+                inside = inside ^ Self::crosses(e, pu, pv);
+            }
+            for band in first + 1..=last {
+                for e in self.bands.fresh_edges(band) {
+                    inside = inside ^ Self::crosses(e, pu, pv);
+                }
             }
         } else {
             for e in &self.edges {
