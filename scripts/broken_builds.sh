@@ -95,6 +95,12 @@ expect "node test without its margin" --test node_test
 swap src/geometry/polygon.rs 'edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])))).collect();' \
     'edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])).saturating_sub(1).max(b.band(e[1].min_cs(e[2]))))).collect();'
 expect "polygon bands without each edge's last band" --test polygon_bands
+# A run of bands walked with each band's whole list (an edge met in two bands counted twice)
+swap src/geometry/polygon.rs 'for e in self.bands.fresh_edges(band) {' 'for e in self.bands.edges(band) {'
+expect "polygon band run counting shared edges twice" --test polygon_bands
+# The edges that start in a band split off at the wrong place (one continuing edge taken again)
+swap src/geometry/polygon.rs '.filter(|&&k| spans[k as usize].0 < band).count() as u32;' '.filter(|&&k| spans[k as usize].0 < band).count().saturating_sub(1) as u32;'
+expect "polygon band run with a continuing edge taken twice" --test polygon_bands
 # The film's eight-lane deposit rounding halves down instead of away from zero (tests/film.rs)
 swap src/frame/film.rs 'let up = _mm256_cmp_pd::<_CMP_GE_OQ>(frac, _mm256_set1_pd(0.5));' 'let up = _mm256_cmp_pd::<_CMP_GT_OQ>(frac, _mm256_set1_pd(0.5));'
 expect "deposit8 halves rounded down" --test film deposit8
