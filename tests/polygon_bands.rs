@@ -6,12 +6,14 @@
 //! The rays are aimed where a band could lose an edge: at the vertices'
 //! own `v` values and a few ulps around them (where an edge's half-open
 //! straddle test flips), along the edges, and, for eight lanes, at points
-//! spread from within one band to across many (where the test falls back
-//! to every edge). The polygons are the 144-gons of Haines' gears (72
+//! spread from within one band to across many (where the test walks the
+//! run of bands between the lanes' least and greatest `v`, taking each
+//! edge once). The polygons are the 144-gons of Haines' gears (72
 //! inward corners) and random star polygons of 16 to 200 vertices on
 //! tilted planes. `scripts/broken_builds.sh` drops each edge's last band
-//! and shows both tests failing; choosing the band from the lowest lane
-//! alone fails the eight-lane test (checked).
+//! and shows both tests failing; it also counts an edge met in two bands
+//! of a run twice, two ways, and the eight-lane test fails; choosing the
+//! band from the lowest lane alone fails the eight-lane test (checked).
 
 mod common;
 
