@@ -1,4 +1,4 @@
-use super::slab::{box_planes, clip, pad};
+use super::slab::{clip, pad, ClipBox, Corners};
 use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
 use crate::math::lanes::Real;
 use crate::math::vec::{dot, length, Vec3, V3};
@@ -60,8 +60,7 @@ impl Cone {
             r0: T::splat(self.r0),
             slope: T::splat(self.slope),
         };
-        let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
-        intersect_cone_lanes(&c, near, far, ray, t_max)
+        intersect_cone_lanes(&c, Corners(V3::splat(self.clip.min), V3::splat(self.clip.max)), ray, t_max)
     }
 
     /// Outward normal: the radial direction tilted by the slope,
@@ -102,13 +101,7 @@ pub struct ConeLanes<T> {
 /// same order, so a lane's bits are the one-cone test's. `near`, `far` are
 /// the planes of each cone's padded clip box for this ray.
 #[inline(always)]
-pub fn intersect_cone_lanes<T: Real>(
-    c: &ConeLanes<T>,
-    near: V3<T>,
-    far: V3<T>,
-    ray: &Ray<T>,
-    t_max: T,
-) -> Candidate<T> {
+pub fn intersect_cone_lanes<T: Real>(c: &ConeLanes<T>, b: impl ClipBox<T>, ray: &Ray<T>, t_max: T) -> Candidate<T> {
     let (o, d) = (ray.o, ray.d);
     let a = c.axis;
     let k = c.slope;
@@ -154,8 +147,8 @@ pub fn intersect_cone_lanes<T: Real>(
     /* height range, nearer root first */
     let s_lo = wa + ulo * da;
     let s_hi = wa + uhi * da;
-    let ok_lo = clip(in_range(lo, t_max) & s_lo.ge(T::zero()) & s_lo.le(h), near, far, o, ray.inv, lo);
-    let ok_hi = clip(in_range(hi, t_max) & s_hi.ge(T::zero()) & s_hi.le(h), near, far, o, ray.inv, hi);
+    let ok_lo = clip(in_range(lo, t_max) & s_lo.ge(T::zero()) & s_lo.le(h), b, o, ray.inv, lo);
+    let ok_hi = clip(in_range(hi, t_max) & s_hi.ge(T::zero()) & s_hi.le(h), b, o, ray.inv, hi);
     let t = T::select(ok_lo, lo, hi);
     let s = T::select(ok_lo, s_lo, s_hi);
     let mask = real & (ok_lo | ok_hi);

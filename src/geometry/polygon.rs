@@ -1,4 +1,4 @@
-use super::slab::{box_planes, clip, pad};
+use super::slab::{clip, pad, Corners};
 use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
 use crate::math::lanes::Real;
 use crate::math::vec::{cross, dot, Vec3, V3};
@@ -181,8 +181,8 @@ impl Polygon {
         /* plane */
         let n = V3::splat(self.n);
         let t = dot(n, V3::splat(self.vertices[0]) - o) / dot(n, d);
-        let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
-        let mut mask = clip(in_range(t, t_max), near, far, o, ray.inv, t);
+        let b = Corners(V3::splat(self.clip.min), V3::splat(self.clip.max));
+        let mut mask = clip(in_range(t, t_max), b, o, ray.inv, t);
         if !T::mask_any(mask) {
             return Candidate { mask, t, u: T::zero(), v: T::zero() };
         }
@@ -226,8 +226,8 @@ impl Polygon {
         /* plane (as in `intersect`) */
         let n = V3::splat(self.n);
         let t = dot(n, V3::splat(self.vertices[0]) - o) / dot(n, d);
-        let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
-        let mut mask = clip(in_range(t, t_max), near, far, o, ray.inv, t);
+        let b = Corners(V3::splat(self.clip.min), V3::splat(self.clip.max));
+        let mut mask = clip(in_range(t, t_max), b, o, ray.inv, t);
         if !T::mask_any(mask) {
             return Candidate { mask, t, u: T::zero(), v: T::zero() };
         }

@@ -140,12 +140,45 @@ pub fn within_box<T: Real>(near: V3<T>, far: V3<T>, o: V3<T>, inv: V3<T>, t: T) 
     t.ge(enter) & t.le(exit)
 }
 
+/// A primitive's padded box, as the clip of its hits takes it: its planes
+/// already chosen by the ray's direction signs ([`Planes`]), or its corners
+/// ([`Corners`]), from which [`box_planes`] chooses them only when some lane
+/// has a hit to clip. (Choosing a plane is exact: both give the same bits.)
+pub trait ClipBox<T: Real>: Copy {
+    /// The near and far planes for rays with reciprocal direction `inv`.
+    fn planes(self, inv: V3<T>) -> (V3<T>, V3<T>);
+}
+
+/// A box's near and far planes, chosen by the ray.
+#[derive(Clone, Copy, Debug)]
+pub struct Planes<T>(pub V3<T>, pub V3<T>);
+
+/// A box's `min` and `max` corners.
+#[derive(Clone, Copy, Debug)]
+pub struct Corners<T>(pub V3<T>, pub V3<T>);
+
+impl<T: Real> ClipBox<T> for Planes<T> {
+    #[inline(always)]
+    fn planes(self, _inv: V3<T>) -> (V3<T>, V3<T>) {
+        (self.0, self.1)
+    }
+}
+
+impl<T: Real> ClipBox<T> for Corners<T> {
+    #[inline(always)]
+    fn planes(self, inv: V3<T>) -> (V3<T>, V3<T>) {
+        box_planes(self.0, self.1, inv)
+    }
+}
+
 /// `mask & within_box(..)`, the rule every bounded primitive applies to its
-/// candidate hit; the interval is only computed when some lane is still a
-/// hit (most tests miss, and the answer is the same either way).
+/// candidate hit; the box's planes and the interval are only computed when
+/// some lane is still a hit (most tests miss, and the answer is the same
+/// either way).
 #[inline(always)]
-pub fn clip<T: Real>(mask: T::Mask, near: V3<T>, far: V3<T>, o: V3<T>, inv: V3<T>, t: T) -> T::Mask {
+pub fn clip<T: Real>(mask: T::Mask, b: impl ClipBox<T>, o: V3<T>, inv: V3<T>, t: T) -> T::Mask {
     if T::mask_any(mask) {
+        let (near, far) = b.planes(inv);
         mask & within_box(near, far, o, inv, t)
     } else {
         mask

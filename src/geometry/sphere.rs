@@ -1,4 +1,4 @@
-use super::slab::{box_planes, clip, pad};
+use super::slab::{clip, pad, ClipBox, Corners};
 use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
 use crate::math::lanes::Real;
 use crate::math::vec::{dot, Vec3, V3};
@@ -30,8 +30,8 @@ impl Sphere {
     /// the ray's interval through the sphere's padded box.
     #[inline(always)]
     pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
-        let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
-        intersect_sphere_lanes(V3::splat(self.center), T::splat(self.radius2), near, far, ray, t_max)
+        let b = Corners(V3::splat(self.clip.min), V3::splat(self.clip.max));
+        intersect_sphere_lanes(V3::splat(self.center), T::splat(self.radius2), b, ray, t_max)
     }
 
     /// Outward unit normal `(P − C)/r`.
@@ -52,8 +52,7 @@ impl Sphere {
 pub fn intersect_sphere_lanes<T: Real>(
     center: V3<T>,
     radius2: T,
-    near: V3<T>,
-    far: V3<T>,
+    clip_box: impl ClipBox<T>,
     ray: &Ray<T>,
     t_max: T,
 ) -> Candidate<T> {
@@ -81,6 +80,6 @@ pub fn intersect_sphere_lanes<T: Real>(
     let t0 = ta.min_cs(tb);
     let t1 = tb.max_cs(ta);
     let t = T::select(t0.gt(T::zero()), t0, t1);
-    let mask = clip(real & in_range(t, t_max), near, far, o, ray.inv, t);
+    let mask = clip(real & in_range(t, t_max), clip_box, o, ray.inv, t);
     Candidate { mask, t: T::select(mask, t, T::zero()), u: T::zero(), v: T::zero() }
 }

@@ -1,4 +1,4 @@
-use super::slab::{box_planes, clip, pad};
+use super::slab::{clip, pad, ClipBox, Corners};
 use super::{in_range, safe_normalize, Aabb, Candidate, Ray};
 use crate::math::lanes::Real;
 use crate::math::vec::{cross, Vec3, V3};
@@ -29,9 +29,9 @@ impl Triangle {
     /// triangle's padded box.
     #[inline(always)]
     pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
-        let (near, far) = box_planes(V3::splat(self.clip.min), V3::splat(self.clip.max), ray.inv);
+        let clip_box = Corners(V3::splat(self.clip.min), V3::splat(self.clip.max));
         let [a, b, c] = self.v;
-        intersect_triangle_lanes(V3::splat(a), V3::splat(b), V3::splat(c), near, far, ray, t_max)
+        intersect_triangle_lanes(V3::splat(a), V3::splat(b), V3::splat(c), clip_box, ray, t_max)
     }
 
     /// `normalize((1 − u − v)·n0 + u·n1 + v·n2)`, or `Ng` without vertex normals.
@@ -97,8 +97,7 @@ pub fn intersect_triangle_lanes<T: Real>(
     a: V3<T>,
     b: V3<T>,
     c: V3<T>,
-    near: V3<T>,
-    far: V3<T>,
+    clip_box: impl ClipBox<T>,
     ray: &Ray<T>,
     t_max: T,
 ) -> Candidate<T> {
@@ -124,6 +123,6 @@ pub fn intersect_triangle_lanes<T: Real>(
     let inv_det = T::one() / det;
     let t = tn * inv_det;
     let inside = !(neg & pos) & !det.eq(zero);
-    let mask = clip(inside & in_range(t, t_max), near, far, ray.o, ray.inv, t);
+    let mask = clip(inside & in_range(t, t_max), clip_box, ray.o, ray.inv, t);
     Candidate { mask, t, u: v * inv_det, v: w * inv_det }
 }

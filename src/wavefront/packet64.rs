@@ -32,7 +32,7 @@ use crate::accel::bvh::Bvh;
 use crate::accel::wide::{meta_count, WideNode, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
 #[cfg(doc)]
 use crate::geometry::slab::node_planes;
-use crate::geometry::slab::{box_planes, node_limit, scale_out, slab, slab_planes, NODE_FLOOR};
+use crate::geometry::slab::{node_limit, scale_out, slab, slab_planes, Corners, NODE_FLOOR};
 use crate::geometry::{
     intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, Candidate, ConeLanes, Ray, RayHit8,
 };
@@ -338,8 +338,8 @@ impl Query64 for Occluded64<'_> {
 /// One cone against a group of rays (out of line, so the sphere and
 /// triangle leaves' loop stays small).
 #[inline(never)]
-fn cone_splat(c: &ConeLanes<F8>, near: V3<F8>, far: V3<F8>, ray: &Ray<F8>, t_max: F8) -> Candidate<F8> {
-    intersect_cone_lanes::<F8>(c, near, far, ray, t_max)
+fn cone_splat(c: &ConeLanes<F8>, b: Corners<F8>, ray: &Ray<F8>, t_max: F8) -> Candidate<F8> {
+    intersect_cone_lanes::<F8>(c, b, ray, t_max)
 }
 
 /// The interval bounds of a packet and of each of its groups.
@@ -553,14 +553,15 @@ impl<'a> Traverser64<'a> {
                     continue;
                 }
                 let ray = &rays[g];
-                let (near, far) = box_planes(lo, hi, ray.inv);
+                // The planes are chosen per lane only where a hit is clipped.
+                let b = Corners(lo, hi);
                 let h = if kind == SLOT_TRIANGLES {
-                    intersect_triangle_lanes::<F8>(v(0), v(3), v(6), near, far, ray, q.t_max(g))
+                    intersect_triangle_lanes::<F8>(v(0), v(3), v(6), b, ray, q.t_max(g))
                 } else if kind == SLOT_SPHERES {
-                    intersect_sphere_lanes::<F8>(v(0), x(3), near, far, ray, q.t_max(g))
+                    intersect_sphere_lanes::<F8>(v(0), x(3), b, ray, q.t_max(g))
                 } else {
                     let c = ConeLanes { base: v(0), axis: v(3), mid: v(6), height: x(9), r0: x(10), slope: x(11) };
-                    cone_splat(&c, near, far, ray, q.t_max(g))
+                    cone_splat(&c, b, ray, q.t_max(g))
                 };
                 q.take(ids[j], g, &h, enter[g]);
             }

@@ -28,7 +28,7 @@ use crate::accel::wide::{
     clip_rows, meta_count, ClipRows, LeafBlock, WideNode, SLOT_CONES, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES,
     SLOT_USED, WIDTH,
 };
-use crate::geometry::slab::{node_limit, node_planes, scale_out};
+use crate::geometry::slab::{node_limit, node_planes, scale_out, Planes};
 use crate::geometry::{
     intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, Candidate, Ray, RayHit, RayHit1, RayHit8,
     MISS,
@@ -348,12 +348,12 @@ impl<'a> Traverser8<'a> {
             SLOT_TRIANGLES => {
                 let (a, b, c) = block.triangles8();
                 let (near, far) = block.clip8(&ray.clip);
-                intersect_triangle_lanes::<F8>(a, b, c, near, far, &ray.r, ray.t_max)
+                intersect_triangle_lanes::<F8>(a, b, c, Planes(near, far), &ray.r, ray.t_max)
             }
             SLOT_SPHERES => {
                 let (c, r2) = block.spheres8();
                 let (near, far) = block.clip8(&ray.clip);
-                intersect_sphere_lanes::<F8>(c, r2, near, far, &ray.r, ray.t_max)
+                intersect_sphere_lanes::<F8>(c, r2, Planes(near, far), &ray.r, ray.t_max)
             }
             _ => Self::leaf8_cones_or_mixed(kinds, block, ray, limit),
         })
@@ -382,13 +382,13 @@ impl<'a> Traverser8<'a> {
         let test = |kind: u32| match kind {
             SLOT_SPHERES => {
                 let (c, r2) = block.spheres8();
-                intersect_sphere_lanes::<F8>(c, r2, near, far, &ray.r, ray.t_max)
+                intersect_sphere_lanes::<F8>(c, r2, Planes(near, far), &ray.r, ray.t_max)
             }
             SLOT_TRIANGLES => {
                 let (a, b, c) = block.triangles8();
-                intersect_triangle_lanes::<F8>(a, b, c, near, far, &ray.r, ray.t_max)
+                intersect_triangle_lanes::<F8>(a, b, c, Planes(near, far), &ray.r, ray.t_max)
             }
-            _ => intersect_cone_lanes::<F8>(&block.cones8(), near, far, &ray.r, ray.t_max),
+            _ => intersect_cone_lanes::<F8>(&block.cones8(), Planes(near, far), &ray.r, ray.t_max),
         };
         if kinds == SLOT_CONES {
             return test(SLOT_CONES);
