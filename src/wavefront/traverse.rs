@@ -73,13 +73,12 @@ pub type WideEntry = (u32, u32, f32);
 struct WideRay {
     /// The ray in every lane.
     r: Ray<F8>,
-    /// Per axis, the row of [`WideNode::rows`] that holds the ray's near
-    /// planes, and the far one: `max` where the ray runs towards −axis. Chosen
-    /// once per ray, so a node visit loads its planes without selects.
-    near: [usize; 3],
-    far: [usize; 3],
-    /// The same choice for the leaves' clip boxes.
-    clip: ClipRows,
+    /// Per axis, the row that holds the ray's near planes, and the far one
+    /// (`max` where the ray runs towards −axis), of a node's
+    /// [`WideNode::rows`] and of a leaf block's clip boxes alike (both keep
+    /// `min` in rows 0–2 and `max` in rows 3–5). Chosen once per ray, so a
+    /// visit loads its planes without selects.
+    rows: ClipRows,
     t_max: F8,
     /// `scale_out(inv)` per axis, for the far planes of [`node_planes`].
     inv_far: V3<F8>,
@@ -90,12 +89,9 @@ impl WideRay {
     fn new(ray: &Ray<f32>, t_max: f32) -> Self {
         let inv = ray.inv;
         let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
-        let row = |a: usize, near: bool| if neg[a] == near { 3 + a } else { a };
         WideRay {
             r: ray.splat8(),
-            near: [row(0, true), row(1, true), row(2, true)],
-            far: [row(0, false), row(1, false), row(2, false)],
-            clip: clip_rows(neg),
+            rows: clip_rows(neg),
             t_max: F8::splat(t_max),
             inv_far: V3::splat(V3::new(scale_out(inv.x), scale_out(inv.y), scale_out(inv.z))),
         }
@@ -324,8 +320,9 @@ impl<'a> Traverser8<'a> {
         let rows = node.rows();
         // `& 7` keeps the index provably in bounds, so no check is emitted.
         let plane = |r: usize| F8::from(rows[r & 7]);
-        let near = V3::new(plane(ray.near[0]), plane(ray.near[1]), plane(ray.near[2]));
-        let far = V3::new(plane(ray.far[0]), plane(ray.far[1]), plane(ray.far[2]));
+        let (n, f) = (&ray.rows.near, &ray.rows.far);
+        let near = V3::new(plane(n[0]), plane(n[1]), plane(n[2]));
+        let far = V3::new(plane(f[0]), plane(f[1]), plane(f[2]));
         let (hit, enter) = node_planes::<F8>(near, far, ray.r.o, ray.r.inv, ray.inv_far, F8::splat(limit));
         // `meta` has its sign bit set in used slots, so as a float mask it
         // keeps exactly those lanes (the boxes of unused slots are not trusted).
@@ -347,12 +344,12 @@ impl<'a> Traverser8<'a> {
         Some(match kinds {
             SLOT_TRIANGLES => {
                 let (a, b, c) = block.triangles8();
-                let (near, far) = block.clip8(&ray.clip);
+                let (near, far) = block.clip8(&ray.rows);
                 intersect_triangle_lanes::<F8>(a, b, c, Planes(near, far), &ray.r, ray.t_max)
             }
             SLOT_SPHERES => {
                 let (c, r2) = block.spheres8();
-                let (near, far) = block.clip8(&ray.clip);
+                let (near, far) = block.clip8(&ray.rows);
                 intersect_sphere_lanes::<F8>(c, r2, Planes(near, far), &ray.r, ray.t_max)
             }
             _ => Self::leaf8_cones_or_mixed(kinds, block, ray, limit),
@@ -373,7 +370,7 @@ impl<'a> Traverser8<'a> {
     /// leaves of `leaf8` are cheaper than the test would save.)
     #[inline(never)]
     fn leaf8_cones_or_mixed(kinds: u32, block: &LeafBlock, ray: &WideRay, limit: f32) -> Candidate<F8> {
-        let (near, far) = block.clip8(&ray.clip);
+        let (near, far) = block.clip8(&ray.rows);
         let (boxes, _) = node_planes::<F8>(near, far, ray.r.o, ray.r.inv, ray.inv_far, F8::splat(limit));
         let none = Candidate { mask: F8::ZERO, t: F8::ZERO, u: F8::ZERO, v: F8::ZERO };
         if boxes.none() {
