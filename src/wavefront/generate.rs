@@ -8,57 +8,74 @@ use crate::math::lanes::{F8, LANES};
 use crate::math::vec::{Vec3, V3};
 use crate::transport::camera::{sample_offset, PrimaryRays};
 
-/// Eye rays go out in blocks of 8 × 8 pixels (every sample of a pixel in
-/// turn, rows of eight within a block), so at one sample per pixel a large
-/// packet of 64 ([`super::packet64`]) covers a square footprint, and each
-/// of its 8-ray groups one row of it.
+/// Eye rays go out in blocks of 8 × 8 pixels, each block in eight groups
+/// of 4 × 2 pixels (two groups across, four down; row-major within a
+/// group), every sample of a pixel in turn. At one sample per pixel a large
+/// packet of 64 ([`super::packet64`]) then covers a square footprint, and
+/// each of its 8-ray groups a near-square piece of it: the tightest
+/// interval bounds for the groups' culls (the order of `embree-compare`'s
+/// 4 × 2 packets). The order of rays changes no bits: each ray is traced on
+/// its own terms and the film's sums do not depend on the order of deposits.
 const BLOCK_W: u32 = LANES as u32;
 const BLOCK_H: u32 = 8;
+/// Pixels per block.
+const BLOCK: u32 = BLOCK_W * BLOCK_H;
+
+/// Pixel `k` of a block in emission order, as its offset `(dx, dy)` from
+/// the block's top-left pixel: group `k / 8`, pixel `k % 8` within it.
+#[inline(always)]
+fn block_pixel(k: u32) -> (u32, u32) {
+    let (g, i) = (k / 8, k % 8);
+    (4 * (g % 2) + i % 4, 2 * (g / 2) + i / 4)
+}
 
 /// Where generation of a tile's eye rays stands: the next block (its
-/// top-left pixel `bx, by`), pixel `tx, ty` and sample to emit. The default
-/// is the tile's first.
+/// top-left pixel `bx, by`), its pixel `k` in emission order
+/// ([`block_pixel`]) and the sample to emit. The default is the tile's first.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Cursor {
     bx: u32,
     by: u32,
-    tx: u32,
-    ty: u32,
+    k: u32,
     sample: u32,
 }
 
 /// Fill `rays` with the tile's next eye rays from `cur`, at most `max` of
-/// them (at least 1), in 8 × 8 pixel blocks (row-major blocks, row-major
-/// within a block), every sample of a pixel in turn. Returns whether it
-/// emitted any (`false` once the tile's eye rays are all out).
+/// them (at least 1), in 8 × 8 pixel blocks (row-major blocks; 4 × 2 pixel
+/// groups within a block, [`block_pixel`]), every sample of a pixel in turn
+/// (pixels outside the tile are skipped). Returns whether it emitted any
+/// (`false` once the tile's eye rays are all out).
 pub fn generate(cam: &PrimaryRays, tile: &Tile, spp: u32, cur: &mut Cursor, max: usize, rays: &mut RayQueue) -> bool {
     rays.clear();
     let max = max.max(1);
     let mut batch = Batch::default();
     while cur.by < tile.h {
-        let (x_end, y_end) = ((cur.bx + BLOCK_W).min(tile.w), (cur.by + BLOCK_H).min(tile.h));
-        while cur.ty < y_end {
-            if spp == 1 && cur.tx == cur.bx && x_end - cur.bx == BLOCK_W && batch.n == 0 && rays.len + LANES <= max {
-                // A whole row of the block, one sample per pixel: its eight
-                // rays at once, as the loop below would add them.
-                let (x0, y) = (tile.x0 + cur.tx, tile.y0 + cur.ty);
-                for k in 0..LANES {
-                    let x = x0 + k as u32;
+        let full = cur.bx + BLOCK_W <= tile.w && cur.by + BLOCK_H <= tile.h;
+        while cur.k < BLOCK {
+            if spp == 1 && full && cur.k % 8 == 0 && batch.n == 0 && rays.len + LANES <= max {
+                // A whole group, one sample per pixel: its eight rays at
+                // once, as the loop below would add them.
+                for i in 0..LANES as u32 {
+                    let (dx, dy) = block_pixel(cur.k + i);
+                    let (tx, ty) = (cur.bx + dx, cur.by + dy);
+                    let (x, y) = (tile.x0 + tx, tile.y0 + ty);
                     let (sx, sy) = sample_offset(cam.seed, x, y, 0, cam.spp);
-                    batch.add(x as f32 + sx, y as f32 + sy, cur.ty * tile.w + cur.tx + k as u32);
+                    batch.add(x as f32 + sx, y as f32 + sy, ty * tile.w + tx);
                 }
                 batch.flush(cam, rays);
-                cur.ty += 1;
+                cur.k += LANES as u32;
                 continue;
             }
-            while cur.tx < x_end {
-                let pixel = cur.ty * tile.w + cur.tx;
+            let (dx, dy) = block_pixel(cur.k);
+            let (tx, ty) = (cur.bx + dx, cur.by + dy);
+            if tx < tile.w && ty < tile.h {
+                let pixel = ty * tile.w + tx;
                 while cur.sample < spp {
                     if rays.len + batch.n == max {
                         batch.flush(cam, rays);
                         return true;
                     }
-                    let (x, y) = (tile.x0 + cur.tx, tile.y0 + cur.ty);
+                    let (x, y) = (tile.x0 + tx, tile.y0 + ty);
                     let (sx, sy) = sample_offset(cam.seed, x, y, cur.sample, cam.spp);
                     batch.add(x as f32 + sx, y as f32 + sy, pixel);
                     if batch.n == LANES {
@@ -67,18 +84,16 @@ pub fn generate(cam: &PrimaryRays, tile: &Tile, spp: u32, cur: &mut Cursor, max:
                     cur.sample += 1;
                 }
                 cur.sample = 0;
-                cur.tx += 1;
             }
-            cur.tx = cur.bx;
-            cur.ty += 1;
+            cur.k += 1;
         }
         // The next block: to the right, or the first of the next block row.
+        cur.k = 0;
         cur.bx += BLOCK_W;
         if cur.bx >= tile.w {
             cur.bx = 0;
             cur.by += BLOCK_H;
         }
-        (cur.tx, cur.ty) = (cur.bx, cur.by);
     }
     batch.flush(cam, rays);
     !rays.is_empty()
