@@ -542,31 +542,55 @@ impl<'a> Traverser64<'a> {
             let x = |r: usize| F8::splat(block.data[r & 15][j]);
             let v = |r: usize| V3::new(x(r), x(r + 1), x(r + 2));
             let c = |r: usize| F8::splat(block.clip[r & 7][j]);
-            let (lo, hi) = (V3::new(c(0), c(1), c(2)), V3::new(c(3), c(4), c(5)));
-            // The leaf's one kind, or in a mixed leaf this primitive's.
+            // The planes are chosen per lane only where a hit is clipped.
+            let b = Corners(V3::new(c(0), c(1), c(2)), V3::new(c(3), c(4), c(5)));
+            // The groups that keep this primitive.
+            let mut gs = 0u32;
+            let mut rest = groups;
+            while rest != 0 {
+                let g = rest.trailing_zeros();
+                rest &= rest - 1;
+                gs |= (keep[g as usize & 7] >> j & 1) << g;
+            }
+            // The leaf's one kind, or in a mixed leaf this primitive's. Its
+            // values are splat once, before the groups' tests.
             let kind = if (meta & SLOT_LANES).is_power_of_two() { meta & SLOT_LANES } else { lanes.kind[k0 + j] };
-            let mut gs = groups;
-            while gs != 0 {
-                let g = gs.trailing_zeros() as usize;
-                gs &= gs - 1;
-                if keep[g] & (1 << j) == 0 {
-                    continue;
-                }
-                let ray = &rays[g];
-                // The planes are chosen per lane only where a hit is clipped.
-                let b = Corners(lo, hi);
-                let h = if kind == SLOT_TRIANGLES {
-                    intersect_triangle_lanes::<F8>(v(0), v(3), v(6), b, ray, q.t_max(g))
-                } else if kind == SLOT_SPHERES {
-                    intersect_sphere_lanes::<F8>(v(0), x(3), b, ray, q.t_max(g))
-                } else {
-                    let c = ConeLanes { base: v(0), axis: v(3), mid: v(6), height: x(9), r0: x(10), slope: x(11) };
-                    cone_splat(&c, b, ray, q.t_max(g))
-                };
-                q.take(ids[j], g, &h, enter[g]);
+            let id = ids[j];
+            if kind == SLOT_TRIANGLES {
+                let (p0, p1, p2) = (v(0), v(3), v(6));
+                Self::each_group(q, id, gs, rays, enter, |ray, t_max| {
+                    intersect_triangle_lanes::<F8>(p0, p1, p2, b, ray, t_max)
+                });
+            } else if kind == SLOT_SPHERES {
+                let (centre, r2) = (v(0), x(3));
+                Self::each_group(q, id, gs, rays, enter, |ray, t_max| {
+                    intersect_sphere_lanes::<F8>(centre, r2, b, ray, t_max)
+                });
+            } else {
+                let c = ConeLanes { base: v(0), axis: v(3), mid: v(6), height: x(9), r0: x(10), slope: x(11) };
+                Self::each_group(q, id, gs, rays, enter, |ray, t_max| cone_splat(&c, b, ray, t_max));
             }
         }
         tests
+    }
+
+    /// Primitive `id`'s `test` against the lanes `enter[g]` of each group
+    /// `g` in `gs`, each answer taken by the query.
+    #[inline(always)]
+    fn each_group<Q: Query64>(
+        q: &mut Q,
+        id: u32,
+        mut gs: u32,
+        rays: &[Ray<F8>],
+        enter: &[F8; GROUPS],
+        test: impl Fn(&Ray<F8>, F8) -> Candidate<F8>,
+    ) {
+        while gs != 0 {
+            let g = (gs.trailing_zeros() & 7) as usize;
+            gs &= gs - 1;
+            let h = test(&rays[g], q.t_max(g));
+            q.take(id, g, &h, enter[g]);
+        }
     }
 
     /// The one large-packet traversal, for either query.
