@@ -2,7 +2,7 @@
 # Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs, polygon_bands.rs, film.rs, decimal.rs, lanes.rs, image_written.rs and bvh.rs: each edit below breaks
 # one invariant (of docs/MODEL.md §3, of the exact film of §7, or the scene
 # loaders' number parsing), and the assertion that guards it must fail. The script restores src/ after each (it refuses to run on a dirty src/).
-# Usage: scripts/broken_builds.sh   (about 20 minutes: nineteen rebuilds)
+# Usage: scripts/broken_builds.sh   (about 21 minutes: twenty rebuilds)
 set -u
 cd "$(dirname "$0")/.."
 git diff --quiet -- src || { echo "error: src/ has uncommitted changes; commit or stash them first" >&2; exit 2; }
@@ -95,6 +95,10 @@ expect "node test without its margin" --test node_test
 swap src/geometry/polygon.rs 'edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])))).collect();' \
     'edges.iter().map(|e| (b.band(e[1].min_cs(e[2])), b.band(e[1].max_cs(e[2])).saturating_sub(1).max(b.band(e[1].min_cs(e[2]))))).collect();'
 expect "polygon bands without each edge's last band" --test polygon_bands
+# A primitive's clip box handed over as its corners, the near and far planes not chosen by the ray (tests/exactness.rs)
+swap src/geometry/slab.rs '        box_planes(self.0, self.1, inv)' '        let _ = inv;
+        (self.0, self.1)'
+expect "clip box corners unchosen" --test exactness
 # A run of bands walked with each band's whole list (an edge met in two bands counted twice)
 swap src/geometry/polygon.rs 'for e in self.bands.fresh_edges(band) {' 'for e in self.bands.edges(band) {'
 expect "polygon band run counting shared edges twice" --test polygon_bands
