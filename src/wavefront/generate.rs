@@ -31,7 +31,7 @@ fn block_pixel(k: u32) -> (u32, u32) {
 
 /// Where generation of a tile's eye rays stands: the next block (its
 /// top-left pixel `bx, by`), its pixel `k` in emission order
-/// ([`block_pixel`]) and the sample to emit. The default is the tile's first.
+/// (`block_pixel`) and the sample to emit. The default is the tile's first.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Cursor {
     bx: u32,
@@ -42,7 +42,7 @@ pub struct Cursor {
 
 /// Fill `rays` with the tile's next eye rays from `cur`, at most `max` of
 /// them (at least 1), in 8 × 8 pixel blocks (row-major blocks; 4 × 2 pixel
-/// groups within a block, [`block_pixel`]), every sample of a pixel in turn
+/// groups within a block, `block_pixel`), every sample of a pixel in turn
 /// (pixels outside the tile are skipped). Returns whether it emitted any
 /// (`false` once the tile's eye rays are all out).
 pub fn generate(cam: &PrimaryRays, tile: &Tile, spp: u32, cur: &mut Cursor, max: usize, rays: &mut RayQueue) -> bool {
@@ -52,7 +52,7 @@ pub fn generate(cam: &PrimaryRays, tile: &Tile, spp: u32, cur: &mut Cursor, max:
     while cur.by < tile.h {
         let full = cur.bx + BLOCK_W <= tile.w && cur.by + BLOCK_H <= tile.h;
         while cur.k < BLOCK {
-            if spp == 1 && full && cur.k % 8 == 0 && batch.n == 0 && rays.len + LANES <= max {
+            if spp == 1 && full && cur.k.is_multiple_of(8) && batch.n == 0 && rays.len + LANES <= max {
                 // A whole group, one sample per pixel: its eight rays at
                 // once, as the loop below would add them.
                 for i in 0..LANES as u32 {
