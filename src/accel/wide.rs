@@ -212,7 +212,8 @@ fn kind_index(kind: u32) -> usize {
     }
 }
 
-/// The rows of a [`LeafBlock`]'s `clip` holding a ray's near and far clip planes per axis.
+/// The rows of a [`LeafBlock`]'s `clip` holding a ray's near and far clip planes per axis
+/// (the same rows hold a [`WideNode`]'s child boxes: `min` in 0–2, `max` in 3–5).
 #[derive(Clone, Copy, Debug)]
 pub struct ClipRows {
     pub near: [usize; 3],
