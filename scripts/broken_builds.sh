@@ -10,7 +10,9 @@ run() { name=$1; filt=$2; cargo test --release --test exactness $filt 2>&1 | gre
 # (a) triangle without its box clip
 python3 - <<'EOF'
 p='src/geometry/triangle.rs'; s=open(p).read()
-s=s.replace("let mask = clip(inside & in_range(t, t_max), near, far, ray.o, ray.inv, t);","let mask = inside & in_range(t, t_max); let _ = (near, far, clip::<T>);")
+a="let mask = clip(inside & in_range(t, t_max), clip_box, ray.o, ray.inv, t);"
+assert a in s
+s=s.replace(a,"let mask = inside & in_range(t, t_max); let _ = clip_box;")
 open(p,'w').write(s)
 EOF
 run "(a) no clip in triangles" triangle_hits
@@ -37,7 +39,7 @@ s=s[:a]+"""    let (e1, e2) = (b - a, c - a);
     let t = crate::vec::dot(e2, q) * inv_det;
     let (uu, vv) = (v * inv_det, w * inv_det);
     let inside = uu.ge(T::zero()) & vv.ge(T::zero()) & (uu + vv).le(T::one());
-    let mask = clip(inside & in_range(t, t_max), near, far, ray.o, ray.inv, t);
+    let mask = clip(inside & in_range(t, t_max), clip_box, ray.o, ray.inv, t);
 """+s[b:]
 open(p,'w').write(s)
 EOF
@@ -45,9 +47,11 @@ run "(c) Moller-Trumbore" closed_meshes
 # (d) the wavefront's 8-wide leaves without the clip
 python3 - <<'EOF'
 p='src/wavefront/traverse.rs'; s=open(p).read()
-s=s.replace("""            let (a, b, c) = block.triangles8();
-            let (near, far) = block.clip8(&ray.clip);""","""            let (a, b, c) = block.triangles8();
-            let (near, far) = wavetrace_everything(&ray.r);""")
+a="""                let (a, b, c) = block.triangles8();
+                let (near, far) = block.clip8(&ray.rows);"""
+assert a in s
+s=s.replace(a,"""                let (a, b, c) = block.triangles8();
+                let (near, far) = wavetrace_everything(&ray.r);""")
 s+="""
 fn wavetrace_everything(r: &Ray<F8>) -> (V3<F8>, V3<F8>) {
     crate::geometry::slab::box_planes(V3::splat(V3::new(-1e30, -1e30, -1e30)), V3::splat(V3::new(1e30, 1e30, 1e30)), r.inv)
