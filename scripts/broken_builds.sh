@@ -29,14 +29,14 @@ p='src/geometry/triangle.rs'; s=open(p).read()
 a=s.index("    /* vertices relative to the origin, sheared and projected */")
 b=s.index("    Candidate { mask, t, u: v * inv_det, v: w * inv_det }")
 s=s[:a]+"""    let (e1, e2) = (b - a, c - a);
-    let p = crate::vec::cross(ray.d, e2);
-    let det = crate::vec::dot(e1, p);
+    let p = crate::math::vec::cross(ray.d, e2);
+    let det = crate::math::vec::dot(e1, p);
     let inv_det = T::one() / det;
     let s = ray.o - a;
-    let v = crate::vec::dot(s, p);
-    let q = crate::vec::cross(s, e1);
-    let w = crate::vec::dot(ray.d, q);
-    let t = crate::vec::dot(e2, q) * inv_det;
+    let v = crate::math::vec::dot(s, p);
+    let q = crate::math::vec::cross(s, e1);
+    let w = crate::math::vec::dot(ray.d, q);
+    let t = crate::math::vec::dot(e2, q) * inv_det;
     let (uu, vv) = (v * inv_det, w * inv_det);
     let inside = uu.ge(T::zero()) & vv.ge(T::zero()) & (uu + vv).le(T::one());
     let mask = clip(inside & in_range(t, t_max), clip_box, ray.o, ray.inv, t);
