@@ -19,7 +19,9 @@ run "(a) no clip in triangles" triangle_hits
 # (b) cone: the old cancelling roots
 python3 - <<'EOF'
 p='src/geometry/cone.rs'; s=open(p).read()
-s=s.replace("let u0 = q / qa;\n        let u1 = qc / q;","let _ = q; let u0 = (qb.neg() - sq) / qa;\n        let u1 = (qb.neg() + sq) / qa;")
+a="let u0 = q / qa;\n    let u1 = qc / q;"
+assert a in s
+s=s.replace(a,"let _ = q; let u0 = (qb.neg() - sq) / qa;\n    let u1 = (qb.neg() + sq) / qa;")
 open(p,'w').write(s)
 EOF
 run "(b) cone roots with cancellation" cone_hits
