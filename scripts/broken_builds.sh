@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs, polygon_bands.rs, film.rs, decimal.rs, lanes.rs, image_written.rs and bvh.rs: each edit below breaks
+# Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs, polygon_bands.rs, equivalence.rs, film.rs, decimal.rs, lanes.rs, image_written.rs and bvh.rs: each edit below breaks
 # one invariant (of docs/MODEL.md §3, of the exact film of §7, or the scene
 # loaders' number parsing), and the assertion that guards it must fail. The script restores src/ after each (it refuses to run on a dirty src/).
-# Usage: scripts/broken_builds.sh   (about 21 minutes: twenty-one rebuilds)
+# Usage: scripts/broken_builds.sh   (about 22 minutes: twenty-two rebuilds)
 set -u
 cd "$(dirname "$0")/.."
 git diff --quiet -- src || { echo "error: src/ has uncommitted changes; commit or stash them first" >&2; exit 2; }
@@ -105,6 +105,9 @@ expect "polygon bands without each edge's last band" --test polygon_bands
 swap src/geometry/slab.rs '        box_planes(self.0, self.1, inv)' '        let _ = inv;
         (self.0, self.1)'
 expect "clip box corners unchosen" --test exactness
+# Eye rays with the second row of each 4 x 2 group dropped (pixels missing, others twice: tests/equivalence.rs)
+swap src/wavefront/generate.rs '(4 * (g % 2) + i % 4, 2 * (g / 2) + i / 4)' '(4 * (g % 2) + i % 4, 2 * (g / 2))'
+expect "eye-ray groups without their second row" --test equivalence
 # A run of bands walked with each band's whole list (an edge met in two bands counted twice)
 swap src/geometry/polygon.rs 'for e in self.bands.fresh_edges(band) {' 'for e in self.bands.edges(band) {'
 expect "polygon band run counting shared edges twice" --test polygon_bands
