@@ -60,7 +60,7 @@ impl WideNode {
     /// The child boxes as rows of lanes: rows 0–2 the `min` planes by axis,
     /// rows 3–5 the `max` planes (rows 6 and 7 are `child` and `meta`).
     #[inline(always)]
-    pub fn rows(&self) -> &[[f32; WIDTH]; 8] {
+    pub fn rows(&self) -> &Rows {
         bytemuck::cast_ref(self)
     }
 
@@ -193,12 +193,10 @@ impl LeafBlock {
     }
 
     /// The clip boxes as near and far planes, from the rows
-    /// [`clip_rows`] chose for the ray's direction.
+    /// [`ClipRows`] chose for the ray's direction.
     #[inline(always)]
     pub fn clip8(&self, rows: &ClipRows) -> (V3<F8>, V3<F8>) {
-        let (n, f) = (&rows.near, &rows.far);
-        let c = |r: usize| F8::from(self.clip[r & 7]);
-        (V3::new(c(n[0]), c(n[1]), c(n[2])), V3::new(c(f[0]), c(f[1]), c(f[2])))
+        rows.planes(&self.clip)
     }
 }
 
@@ -212,19 +210,44 @@ fn kind_index(kind: u32) -> usize {
     }
 }
 
-/// The rows of a [`LeafBlock`]'s `clip` holding a ray's near and far clip planes per axis
-/// (the same rows hold a [`WideNode`]'s child boxes: `min` in 0–2, `max` in 3–5).
+/// Eight rows of eight lanes: the shape of a [`WideNode`]'s child boxes
+/// (with its `child` and `meta`) and of a [`LeafBlock`]'s clip boxes, both
+/// with `min` in rows 0–2 and `max` in rows 3–5.
+pub type Rows = [[f32; WIDTH]; 8];
+
+/// Which rows of a [`Rows`] hold a ray's near and far planes per axis
+/// (`max` is the near plane where the ray runs towards −axis), chosen once
+/// per ray, so each box test loads its planes without selects. Kept as byte
+/// offsets, so a load needs no index arithmetic.
 #[derive(Clone, Copy, Debug)]
 pub struct ClipRows {
-    pub near: [usize; 3],
-    pub far: [usize; 3],
+    /// Byte offsets of the near rows, then the far rows: each `32·r` for a
+    /// row `r < 6` (only [`ClipRows::new`] makes them).
+    offsets: [usize; 6],
 }
 
-/// [`ClipRows`] for a ray whose direction is negative along the axes marked in `neg`.
-#[inline(always)]
-pub fn clip_rows(neg: [bool; 3]) -> ClipRows {
-    let row = |a: usize, near: bool| if neg[a] == near { 3 + a } else { a };
-    ClipRows { near: [row(0, true), row(1, true), row(2, true)], far: [row(0, false), row(1, false), row(2, false)] }
+impl ClipRows {
+    /// The rows for a ray whose direction is negative along the axes marked in `neg`.
+    #[inline(always)]
+    pub fn new(neg: [bool; 3]) -> Self {
+        const ROW: usize = std::mem::size_of::<[f32; WIDTH]>();
+        let row = |a: usize, near: bool| ROW * if neg[a] == near { 3 + a } else { a };
+        ClipRows { offsets: [row(0, true), row(1, true), row(2, true), row(0, false), row(1, false), row(2, false)] }
+    }
+
+    /// The near and far planes of the boxes in `rows`.
+    #[inline(always)]
+    pub fn planes(&self, rows: &Rows) -> (V3<F8>, V3<F8>) {
+        let base = rows.as_ptr() as *const u8;
+        let at = |k: usize| -> F8 {
+            // SAFETY: `offsets[k]` is `32·r` with `r < 6` (see `new`), so the
+            // 32 bytes it starts are row `r` of `rows`, in bounds and aligned
+            // as an `[f32; 8]`. (A checked index cost two instructions per
+            // plane, 12 of a node visit's ~63.)
+            F8::from(unsafe { std::ptr::read(base.add(self.offsets[k]) as *const [f32; WIDTH]) })
+        };
+        (V3::new(at(0), at(1), at(2)), V3::new(at(3), at(4), at(5)))
+    }
 }
 
 /// The spheres, triangles and cones of the wide leaves whose primitives all

@@ -25,8 +25,7 @@
 
 use crate::accel::bvh::{slab, Bvh, STACK};
 use crate::accel::wide::{
-    clip_rows, meta_count, ClipRows, LeafBlock, WideNode, SLOT_CONES, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES,
-    SLOT_USED, WIDTH,
+    meta_count, ClipRows, LeafBlock, WideNode, SLOT_CONES, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH,
 };
 use crate::geometry::slab::{node_limit, node_planes, scale_out, Planes};
 use crate::geometry::{
@@ -91,7 +90,7 @@ impl WideRay {
         let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
         WideRay {
             r: ray.splat8(),
-            rows: clip_rows(neg),
+            rows: ClipRows::new(neg),
             t_max: F8::splat(t_max),
             inv_far: V3::splat(V3::new(scale_out(inv.x), scale_out(inv.y), scale_out(inv.z))),
         }
@@ -317,12 +316,7 @@ impl<'a> Traverser8<'a> {
     /// bit mask, and the entry distance per slot.
     #[inline(always)]
     fn enter_children(node: &WideNode, ray: &WideRay, limit: f32) -> (u32, [f32; WIDTH]) {
-        let rows = node.rows();
-        // `& 7` keeps the index provably in bounds, so no check is emitted.
-        let plane = |r: usize| F8::from(rows[r & 7]);
-        let (n, f) = (&ray.rows.near, &ray.rows.far);
-        let near = V3::new(plane(n[0]), plane(n[1]), plane(n[2]));
-        let far = V3::new(plane(f[0]), plane(f[1]), plane(f[2]));
+        let (near, far) = ray.rows.planes(node.rows());
         let (hit, enter) = node_planes::<F8>(near, far, ray.r.o, ray.r.inv, ray.inv_far, F8::splat(limit));
         // `meta` has its sign bit set in used slots, so as a float mask it
         // keeps exactly those lanes (the boxes of unused slots are not trusted).
@@ -511,6 +505,10 @@ impl<'a> Traverser8<'a> {
             return;
         }
         let ray = WideRay::new(r1, t_max);
+        // Kept in memory, read through the reference: without this the
+        // compiler keeps a second copy of the splat ray in spill slots, and
+        // each ray pays for both stores (3.4% of single rays' instructions).
+        let ray = std::hint::black_box(&ray);
         // A stack of fixed size, indexed by hand: `Vec::push`'s capacity
         // checks and `extend_from_slice`'s memcpy cost ~11% of a ray's instructions.
         let size = self.bvh.wide.stack_size();
@@ -527,13 +525,13 @@ impl<'a> Traverser8<'a> {
             let leaf = meta_count(meta);
             if visit && leaf > 0 {
                 ctr.single_prims += leaf as u64;
-                if self.leaf1(q, meta, child, leaf, &ray, r1) {
+                if self.leaf1(q, meta, child, leaf, ray, r1) {
                     return;
                 }
             } else if visit {
                 let node = &wide[child as usize];
                 ctr.single_nodes += 1;
-                let (mut bits, enter) = Self::enter_children(node, &ray, limit);
+                let (mut bits, enter) = Self::enter_children(node, ray, limit);
                 if Q::ORDERED && bits != 0 {
                     let s = (bits.trailing_zeros() & 7) as usize;
                     bits &= bits - 1;
@@ -579,7 +577,7 @@ impl<'a> Traverser8<'a> {
                             continue;
                         }
                         ctr.single_prims += leaf as u64;
-                        if self.leaf1(q, node.meta[s], first, leaf, &ray, r1) {
+                        if self.leaf1(q, node.meta[s], first, leaf, ray, r1) {
                             return;
                         }
                     }
