@@ -149,3 +149,8 @@ swap src/wavefront/queues.rs 'let vi = _mm256_loadu_si256(idx.as_ptr() as *const
 expect "gather with two lanes swapped" --lib gather_from
 swap src/wavefront/queues.rs 'let mut b = [0u32; LANES];' 'let mut b = [1u32; LANES];'
 expect "gather padding not zero" --lib gather_from
+# scale_out8 without its ulp on normal lanes, and a block's octant with its y and z bits swapped (unit tests in src/geometry/slab.rs, src/wavefront/traverse.rs)
+swap src/geometry/slab.rs '    bytemuck::cast(y - finite)' '    bytemuck::cast(y - (finite & (y.cmp_lt(I8::splat(0x0080_0000)))))'
+expect "scale_out8 without its ulp" --lib scale_out8
+swap src/wavefront/traverse.rs '(bit(b.neg[0]) | bit(b.neg[1]) << 1 | bit(b.neg[2]) << 2)' '(bit(b.neg[0]) | bit(b.neg[2]) << 1 | bit(b.neg[1]) << 2)'
+expect "a block's octant bits swapped" --lib block_lanes

@@ -20,7 +20,7 @@ use wavetrace::scene::obj::{load_mesh, MeshMaterial, MeshTransform};
 use wavetrace::scene::{Camera, Falloff, Light, Material, SceneBuilder};
 use wavetrace::transport::camera::PrimaryRays;
 use wavetrace::wavefront::packet64::{Traverser64, GROUPS};
-use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
+use wavetrace::wavefront::traverse::{RayBlock, TraversalCounters, Traverser8};
 use wavetrace::Scene;
 
 #[derive(Parser, Debug)]
@@ -97,6 +97,11 @@ impl Packet {
             self.d[k][i] = b;
         }
         self.n += 1;
+    }
+    /// The packet's rays set up for single-ray traversal.
+    fn block(&self) -> RayBlock {
+        let v = |c: &[[f32; LANES]; 3]| V3::new(F8::from(c[0]), F8::from(c[1]), F8::from(c[2]));
+        RayBlock::new(v(&self.o), v(&self.d))
     }
     fn ray(&self, i: usize) -> (Vec3, Vec3) {
         (V3::new(self.o[0][i], self.o[1][i], self.o[2][i]), V3::new(self.d[0][i], self.d[1][i], self.d[2][i]))
@@ -494,9 +499,10 @@ fn run_wavetrace1(tr: &Traverser, packets: &[Packet], out: &mut [H]) {
 fn run_wavetrace_wide1(tr: &Traverser8, packets: &[Packet], out: &mut [H], ctr: &mut TraversalCounters) {
     let mut stack = tr.wide_stack();
     for (pi, p) in packets.iter().enumerate() {
+        // Set up eight at a time, as the wavefront engine does.
+        let block = p.block();
         for l in 0..p.n {
-            let (o, d) = p.ray(l);
-            let h = tr.intersect1(o, d, f32::INFINITY, &mut stack, ctr);
+            let h = tr.intersect1_lane(&block, l, f32::INFINITY, &mut stack, ctr);
             out[pi * LANES + l] = h.hit().map_or(MISS, |prim| H { prim, t: h.t });
         }
     }
@@ -741,9 +747,9 @@ fn run_wavetrace_occ64(tr: &Traverser64, packets: &[Packet], out: &mut [bool], c
 fn run_wavetrace_occ_wide1(tr: &Traverser8, packets: &[Packet], out: &mut [bool], ctr: &mut TraversalCounters) {
     let mut stack = tr.wide_stack();
     for (pi, p) in packets.iter().enumerate() {
+        let block = p.block();
         for l in 0..p.n {
-            let (o, d) = p.ray(l);
-            out[pi * LANES + l] = tr.occluded1(o, d, p.tmax[l], &mut stack, ctr);
+            out[pi * LANES + l] = tr.occluded1_lane(&block, l, p.tmax[l], &mut stack, ctr);
         }
     }
 }

@@ -9,12 +9,24 @@
 use crate::embree;
 use std::time::Instant;
 use wavetrace::geometry::{Shape, MISS};
+use wavetrace::math::lanes::{F8, LANES};
+use wavetrace::math::vec::V3;
 use wavetrace::math::vec::{dot, length, normalize, Vec3};
-use wavetrace::wavefront::traverse::{TraversalCounters, Traverser8};
+use wavetrace::wavefront::traverse::{RayBlock, TraversalCounters, Traverser8};
 use wavetrace::Scene;
 
 /// A shadow ray: origin, unit direction, `t_max`.
 pub type ShadowRay = (Vec3, Vec3, f32);
+
+/// Up to eight rays as a block (missing lanes repeat the first ray).
+fn block_of(rays: &[ShadowRay]) -> RayBlock {
+    let at = |l: usize| rays.get(l).unwrap_or(&rays[0]);
+    let col = |f: fn(&ShadowRay) -> Vec3| {
+        let c: [Vec3; LANES] = std::array::from_fn(|l| f(at(l)));
+        V3::new(F8::from(c.map(|v| v.x)), F8::from(c.map(|v| v.y)), F8::from(c.map(|v| v.z)))
+    };
+    RayBlock::new(col(|r| r.0), col(|r| r.1))
+}
 
 /// The shadow rays of the primary hits `(o, d, t, prim)`.
 pub fn shadow_rays(scene: &Scene, hits: impl Iterator<Item = (Vec3, Vec3, f32, u32)>) -> Vec<ShadowRay> {
@@ -77,9 +89,13 @@ pub fn measure(
                 }
             }
             _ => {
+                // Set up eight at a time, as the wavefront engine does.
                 let mut last = MISS;
-                for (r, b) in rays.iter().zip(out[2].iter_mut()) {
-                    *b = w8.occluded1_cached(r.0, r.1, r.2, &mut last, &mut stack, &mut ctr);
+                for (rs, bs) in rays.chunks(LANES).zip(out[2].chunks_mut(LANES)) {
+                    let block = block_of(rs);
+                    for (l, (r, b)) in rs.iter().zip(bs).enumerate() {
+                        *b = w8.occluded1_cached_lane(&block, l, r.2, &mut last, &mut stack, &mut ctr);
+                    }
                 }
             }
         }

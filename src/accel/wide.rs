@@ -219,20 +219,44 @@ pub type Rows = [[f32; WIDTH]; 8];
 /// (`max` is the near plane where the ray runs towards −axis), chosen once
 /// per ray, so each box test loads its planes without selects. Kept as byte
 /// offsets, so a load needs no index arithmetic.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClipRows {
     /// Byte offsets of the near rows, then the far rows: each `32·r` for a
-    /// row `r < 6` (only [`ClipRows::new`] makes them).
-    offsets: [usize; 6],
+    /// row `r < 6` (only [`ClipRows::of_octant`] makes them).
+    offsets: [u32; 6],
 }
 
 impl ClipRows {
+    /// The rows of each direction octant (bit `a` of the index set where
+    /// the direction is negative along axis `a`).
+    const OCTANTS: [ClipRows; 8] = {
+        const ROW: u32 = std::mem::size_of::<[f32; WIDTH]>() as u32;
+        let mut t = [ClipRows { offsets: [0; 6] }; 8];
+        let mut oct = 0;
+        while oct < 8 {
+            let mut a = 0;
+            while a < 3 {
+                let neg = (oct >> a) & 1 == 1;
+                t[oct].offsets[a] = ROW * if neg { 3 + a as u32 } else { a as u32 };
+                t[oct].offsets[3 + a] = ROW * if neg { a as u32 } else { 3 + a as u32 };
+                a += 1;
+            }
+            oct += 1;
+        }
+        t
+    };
+
     /// The rows for a ray whose direction is negative along the axes marked in `neg`.
     #[inline(always)]
     pub fn new(neg: [bool; 3]) -> Self {
-        const ROW: usize = std::mem::size_of::<[f32; WIDTH]>();
-        let row = |a: usize, near: bool| ROW * if neg[a] == near { 3 + a } else { a };
-        ClipRows { offsets: [row(0, true), row(1, true), row(2, true), row(0, false), row(1, false), row(2, false)] }
+        Self::of_octant(neg[0] as usize | (neg[1] as usize) << 1 | (neg[2] as usize) << 2)
+    }
+
+    /// The rows for direction octant `oct` (bit `a` set where the
+    /// direction is negative along axis `a`; bits past 2 are ignored).
+    #[inline(always)]
+    pub fn of_octant(oct: usize) -> Self {
+        Self::OCTANTS[oct & 7]
     }
 
     /// The near and far planes of the boxes in `rows`.
@@ -240,11 +264,11 @@ impl ClipRows {
     pub fn planes(&self, rows: &Rows) -> (V3<F8>, V3<F8>) {
         let base = rows.as_ptr() as *const u8;
         let at = |k: usize| -> F8 {
-            // SAFETY: `offsets[k]` is `32·r` with `r < 6` (see `new`), so the
+            // SAFETY: `offsets[k]` is `32·r` with `r < 6` (see `OCTANTS`), so the
             // 32 bytes it starts are row `r` of `rows`, in bounds and aligned
             // as an `[f32; 8]`. (A checked index cost two instructions per
             // plane, 12 of a node visit's ~63.)
-            F8::from(unsafe { std::ptr::read(base.add(self.offsets[k]) as *const [f32; WIDTH]) })
+            F8::from(unsafe { std::ptr::read(base.add(self.offsets[k] as usize) as *const [f32; WIDTH]) })
         };
         (V3::new(at(0), at(1), at(2)), V3::new(at(3), at(4), at(5)))
     }

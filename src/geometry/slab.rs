@@ -19,7 +19,7 @@
 //! tree, packets and the 8-wide tree all return the same hit.
 
 use super::Aabb;
-use crate::math::lanes::Real;
+use crate::math::lanes::{Real, F8, I8};
 use crate::math::vec::V3;
 
 /// Relative widening of the slab interval, 2⁻²⁰.
@@ -69,6 +69,17 @@ pub fn scale_out(x: f32) -> f32 {
     // unless `y` is infinite or NaN; without a branch, as rays set it up.
     let finite = (y & 0x7fff_ffff) < 0x7f80_0000;
     f32::from_bits(y + finite as u32)
+}
+
+/// [`scale_out`] in each lane, bit for bit.
+#[inline(always)]
+pub fn scale_out8(x: F8) -> F8 {
+    use wide::CmpLt;
+    let y: I8 = bytemuck::cast(x * F8::splat(NODE_SCALE));
+    // Both sides are non-negative, so the signed compare is the unsigned one.
+    let finite = (y & I8::splat(0x7fff_ffff)).cmp_lt(I8::splat(0x7f80_0000));
+    // `finite` is −1 where true: subtracting it adds the one ulp.
+    bytemuck::cast(y - finite)
 }
 
 /// The limit [`node_planes`] compares entries with, for a ray whose best
@@ -203,4 +214,31 @@ pub fn pad(b: Aabb) -> Aabb {
     let (y0, y1) = m(b.min.y, b.max.y, e.y);
     let (z0, z1) = m(b.min.z, b.max.z, e.z);
     Aabb { min: V3::new(x0, y0, z0), max: V3::new(x1, y1, z1) }
+}
+
+#[cfg(test)]
+mod scale_out_tests {
+    use super::*;
+
+    /// [`scale_out8`] is [`scale_out`] in every lane: the edges (zeros,
+    /// subnormals, the largest finite values, infinities, NaN) and every
+    /// 4099th bit pattern.
+    #[test]
+    fn scale_out8_is_scale_out_per_lane() {
+        let mut xs: Vec<f32> = vec![0.0, -0.0, 1.0e-45, -1.0e-45, f32::MIN_POSITIVE, f32::MAX, -f32::MAX];
+        xs.extend([f32::INFINITY, f32::NEG_INFINITY, f32::NAN, f32::MAX / NODE_SCALE, -f32::MAX / NODE_SCALE]);
+        xs.extend((0..=u32::MAX).step_by(4099).map(f32::from_bits));
+        for c in xs.chunks(LANES_) {
+            let mut lanes = [0.0f32; LANES_];
+            lanes[..c.len()].copy_from_slice(c);
+            let got = scale_out8(F8::from(lanes)).to_array();
+            for (x, g) in lanes.iter().zip(got) {
+                let want = scale_out(*x);
+                // NaN payloads pass through both as they are.
+                assert_eq!(want.to_bits(), g.to_bits(), "x = {x:e} ({:#x})", x.to_bits());
+            }
+        }
+    }
+
+    const LANES_: usize = crate::math::lanes::LANES;
 }

@@ -4,7 +4,7 @@
 
 use super::packet64::{Traverser64, GROUPS};
 use super::queues::{active, HitQueue, OcclusionQueue, RayQueue, ShadowQueue};
-use super::traverse::Traverser8;
+use super::traverse::{RayBlock, Traverser8, WideEntry};
 use super::KernelStats;
 use crate::frame::options::Traversal;
 use crate::geometry::Ray;
@@ -54,14 +54,8 @@ pub fn intersect(
     match kernel {
         Kernel::Ray1 => {
             let mut stack = tr.wide_stack();
-            for i in 0..rays.blocks() * LANES {
-                let h = if i < rays.len {
-                    let r = rays.get(i);
-                    tr.intersect1(r.o, r.d, f32::INFINITY, &mut stack, &mut stats.work)
-                } else {
-                    RayHit1::miss(f32::INFINITY)
-                };
-                hits.set(i, h);
+            for b in 0..rays.blocks() {
+                single_block(tr, rays, b, &RayBlock::new(rays.o.load8(b), rays.d.load8(b)), hits, &mut stack, stats);
             }
         }
         Kernel::Packet8 => packets(tr, rays, hits, stats),
@@ -71,6 +65,30 @@ pub fn intersect(
     stats.calls += 1;
     stats.rays += rays.len as u64;
     stats.blocks += rays.blocks() as u64;
+}
+
+/// The closest hits of lane block `b` of `rays` (set up as `block`) ray by
+/// ray over the 8-wide BVH. Padding lanes past the queue's end get a miss,
+/// as the packet kernels' inactive lanes do.
+#[inline(always)]
+fn single_block(
+    tr: &Traverser8,
+    rays: &RayQueue,
+    b: usize,
+    block: &RayBlock,
+    hits: &mut HitQueue,
+    stack: &mut Vec<WideEntry>,
+    stats: &mut KernelStats,
+) {
+    for l in 0..LANES {
+        let i = b * LANES + l;
+        let h = if i < rays.len {
+            tr.intersect1_lane(block, l, f32::INFINITY, stack, &mut stats.work)
+        } else {
+            RayHit1::miss(f32::INFINITY)
+        };
+        hits.set(i, h);
+    }
 }
 
 /// Largest extent, on any axis, of the unit directions of a block that
@@ -154,17 +172,7 @@ fn grouped(
             let (a, d) = (active(rays.len, b), rays.d.load8(b));
             if switch && !coherent(&d, a) {
                 stats.switched_blocks += 1;
-                // Padding lanes past the queue's end get a miss, as the
-                // packet kernels' inactive lanes do.
-                for i in b * LANES..(b + 1) * LANES {
-                    let h = if i < rays.len {
-                        let q = rays.get(i);
-                        tr.intersect1(q.o, q.d, f32::INFINITY, &mut stack, &mut stats.work)
-                    } else {
-                        RayHit1::miss(f32::INFINITY)
-                    };
-                    hits.set(i, h);
-                }
+                single_block(tr, rays, b, &RayBlock::new(rays.o.load8(b), d), hits, &mut stack, stats);
                 continue;
             }
             (r[n], act[n], at[n]) = (Ray::new(rays.o.load8(b), d), a, b);
@@ -214,13 +222,14 @@ pub fn occluded_grouped(
             let (a, d) = (active(q.len, b), q.d.load8(b));
             if switch && !shadow_packet(tr, &q.o.load8(b), &d, a) {
                 stats.switched_blocks += 1;
+                let block = RayBlock::new(q.o.load8(b), d);
                 for i in b * LANES..((b + 1) * LANES).min(q.len) {
-                    let s = q.get(i);
                     // The blocker of the previous single ray to the same light first.
-                    if s.light != light {
-                        (light, last) = (s.light, MISS);
+                    if q.light.get(i) != light {
+                        (light, last) = (q.light.get(i), MISS);
                     }
-                    let blocked = tr.occluded1_cached(s.o, s.d, s.t_max, &mut last, &mut stack, &mut stats.work);
+                    let (l, t_max) = (i % LANES, q.t_max.get(i));
+                    let blocked = tr.occluded1_cached_lane(&block, l, t_max, &mut last, &mut stack, &mut stats.work);
                     occ.blocked.set(i, blocked as u32);
                 }
                 continue;

@@ -27,7 +27,7 @@
 //! and every primitive's hits lie inside its leaf's interval), so the
 //! answer is the brute-force one, bit for bit, in any visiting order.
 
-use super::traverse::{TraversalCounters, Traverser8};
+use super::traverse::{RayBlock, TraversalCounters, Traverser8};
 use crate::accel::bvh::Bvh;
 use crate::accel::wide::{meta_count, WideNode, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH};
 #[cfg(doc)]
@@ -414,9 +414,9 @@ impl<'a> Traverser64<'a> {
             for (g, ray) in rays.iter().enumerate() {
                 let (mut t, mut u, mut v, mut p) =
                     (best[g].t.to_array(), [0.0f32; LANES], [0.0f32; LANES], best[g].prim.to_array());
-                let tm = t_max[g].to_array();
-                for (l, o, d) in Self::lanes_of(ray, active[g]) {
-                    let h = self.single.intersect1(o, d, tm[l], &mut stack, ctr);
+                let (tm, block) = (t_max[g].to_array(), RayBlock::of_ray(*ray));
+                for (l, _, _) in Self::lanes_of(ray, active[g]) {
+                    let h = self.single.intersect1_lane(&block, l, tm[l], &mut stack, ctr);
                     (t[l], u[l], v[l], p[l]) = (h.t, h.u, h.v, h.prim);
                 }
                 best[g] = RayHit8 { t: F8::from(t), u: F8::from(u), v: F8::from(v), prim: I8::from(p) };
@@ -448,10 +448,10 @@ impl<'a> Traverser64<'a> {
         let Some(bounds) = Self::bounds(rays, active) else {
             let mut stack = self.single.wide_stack();
             for (g, ray) in rays.iter().enumerate() {
-                let tm = t_max[g].to_array();
+                let (tm, block) = (t_max[g].to_array(), RayBlock::of_ray(*ray));
                 let mut b = [0.0f32; LANES];
-                for (l, o, d) in Self::lanes_of(ray, active[g]) {
-                    if self.single.occluded1(o, d, tm[l], &mut stack, ctr) {
+                for (l, _, _) in Self::lanes_of(ray, active[g]) {
+                    if self.single.occluded1_lane(&block, l, tm[l], &mut stack, ctr) {
                         b[l] = f32::from_bits(u32::MAX);
                     }
                 }

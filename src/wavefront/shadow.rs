@@ -7,7 +7,7 @@
 //! blocked by the same primitive, and any blocker answers an any-hit query.
 
 use super::queues::{active, OcclusionQueue, ShadowQueue};
-use super::traverse::{TraversalCounters, Traverser8};
+use super::traverse::{RayBlock, TraversalCounters, Traverser8};
 use super::{KernelStats, TreeLog};
 use crate::frame::film::{deposit8, PixelSum};
 use crate::frame::stats::RayKind;
@@ -39,13 +39,16 @@ pub fn shadow(
         // against the primitive that blocked the one before to its light.
         let mut last = MISS;
         let mut light = u32::MAX;
-        for i in 0..q.len {
-            if q.light.get(i) != light {
-                (light, last) = (q.light.get(i), MISS);
+        for b in 0..q.blocks() {
+            let block = RayBlock::new(q.o.load8(b), q.d.load8(b));
+            for i in b * LANES..((b + 1) * LANES).min(q.len) {
+                if q.light.get(i) != light {
+                    (light, last) = (q.light.get(i), MISS);
+                }
+                let (l, t_max) = (i % LANES, q.t_max.get(i));
+                let blocked = tr.occluded1_cached_lane(&block, l, t_max, &mut last, &mut stack, &mut stats.work);
+                occ.blocked.set(i, blocked as u32);
             }
-            let s = q.get(i);
-            let blocked = tr.occluded1_cached(s.o, s.d, s.t_max, &mut last, &mut stack, &mut stats.work);
-            occ.blocked.set(i, blocked as u32);
         }
     } else {
         // Eight rays per packet.

@@ -27,12 +27,12 @@ use crate::accel::bvh::{slab, Bvh, STACK};
 use crate::accel::wide::{
     meta_count, ClipRows, LeafBlock, WideNode, SLOT_CONES, SLOT_LANES, SLOT_SPHERES, SLOT_TRIANGLES, SLOT_USED, WIDTH,
 };
-use crate::geometry::slab::{node_limit, node_planes, scale_out, Planes};
+use crate::geometry::slab::{node_limit, node_planes, scale_out, scale_out8, Planes};
 use crate::geometry::{
     intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, Candidate, Ray, RayHit, RayHit1, RayHit8,
     MISS,
 };
-use crate::math::lanes::{Real, F8, I8, LANES};
+use crate::math::lanes::{mask_lane, Real, F8, I8, LANES};
 use crate::math::vec::{Vec3, Vec3x8, V3};
 use crate::scene::Scene;
 
@@ -94,6 +94,88 @@ impl WideRay {
             t_max: F8::splat(t_max),
             inv_far: V3::splat(V3::new(scale_out(inv.x), scale_out(inv.y), scale_out(inv.z))),
         }
+    }
+
+    /// Lane `l` of `b`: bit for bit `WideRay::new(&b.ray.lane(l), t_max)`.
+    #[inline(always)]
+    fn from_block(b: &RayBlock, l: usize, t_max: f32) -> Self {
+        let l = l & (LANES - 1);
+        let s = |v: &F8| F8::splat(v.as_array_ref()[l]);
+        let s3 = |v: &V3<F8>| V3::new(s(&v.x), s(&v.y), s(&v.z));
+        let bit = |m: u32| (m >> l) & 1;
+        let (kx, ky) = (bit(b.kz_x) == 1, bit(b.kz_y) == 1);
+        let mask = <F8 as Real>::mask_splat;
+        let r = &b.ray;
+        WideRay {
+            r: Ray {
+                o: s3(&r.o),
+                d: s3(&r.d),
+                inv: s3(&r.inv),
+                kz_x: mask(kx),
+                kz_y: mask(ky),
+                k: if kx {
+                    0
+                } else if ky {
+                    1
+                } else {
+                    2
+                },
+                sx: s(&r.sx),
+                sy: s(&r.sy),
+                sz: s(&r.sz),
+            },
+            rows: ClipRows::of_octant((bit(b.neg[0]) | bit(b.neg[1]) << 1 | bit(b.neg[2]) << 2) as usize),
+            t_max: F8::splat(t_max),
+            inv_far: s3(&b.inv_far),
+        }
+    }
+}
+
+/// Eight rays' constants of the single-ray traversal, computed eight at a
+/// time: the rays themselves ([`Ray::new`] over the lanes: one 8-wide
+/// division for the reciprocals, the shear), `scale_out` of the
+/// reciprocals, and the direction signs. [`Traverser8::intersect1_lane`]
+/// and [`Traverser8::occluded1_cached_lane`] splat one lane from it, bit
+/// for bit what [`Traverser8::intersect1`] builds from that ray alone. (One
+/// ray's own set-up was about a quarter of a single ray's instructions.)
+pub struct RayBlock {
+    ray: Ray<F8>,
+    inv_far: V3<F8>,
+    /// Per axis, the lanes whose direction is negative (bit `l` for lane `l`).
+    neg: [u32; 3],
+    /// The lanes whose shear axis `kz` is x, and y.
+    kz_x: u32,
+    kz_y: u32,
+}
+
+impl RayBlock {
+    /// The block of the rays `o + t·d`, one per lane.
+    #[inline(always)]
+    pub fn new(o: V3<F8>, d: V3<F8>) -> Self {
+        Self::of_ray(Ray::new(o, d))
+    }
+
+    /// The block of rays already set up as `ray`.
+    #[inline(always)]
+    pub fn of_ray(ray: Ray<F8>) -> Self {
+        let inv = ray.inv;
+        let neg = |v: F8| v.lt(F8::ZERO).move_mask() as u32;
+        RayBlock {
+            inv_far: V3::new(scale_out8(inv.x), scale_out8(inv.y), scale_out8(inv.z)),
+            neg: [neg(inv.x), neg(inv.y), neg(inv.z)],
+            kz_x: ray.kz_x.move_mask() as u32,
+            kz_y: ray.kz_y.move_mask() as u32,
+            ray,
+        }
+    }
+
+    /// Lane `l` as a scalar ray, for the primitives without an 8-wide
+    /// kernel, made where one is tested. (Made once per ray instead, it cost
+    /// balls_s4 +3% of a 257² frame's instructions; as it is, gears_s4 pays
+    /// +0.3% for its polygon leaves.)
+    #[inline(always)]
+    fn lane(&self, l: usize) -> Ray<f32> {
+        self.ray.lane(l)
     }
 }
 
@@ -401,15 +483,25 @@ impl<'a> Traverser8<'a> {
 
     /// The `count` primitives of the wide leaf at `first` against one ray:
     /// eight at a time when they are all spheres, triangles or cones (in
-    /// any mix), else one by one; `true` when the query is done.
+    /// any mix), else one by one (the scalar ray from `r1`); `true` when
+    /// the query is done.
     #[inline(always)]
-    fn leaf1<Q: RayQuery>(&self, q: &mut Q, meta: u32, first: u32, count: u32, ray: &WideRay, r1: &Ray<f32>) -> bool {
+    fn leaf1<Q: RayQuery>(
+        &self,
+        q: &mut Q,
+        meta: u32,
+        first: u32,
+        count: u32,
+        ray: &WideRay,
+        r1: &impl Fn() -> Ray<f32>,
+    ) -> bool {
         let ids = &self.bvh.prim_ids[first as usize..(first + count) as usize];
         if let Some(h) = self.leaf8(meta, first, ray, q.node_limit()) {
             return q.leaf8(&h, ids);
         }
+        let r1 = r1();
         for &i in ids {
-            if q.test(self, i, r1) {
+            if q.test(self, i, &r1) {
                 return true;
             }
         }
@@ -428,7 +520,23 @@ impl<'a> Traverser8<'a> {
         ctr: &mut TraversalCounters,
     ) -> RayHit1 {
         let mut q = Intersect1::new(RayHit1::miss(t_max), t_max);
-        self.traverse1(&mut q, &Ray::new(o, d), t_max, stack, ctr);
+        let r1 = Ray::new(o, d);
+        self.traverse1(&mut q, &WideRay::new(&r1, t_max), || r1, stack, ctr);
+        q.best
+    }
+
+    /// [`Self::intersect1`] of lane `l` of `block`, bit for bit.
+    #[inline]
+    pub fn intersect1_lane(
+        &self,
+        block: &RayBlock,
+        l: usize,
+        t_max: f32,
+        stack: &mut Vec<WideEntry>,
+        ctr: &mut TraversalCounters,
+    ) -> RayHit1 {
+        let mut q = Intersect1::new(RayHit1::miss(t_max), t_max);
+        self.traverse1(&mut q, &WideRay::from_block(block, l, t_max), || block.lane(l), stack, ctr);
         q.best
     }
 
@@ -444,7 +552,8 @@ impl<'a> Traverser8<'a> {
         ctr: &mut TraversalCounters,
     ) -> bool {
         let mut q = Occluded1::new(t_max);
-        self.traverse1(&mut q, &Ray::new(o, d), t_max, stack, ctr);
+        let r1 = Ray::new(o, d);
+        self.traverse1(&mut q, &WideRay::new(&r1, t_max), || r1, stack, ctr);
         q.blocker != MISS
     }
 
@@ -464,15 +573,61 @@ impl<'a> Traverser8<'a> {
         stack: &mut Vec<WideEntry>,
         ctr: &mut TraversalCounters,
     ) -> bool {
-        let ray = Ray::new(o, d);
+        let r1 = Ray::new(o, d);
+        self.occluded1_cached_from(&WideRay::new(&r1, t_max), || r1, t_max, last, stack, ctr)
+    }
+
+    /// [`Self::occluded1_cached`] of lane `l` of `block`.
+    #[inline]
+    pub fn occluded1_cached_lane(
+        &self,
+        block: &RayBlock,
+        l: usize,
+        t_max: f32,
+        last: &mut i32,
+        stack: &mut Vec<WideEntry>,
+        ctr: &mut TraversalCounters,
+    ) -> bool {
+        self.occluded1_cached_from(&WideRay::from_block(block, l, t_max), || block.lane(l), t_max, last, stack, ctr)
+    }
+
+    /// [`Self::occluded1`] of lane `l` of `block`.
+    #[inline]
+    pub fn occluded1_lane(
+        &self,
+        block: &RayBlock,
+        l: usize,
+        t_max: f32,
+        stack: &mut Vec<WideEntry>,
+        ctr: &mut TraversalCounters,
+    ) -> bool {
+        let mut q = Occluded1::new(t_max);
+        let r1 = block.lane(l);
+        self.traverse1(&mut q, &WideRay::from_block(block, l, t_max), || r1, stack, ctr);
+        q.blocker != MISS
+    }
+
+    /// The body of [`Self::occluded1_cached`]. The cached blocker is tested
+    /// with the splat ray: its lanes are the one ray, so lane 0 answers
+    /// as the scalar test would, bit for bit.
+    #[inline(always)]
+    fn occluded1_cached_from(
+        &self,
+        ray: &WideRay,
+        r1: impl Fn() -> Ray<f32>,
+        t_max: f32,
+        last: &mut i32,
+        stack: &mut Vec<WideEntry>,
+        ctr: &mut TraversalCounters,
+    ) -> bool {
         if *last != MISS {
             ctr.single_prims += 1;
-            if self.scene.prims[*last as usize].intersect_fast(&ray, t_max).mask {
+            if mask_lane(self.scene.prims[*last as usize].intersect_fast(&ray.r, ray.t_max).mask, 0) {
                 return true;
             }
         }
         let mut q = Occluded1::new(t_max);
-        self.traverse1(&mut q, &ray, t_max, stack, ctr);
+        self.traverse1(&mut q, ray, r1, stack, ctr);
         *last = q.blocker;
         q.blocker != MISS
     }
@@ -489,26 +644,28 @@ impl<'a> Traverser8<'a> {
     fn traverse1<Q: RayQuery>(
         &self,
         q: &mut Q,
-        r1: &Ray<f32>,
-        t_max: f32,
+        ray: &WideRay,
+        r1: impl Fn() -> Ray<f32>,
         stack: &mut Vec<WideEntry>,
         ctr: &mut TraversalCounters,
     ) {
-        for &i in &self.bvh.unbounded {
-            ctr.single_prims += 1;
-            if q.test(self, i, r1) {
-                return;
+        if !self.bvh.unbounded.is_empty() {
+            let r1 = r1();
+            for &i in &self.bvh.unbounded {
+                ctr.single_prims += 1;
+                if q.test(self, i, &r1) {
+                    return;
+                }
             }
         }
         let wide = &self.bvh.wide.nodes;
         if wide.is_empty() {
             return;
         }
-        let ray = WideRay::new(r1, t_max);
         // Kept in memory, read through the reference: without this the
         // compiler keeps a second copy of the splat ray in spill slots, and
         // each ray pays for both stores (3.4% of single rays' instructions).
-        let ray = std::hint::black_box(&ray);
+        let ray = std::hint::black_box(ray);
         // A stack of fixed size, indexed by hand: `Vec::push`'s capacity
         // checks and `extend_from_slice`'s memcpy cost ~11% of a ray's instructions.
         let size = self.bvh.wide.stack_size();
@@ -525,7 +682,7 @@ impl<'a> Traverser8<'a> {
             let leaf = meta_count(meta);
             if visit && leaf > 0 {
                 ctr.single_prims += leaf as u64;
-                if self.leaf1(q, meta, child, leaf, ray, r1) {
+                if self.leaf1(q, meta, child, leaf, ray, &r1) {
                     return;
                 }
             } else if visit {
@@ -577,7 +734,7 @@ impl<'a> Traverser8<'a> {
                             continue;
                         }
                         ctr.single_prims += leaf as u64;
-                        if self.leaf1(q, node.meta[s], first, leaf, ray, r1) {
+                        if self.leaf1(q, node.meta[s], first, leaf, ray, &r1) {
                             return;
                         }
                     }
@@ -824,5 +981,84 @@ impl RayQuery for Occluded1 {
             self.blocker = ids[bits.trailing_zeros() as usize] as i32;
         }
         bits != 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::rng::Rng;
+
+    /// Every value a single-ray traversal reads of its ray, as bits.
+    fn bits(w: &WideRay) -> Vec<u32> {
+        let r = &w.r;
+        let mut v: Vec<F8> = vec![r.o.x, r.o.y, r.o.z, r.d.x, r.d.y, r.d.z, r.inv.x, r.inv.y, r.inv.z];
+        v.extend([r.kz_x, r.kz_y, r.sx, r.sy, r.sz, w.t_max, w.inv_far.x, w.inv_far.y, w.inv_far.z]);
+        let mut b: Vec<u32> = v.iter().flat_map(|x| x.to_array().map(f32::to_bits)).collect();
+        b.push(r.k as u32);
+        b
+    }
+
+    /// Direction components chosen to break the set-up: zeros of both
+    /// signs, subnormals, ties of |D| between axes, values whose
+    /// reciprocals overflow or whose `scale_out` reaches infinity.
+    const HOSTILE: [f32; 14] = [
+        0.0,
+        -0.0,
+        1.0,
+        -1.0,
+        f32::MIN_POSITIVE,
+        -f32::MIN_POSITIVE,
+        1.0e-45,
+        -1.0e-45,
+        3.0e-39,
+        f32::MAX,
+        -f32::MAX,
+        1.0 / f32::MAX,
+        0.5,
+        -0.5,
+    ];
+
+    /// A lane of a [`RayBlock`] splats, bit for bit, the [`WideRay`] its ray
+    /// makes alone, whatever the other lanes hold (the `_lane` queries rest on it).
+    #[test]
+    fn block_lanes_are_the_rays_alone() {
+        let mut rng = Rng::new(7);
+        let pick = |rng: &mut Rng| -> f32 {
+            match rng.below(3) {
+                0 => HOSTILE[rng.below(HOSTILE.len() as u32) as usize],
+                1 => rng.range(-1.0, 1.0),
+                _ => f32::from_bits(rng.next_u64() as u32 & 0x7fff_ffff) * if rng.below(2) == 0 { 1.0 } else { -1.0 },
+            }
+        };
+        let mut checked = 0;
+        for _ in 0..20_000 {
+            let mut o = [[0.0f32; LANES]; 3];
+            let mut d = [[0.0f32; LANES]; 3];
+            for l in 0..LANES {
+                for a in 0..3 {
+                    o[a][l] = rng.range(-100.0, 100.0);
+                    d[a][l] = pick(&mut rng);
+                }
+                // Ties of |D| between two or three axes.
+                if rng.below(4) == 0 {
+                    d[1][l] = -d[0][l];
+                    if rng.below(2) == 0 {
+                        d[2][l] = d[0][l];
+                    }
+                }
+            }
+            let v = |c: &[[f32; LANES]; 3]| V3::new(F8::from(c[0]), F8::from(c[1]), F8::from(c[2]));
+            let block = RayBlock::new(v(&o), v(&d));
+            for l in 0..LANES {
+                let t_max = if l % 2 == 0 { f32::INFINITY } else { rng.range(0.0, 10.0) };
+                let alone = Ray::new(V3::new(o[0][l], o[1][l], o[2][l]), V3::new(d[0][l], d[1][l], d[2][l]));
+                let (a, b) = (WideRay::new(&alone, t_max), WideRay::from_block(&block, l, t_max));
+                assert_eq!(bits(&a), bits(&b), "lane {l}: D = {:?}", alone.d);
+                assert_eq!(a.rows, b.rows, "lane {l}: D = {:?}", alone.d);
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 160_000);
     }
 }
