@@ -104,15 +104,16 @@ impl WideRay {
         let s3 = |v: &V3<F8>| V3::new(s(&v.x), s(&v.y), s(&v.z));
         let bit = |m: u32| (m >> l) & 1;
         let (kx, ky) = (bit(b.kz_x) == 1, bit(b.kz_y) == 1);
-        let mask = <F8 as Real>::mask_splat;
         let r = &b.ray;
         WideRay {
             r: Ray {
                 o: s3(&r.o),
                 d: s3(&r.d),
                 inv: s3(&r.inv),
-                kz_x: mask(kx),
-                kz_y: mask(ky),
+                // A mask lane is all ones or all zeros: splatting its bits
+                // is `mask_splat` of the lane, in one load.
+                kz_x: s(&r.kz_x),
+                kz_y: s(&r.kz_y),
                 k: if kx {
                     0
                 } else if ky {
