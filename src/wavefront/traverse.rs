@@ -663,6 +663,22 @@ impl<'a> Traverser8<'a> {
         if wide.is_empty() {
             return;
         }
+        let (nodes, prims) = self.walk1(q, wide, ray, r1, stack);
+        ctr.single_nodes += nodes;
+        ctr.single_prims += prims;
+    }
+
+    /// [`Self::traverse1`] from the root: the node visits and primitive
+    /// tests it took.
+    #[inline(always)]
+    fn walk1<Q: RayQuery>(
+        &self,
+        q: &mut Q,
+        wide: &[WideNode],
+        ray: &WideRay,
+        r1: impl Fn() -> Ray<f32>,
+        stack: &mut Vec<WideEntry>,
+    ) -> (u64, u64) {
         // Kept in memory, read through the reference: without this the
         // compiler keeps a second copy of the splat ray in spill slots, and
         // each ray pays for both stores (3.4% of single rays' instructions).
@@ -674,6 +690,9 @@ impl<'a> Traverser8<'a> {
             stack.resize(size, (0, 0, 0.0));
         }
         let mut sp = 0;
+        // Counted in locals, which stay in registers (through `ctr`, each
+        // visit stored its count).
+        let (mut nodes, mut prims) = (0u64, 0u64);
         // The entry visited now; the rest wait on the stack.
         let mut cur: WideEntry = (0, SLOT_USED, f32::NEG_INFINITY);
         loop {
@@ -682,13 +701,13 @@ impl<'a> Traverser8<'a> {
             let visit = !(Q::ORDERED && t_enter > limit);
             let leaf = meta_count(meta);
             if visit && leaf > 0 {
-                ctr.single_prims += leaf as u64;
+                prims += leaf as u64;
                 if self.leaf1(q, meta, child, leaf, ray, &r1) {
-                    return;
+                    return (nodes, prims);
                 }
             } else if visit {
                 let node = &wide[child as usize];
-                ctr.single_nodes += 1;
+                nodes += 1;
                 let (mut bits, enter) = Self::enter_children(node, ray, limit);
                 if Q::ORDERED && bits != 0 {
                     let s = (bits.trailing_zeros() & 7) as usize;
@@ -734,9 +753,9 @@ impl<'a> Traverser8<'a> {
                             }
                             continue;
                         }
-                        ctr.single_prims += leaf as u64;
+                        prims += leaf as u64;
                         if self.leaf1(q, node.meta[s], first, leaf, ray, &r1) {
-                            return;
+                            return (nodes, prims);
                         }
                     }
                     if let Some(n) = down {
@@ -746,7 +765,7 @@ impl<'a> Traverser8<'a> {
                 }
             }
             if sp == 0 {
-                return;
+                return (nodes, prims);
             }
             sp -= 1;
             cur = stack[sp];
