@@ -152,5 +152,7 @@ expect "gather padding not zero" --lib gather_from
 # scale_out8 without its ulp on normal lanes, and a block's octant with its y and z bits swapped (unit tests in src/geometry/slab.rs, src/wavefront/traverse.rs)
 swap src/geometry/slab.rs '    bytemuck::cast(y - finite)' '    bytemuck::cast(y - (finite & (y.cmp_lt(I8::splat(0x0080_0000)))))'
 expect "scale_out8 without its ulp" --lib scale_out8
-swap src/wavefront/traverse.rs '(bit(b.neg[0]) | bit(b.neg[1]) << 1 | bit(b.neg[2]) << 2)' '(bit(b.neg[0]) | bit(b.neg[2]) << 1 | bit(b.neg[1]) << 2)'
+swap src/wavefront/traverse.rs 'bit(neg(inv.y), 2) | bit(neg(inv.z), 4)' 'bit(neg(inv.y), 4) | bit(neg(inv.z), 2)'
 expect "a block's octant bits swapped" --lib block_lanes
+swap src/wavefront/traverse.rs 'I8::splat(2) + m(ray.kz_x) + m(ray.kz_x) + m(ray.kz_y)' 'I8::splat(2) + m(ray.kz_x) + m(ray.kz_y) + m(ray.kz_y)'
+expect "a block's shear axis miscounted" --lib block_lanes

@@ -102,8 +102,6 @@ impl WideRay {
         let l = l & (LANES - 1);
         let s = |v: &F8| F8::splat(v.as_array_ref()[l]);
         let s3 = |v: &V3<F8>| V3::new(s(&v.x), s(&v.y), s(&v.z));
-        let bit = |m: u32| (m >> l) & 1;
-        let (kx, ky) = (bit(b.kz_x) == 1, bit(b.kz_y) == 1);
         let r = &b.ray;
         WideRay {
             r: Ray {
@@ -114,18 +112,12 @@ impl WideRay {
                 // is `mask_splat` of the lane, in one load.
                 kz_x: s(&r.kz_x),
                 kz_y: s(&r.kz_y),
-                k: if kx {
-                    0
-                } else if ky {
-                    1
-                } else {
-                    2
-                },
+                k: b.k[l] as u8,
                 sx: s(&r.sx),
                 sy: s(&r.sy),
                 sz: s(&r.sz),
             },
-            rows: ClipRows::of_octant((bit(b.neg[0]) | bit(b.neg[1]) << 1 | bit(b.neg[2]) << 2) as usize),
+            rows: ClipRows::of_octant(b.octant[l] as usize),
             t_max: F8::splat(t_max),
             inv_far: s3(&b.inv_far),
         }
@@ -142,11 +134,11 @@ impl WideRay {
 pub struct RayBlock {
     ray: Ray<F8>,
     inv_far: V3<F8>,
-    /// Per axis, the lanes whose direction is negative (bit `l` for lane `l`).
-    neg: [u32; 3],
-    /// The lanes whose shear axis `kz` is x, and y.
-    kz_x: u32,
-    kz_y: u32,
+    /// Per lane, its direction octant (bit `a` set where the direction is
+    /// negative along axis `a`), as [`ClipRows::of_octant`] takes it.
+    octant: [i32; LANES],
+    /// Per lane, its shear axis `kz` (0, 1, 2 for x, y, z), as [`Ray::k`] of the ray alone.
+    k: [i32; LANES],
 }
 
 impl RayBlock {
@@ -160,12 +152,17 @@ impl RayBlock {
     #[inline(always)]
     pub fn of_ray(ray: Ray<F8>) -> Self {
         let inv = ray.inv;
-        let neg = |v: F8| v.lt(F8::ZERO).move_mask() as u32;
+        // Masks as integers: −1 where set, 0 elsewhere.
+        let m = |v: F8| -> I8 { bytemuck::cast(v) };
+        let neg = |v: F8| m(v.lt(F8::ZERO));
+        let bit = |x: I8, b: i32| x & I8::splat(b);
+        let octant = bit(neg(inv.x), 1) | bit(neg(inv.y), 2) | bit(neg(inv.z), 4);
+        // `kz_x` and `kz_y` exclude each other: 2 − 2·[x] − [y].
+        let k = I8::splat(2) + m(ray.kz_x) + m(ray.kz_x) + m(ray.kz_y);
         RayBlock {
             inv_far: V3::new(scale_out8(inv.x), scale_out8(inv.y), scale_out8(inv.z)),
-            neg: [neg(inv.x), neg(inv.y), neg(inv.z)],
-            kz_x: ray.kz_x.move_mask() as u32,
-            kz_y: ray.kz_y.move_mask() as u32,
+            octant: octant.to_array(),
+            k: k.to_array(),
             ray,
         }
     }
