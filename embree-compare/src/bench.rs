@@ -1170,7 +1170,7 @@ fn print_table(rows: &[Vec<String>]) {
     println!();
     println!("Mrays/s (closest hit, one thread); agree% = Embree rtcIntersect1 vs wavetrace Traverser::intersect1");
     print_rows(&head, rows, &[0, 2]);
-    println!("wt wide1: the wavefront engine's single rays over its 8-wide BVH (Traverser8::intersect1)");
+    println!("wt wide1: the wavefront engine's single rays over its 8-wide BVH (Traverser8::intersect1_lane, set up eight at a time)");
     println!(
         "embree16: rtcIntersect16 on 8x2 pixel blocks; wt64: wavetrace's intersect64 on 8x8 pixel blocks (packet64)"
     );
@@ -1195,5 +1195,5 @@ fn print_shadow_table(rows: &[Vec<String>]) {
     println!("Mrays/s (any hit, the shadow rays the wavefront engine casts, in its queue order; one thread)");
     print_rows(&head, rows, &[0]);
     println!("em occ8: rtcOccluded8 (COHERENT); wt any1: the reference's occluded1; wt occ8: occluded8 (binary-tree packets);");
-    println!("wt wide1: Traverser8::occluded1; wt occ64: occluded64 (packet64). diff e/w: Embree vs reference / wavetrace kernels vs reference");
+    println!("wt wide1: Traverser8::occluded1_lane (set up eight at a time); wt occ64: occluded64 (packet64). diff e/w: Embree vs reference / wavetrace kernels vs reference");
 }
