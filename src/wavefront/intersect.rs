@@ -91,6 +91,34 @@ fn single_block(
     }
 }
 
+/// The shadow rays of lane block `b` of `q` (set up as `block`) ray by ray
+/// over the 8-wide BVH, each first tested against the primitive that
+/// blocked the previous single ray to the same light
+/// ([`Traverser8::occluded1_cached_lane`]); `run` is that light and its
+/// blocker, carried from block to block.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn single_shadow_block(
+    tr: &Traverser8,
+    q: &ShadowQueue,
+    b: usize,
+    block: &RayBlock,
+    run: &mut (u32, i32),
+    occ: &mut OcclusionQueue,
+    stack: &mut Vec<WideEntry>,
+    stats: &mut KernelStats,
+) {
+    let (light, last) = run;
+    for i in b * LANES..((b + 1) * LANES).min(q.len) {
+        if q.light.get(i) != *light {
+            (*light, *last) = (q.light.get(i), MISS);
+        }
+        let (l, t_max) = (i % LANES, q.t_max.get(i));
+        let blocked = tr.occluded1_cached_lane(block, l, t_max, last, stack, &mut stats.work);
+        occ.blocked.set(i, blocked as u32);
+    }
+}
+
 /// Largest extent, on any axis, of the unit directions of a block that
 /// [`coherent`] still sends as a packet. Measured on the SPD scenes
 /// (PERF.md §13): reflections off flat facets (gears_s4) stay well inside
@@ -215,7 +243,7 @@ pub fn occluded_grouped(
     let mut at = [0usize; GROUPS];
     let mut blocked = [F8::ZERO; GROUPS];
     let mut n = 0;
-    let (mut last, mut light) = (MISS, u32::MAX);
+    let mut run = (u32::MAX, MISS);
     let blocks = q.blocks();
     for b in 0..=blocks {
         if b < blocks {
@@ -223,15 +251,7 @@ pub fn occluded_grouped(
             if switch && !shadow_packet(tr, &q.o.load8(b), &d, a) {
                 stats.switched_blocks += 1;
                 let block = RayBlock::new(q.o.load8(b), d);
-                for i in b * LANES..((b + 1) * LANES).min(q.len) {
-                    // The blocker of the previous single ray to the same light first.
-                    if q.light.get(i) != light {
-                        (light, last) = (q.light.get(i), MISS);
-                    }
-                    let (l, t_max) = (i % LANES, q.t_max.get(i));
-                    let blocked = tr.occluded1_cached_lane(&block, l, t_max, &mut last, &mut stack, &mut stats.work);
-                    occ.blocked.set(i, blocked as u32);
-                }
+                single_shadow_block(tr, q, b, &block, &mut run, occ, &mut stack, stats);
                 continue;
             }
             (r[n], act[n], t_max[n], at[n]) = (Ray::new(q.o.load8(b), d), a, q.t_max.load8(b), b);

@@ -37,18 +37,10 @@ pub fn shadow(
         // One ray at a time through the 8-wide BVH, in queue order (one
         // light's rays, neighbouring pixels together), each first tested
         // against the primitive that blocked the one before to its light.
-        let mut last = MISS;
-        let mut light = u32::MAX;
+        let mut run = (u32::MAX, MISS);
         for b in 0..q.blocks() {
             let block = RayBlock::new(q.o.load8(b), q.d.load8(b));
-            for i in b * LANES..((b + 1) * LANES).min(q.len) {
-                if q.light.get(i) != light {
-                    (light, last) = (q.light.get(i), MISS);
-                }
-                let (l, t_max) = (i % LANES, q.t_max.get(i));
-                let blocked = tr.occluded1_cached_lane(&block, l, t_max, &mut last, &mut stack, &mut stats.work);
-                occ.blocked.set(i, blocked as u32);
-            }
+            super::intersect::single_shadow_block(tr, q, b, &block, &mut run, occ, &mut stack, stats);
         }
     } else {
         // Eight rays per packet.

@@ -600,8 +600,7 @@ impl<'a> Traverser8<'a> {
         ctr: &mut TraversalCounters,
     ) -> bool {
         let mut q = Occluded1::new(t_max);
-        let r1 = block.lane(l);
-        self.traverse1(&mut q, &WideRay::from_block(block, l, t_max), || r1, stack, ctr);
+        self.traverse1(&mut q, &WideRay::from_block(block, l, t_max), || block.lane(l), stack, ctr);
         q.blocker != MISS
     }
 
