@@ -127,10 +127,11 @@ impl WideRay {
 /// Eight rays' constants of the single-ray traversal, computed eight at a
 /// time: the rays themselves ([`Ray::new`] over the lanes: one 8-wide
 /// division for the reciprocals, the shear), `scale_out` of the
-/// reciprocals, and the direction signs. [`Traverser8::intersect1_lane`]
-/// and [`Traverser8::occluded1_cached_lane`] splat one lane from it, bit
-/// for bit what [`Traverser8::intersect1`] builds from that ray alone. (One
-/// ray's own set-up was about a quarter of a single ray's instructions.)
+/// reciprocals, and the direction signs. [`Traverser8::intersect1_lane`],
+/// [`Traverser8::occluded1_lane`] and [`Traverser8::occluded1_cached_lane`]
+/// splat one lane from it, bit for bit what [`Traverser8::intersect1`]
+/// builds from that ray alone (`tests::block_lanes_are_the_rays_alone`).
+/// (One ray's own set-up was about a quarter of a single ray's instructions.)
 pub struct RayBlock {
     ray: Ray<F8>,
     inv_far: V3<F8>,
