@@ -749,10 +749,14 @@ pub fn render_with_stats(
                 // `rows` its `h` pieces of the image of `w` pixels each: every
                 // pixel is written (checked, since the image is not zeroed).
                 assert!(film.len() == (tile.w * tile.h) as usize && rows.iter().all(|r| r.len() == tile.w as usize));
+                // `spp` in a local: read through `ctx`, it was loaded again
+                // for every pixel (the image writes might alias it), and so
+                // were its power-of-two test and the scale made from it.
+                let spp = ctx.spp;
                 ws.clock.run(Stage::Film, || {
                     for (row, film) in rows.iter_mut().zip(film.chunks_exact(tile.w as usize)) {
                         for (px, sum) in row.iter_mut().zip(film) {
-                            px.write(sum.resolve(ctx.spp).to_array());
+                            px.write(sum.resolve(spp).to_array());
                         }
                     }
                 });
