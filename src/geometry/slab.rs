@@ -219,6 +219,7 @@ pub fn pad(b: Aabb) -> Aabb {
 #[cfg(test)]
 mod scale_out_tests {
     use super::*;
+    use crate::math::lanes::LANES;
 
     /// [`scale_out8`] is [`scale_out`] in every lane: the edges (zeros,
     /// subnormals, the largest finite values, infinities, NaN) and every
@@ -228,8 +229,8 @@ mod scale_out_tests {
         let mut xs: Vec<f32> = vec![0.0, -0.0, 1.0e-45, -1.0e-45, f32::MIN_POSITIVE, f32::MAX, -f32::MAX];
         xs.extend([f32::INFINITY, f32::NEG_INFINITY, f32::NAN, f32::MAX / NODE_SCALE, -f32::MAX / NODE_SCALE]);
         xs.extend((0..=u32::MAX).step_by(4099).map(f32::from_bits));
-        for c in xs.chunks(LANES_) {
-            let mut lanes = [0.0f32; LANES_];
+        for c in xs.chunks(LANES) {
+            let mut lanes = [0.0f32; LANES];
             lanes[..c.len()].copy_from_slice(c);
             let got = scale_out8(F8::from(lanes)).to_array();
             for (x, g) in lanes.iter().zip(got) {
@@ -239,6 +240,4 @@ mod scale_out_tests {
             }
         }
     }
-
-    const LANES_: usize = crate::math::lanes::LANES;
 }

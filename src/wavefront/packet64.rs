@@ -380,17 +380,10 @@ impl<'a> Traverser64<'a> {
         (!packet.unusable()).then(|| Bounds { packet, groups: groups.map(|e| e.bounds()) })
     }
 
-    /// The rays of group `g` lane by lane: `(lane, origin, direction)`.
-    fn lanes_of(
-        ray: &Ray<F8>,
-        active: F8,
-    ) -> impl Iterator<Item = (usize, crate::math::vec::Vec3, crate::math::vec::Vec3)> {
-        let (ox, oy, oz) = (ray.o.x.to_array(), ray.o.y.to_array(), ray.o.z.to_array());
-        let (dx, dy, dz) = (ray.d.x.to_array(), ray.d.y.to_array(), ray.d.z.to_array());
+    /// The active lanes of a group (`active`, a float mask), in order.
+    fn lanes_of(active: F8) -> impl Iterator<Item = usize> {
         let bits = active.move_mask();
-        (0..LANES)
-            .filter(move |l| bits & (1 << l) != 0)
-            .map(move |l| (l, V3::new(ox[l], oy[l], oz[l]), V3::new(dx[l], dy[l], dz[l])))
+        (0..LANES).filter(move |l| bits & (1 << l) != 0)
     }
 
     /// Closest hit per active lane, `0 < t < t_max`, of up to [`GROUPS`]
@@ -415,7 +408,7 @@ impl<'a> Traverser64<'a> {
                 let (mut t, mut u, mut v, mut p) =
                     (best[g].t.to_array(), [0.0f32; LANES], [0.0f32; LANES], best[g].prim.to_array());
                 let (tm, block) = (t_max[g].to_array(), RayBlock::of_ray(*ray));
-                for (l, _, _) in Self::lanes_of(ray, active[g]) {
+                for l in Self::lanes_of(active[g]) {
                     let h = self.single.intersect1_lane(&block, l, tm[l], &mut stack, ctr);
                     (t[l], u[l], v[l], p[l]) = (h.t, h.u, h.v, h.prim);
                 }
@@ -450,7 +443,7 @@ impl<'a> Traverser64<'a> {
             for (g, ray) in rays.iter().enumerate() {
                 let (tm, block) = (t_max[g].to_array(), RayBlock::of_ray(*ray));
                 let mut b = [0.0f32; LANES];
-                for (l, _, _) in Self::lanes_of(ray, active[g]) {
+                for l in Self::lanes_of(active[g]) {
                     if self.single.occluded1_lane(&block, l, tm[l], &mut stack, ctr) {
                         b[l] = f32::from_bits(u32::MAX);
                     }
