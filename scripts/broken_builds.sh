@@ -93,7 +93,7 @@ assert old in s, f"{p}: the text to break is not there"
 open(p, "w").write(s.replace(old, new, 1))
 PY
 }
-expect() { name=$1; shift; cargo test --release "$@" 2>&1 | grep -E "panicked at|rejects a box|test result" | head -3 | cut -c1-220; git checkout -q src; echo "=== $name done"; }
+expect() { name=$1; shift; cargo test --release "$@" 2>&1 | grep -E "panicked at|rejects a box|test result|signal:" | head -3 | cut -c1-220; git checkout -q src; echo "=== $name done"; }
 # The traversals' node test without its margin (tests/node_test.rs): far distances and limits unscaled
 swap src/geometry/slab.rs 'pub const NODE_SCALE: f32 = 1.0 + 1.0 / (1u32 << 18) as f32;' 'pub const NODE_SCALE: f32 = 1.0;'
 expect "node test without its margin" --test node_test
@@ -156,3 +156,12 @@ swap src/wavefront/traverse.rs 'bit(neg(inv.y), 2) | bit(neg(inv.z), 4)' 'bit(ne
 expect "a block's octant bits swapped" --lib block_lanes
 swap src/wavefront/traverse.rs 'I8::splat(2) + m(ray.kz_x) + m(ray.kz_x) + m(ray.kz_y)' 'I8::splat(2) + m(ray.kz_x) + m(ray.kz_y) + m(ray.kz_y)'
 expect "a block's shear axis miscounted" --lib block_lanes
+# The huge-page allocator (src/memory.rs unit test): alloc_zeroed handing out a kept (dirty) block, the pool past its byte bound, realloc keeping a mapping too small
+swap src/memory.rs '        imp::map(imp::mapped_len(l.size()))
+    }' '        self.alloc(l)
+    }'
+expect "alloc_zeroed from the pool" --lib large_blocks
+swap src/memory.rs 'if held + len <= super::KEPT_BYTES {' 'if held + len <= usize::MAX {'
+expect "the pool unbounded" --lib large_blocks
+swap src/memory.rs 'imp::mapped_len(l.size()) == imp::mapped_len(new_size)' 'imp::mapped_len(l.size()) + (2 << 20) >= imp::mapped_len(new_size)'
+expect "realloc into a mapping too small" --lib large_blocks

@@ -10,7 +10,7 @@ import pathlib, re, sys
 
 src = pathlib.Path(__file__).resolve().parent.parent / "src"
 # Lowest first; a module imports only from layers below its own.
-LAYERS = [["math"], ["frame", "geometry"], ["accel", "io"], ["scene"], ["transport"],
+LAYERS = [["math", "memory"], ["frame", "geometry"], ["accel", "io"], ["scene"], ["transport"],
           ["reference", "wavefront"], ["render"], ["tools"], ["bench"]]
 rank = {m: i for i, ms in enumerate(LAYERS) for m in ms}
 # Folders whose files are peers (no parent mod.rs logic): their files must

@@ -46,6 +46,7 @@ pub mod frame;
 pub mod geometry;
 pub mod io;
 pub mod math;
+pub mod memory;
 pub mod reference;
 pub mod render;
 pub mod scene;

@@ -3,6 +3,10 @@
 
 mod cli;
 
+/// Large blocks on huge pages (src/memory.rs): fewer page faults in a frame.
+#[global_allocator]
+static ALLOC: wavetrace::memory::LargePages = wavetrace::memory::LargePages;
+
 /// The CPU check (src/math/cpu.rs), run by the C runtime before std's start-up
 /// and `main`, both of which contain code compiled for the pinned
 /// instruction set (.cargo/config.toml: AVX2, ...): a CPU without it gets
