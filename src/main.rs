@@ -33,6 +33,7 @@ fn real_main() -> ! {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    wavetrace::memory::tune_system_allocator();
     // A bug must not greet the user with a backtrace: one line, and exit 101.
     std::panic::set_hook(Box::new(|info| {
         let msg = info

@@ -14,6 +14,14 @@
 //! which `alloc` does not promise. `alloc_zeroed` of a large block always
 //! maps fresh (zero) pages.
 //!
+//! Smaller blocks come from glibc's arenas, and a thread other than the
+//! main one has its own arena, which glibc grows by one `mprotect` call per
+//! block that does not fit: a worker's first tile reserved its ~100 queue
+//! columns in 0.6–0.9 ms of such calls. [`tune_system_allocator`] keeps
+//! blocks below [`LARGE`] in the arenas and freed memory in them, and
+//! [`warm_thread_arena`] grows a new thread's arena in a few calls, before
+//! any frame starts.
+//!
 //! Linux only; elsewhere this is the system allocator.
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -29,6 +37,36 @@ pub const KEPT_BYTES: usize = 64 << 20;
 
 /// See the module docs.
 pub struct LargePages;
+
+/// How much of a new thread's arena [`warm_thread_arena`] grows: room for
+/// a worker's queues (about 2 MB at the default wave capacity) and more.
+pub const WARM_BYTES: usize = 4 << 20;
+
+/// Set glibc's malloc, once, before threads start: blocks below [`LARGE`]
+/// come from the arenas (not from a mapping of their own), and freed memory
+/// stays in them (no trimming while a frame frees and allocates). Nothing
+/// elsewhere.
+pub fn tune_system_allocator() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: `mallopt` only sets malloc's parameters; it is called before
+    // the thread pool exists.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, LARGE as libc::c_int);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, (64 << 20) as libc::c_int);
+    }
+}
+
+/// Grow the calling thread's malloc arena by [`WARM_BYTES`] in a few large
+/// steps and give the room back to it, untouched (no resident memory): the
+/// thread's later small blocks (a worker's queue columns) then find room
+/// without a system call each. For a pool's threads, at their start.
+/// (Touching the room too, to spare a first frame its page faults, cost
+/// more at start-up than it saved: PERF.md §22.)
+pub fn warm_thread_arena() {
+    let step = LARGE - (64 << 10);
+    let blocks: Vec<Vec<u8>> = (0..WARM_BYTES.div_ceil(step)).map(|_| Vec::with_capacity(step)).collect();
+    drop(std::hint::black_box(blocks));
+}
 
 #[cfg(target_os = "linux")]
 mod imp {
@@ -87,7 +125,7 @@ mod imp {
     pub fn take(len: usize) -> Option<(*mut u8, usize)> {
         let mut pool = POOL.lock().ok()?;
         let best = (0..KEPT).filter(|&i| pool[i].0 != 0 && pool[i].1 >= len).min_by_key(|&i| pool[i].1)?;
-        let (p, l) = std::mem::replace(&mut pool[best], (0, 0));
+        let (p, l) = std::mem::take(&mut pool[best]);
         Some((p as *mut u8, l))
     }
 
@@ -190,7 +228,7 @@ mod tests {
             // Aligned to the huge page; writable over the whole size asked.
             let l = Layout::from_size_align(3 << 20, 64).unwrap();
             let p = a.alloc(l);
-            assert!(!p.is_null() && p as usize % HUGE == 0);
+            assert!(!p.is_null() && (p as usize).is_multiple_of(HUGE));
             for i in 0..l.size() {
                 *p.add(i) = pattern(i);
             }

@@ -33,9 +33,15 @@ pub fn thread_pool(threads: usize) -> Arc<rayon::ThreadPool> {
         return p.clone();
     }
     let mut builder = rayon::ThreadPoolBuilder::new().num_threads(threads);
-    if let Some(cpus) = affinity::allowed().filter(|c| threads > 1 && threads <= c.len()) {
-        builder = builder.start_handler(move |i| affinity::pin(cpus[i]));
-    }
+    // Each worker's malloc arena is grown once here, outside any frame
+    // (src/memory.rs: a first tile otherwise spent 0.6–0.9 ms growing it).
+    let cpus = affinity::allowed().filter(|c| threads > 1 && threads <= c.len());
+    builder = builder.start_handler(move |i| {
+        if let Some(cpus) = &cpus {
+            affinity::pin(cpus[i]);
+        }
+        crate::memory::warm_thread_arena();
+    });
     let p = Arc::new(builder.build().expect("thread pool"));
     pools.push((threads, p.clone()));
     p
