@@ -242,14 +242,17 @@ impl PixelSum {
         // deposits, no wrap, every sum strictly within ±2^53, `spp` a power of
         // two. Then each channel is `fixed_to_f32`'s first case: the sum is
         // exact in f64, the scale 2^-(32 + log2 spp) exact, one rounding.
-        let within = |n: i128| (n as u128).wrapping_add((1 << 53) - 1) < (1 << 54) - 1;
-        if spp.is_power_of_two()
-            && !self.non_finite
-            && self.carry == [0; 3]
-            && within(self.r)
-            && within(self.g)
-            && within(self.b)
-        {
+        // A sum lies strictly within ±2^53 when it fits an i64 (its high
+        // word is its low word's sign) and its low word plus 2^53 − 1 is
+        // below 2^54 − 1 as an unsigned integer. Each test gives a word that
+        // is zero when it passes; the OR of all of them is tested once,
+        // without a branch per channel.
+        let outside = |n: i128| {
+            let (lo, hi) = (n as i64, (n >> 64) as i64);
+            (hi ^ (lo >> 63)) as u64 | ((lo as u64).wrapping_add((1 << 53) - 1) >= (1 << 54) - 1) as u64
+        };
+        let flags = (self.carry[0] | self.carry[1] | self.carry[2]) as u32 as u64 | self.non_finite as u64;
+        if spp.is_power_of_two() && (flags | outside(self.r) | outside(self.g) | outside(self.b)) == 0 {
             let scale = f64::from_bits(((1023 - FRAC_BITS as i32 - spp.trailing_zeros() as i32) as u64) << 52);
             let channel = |n: i128| (n as i64 as f64 * scale) as f32;
             return V3::new(channel(self.r), channel(self.g), channel(self.b));
