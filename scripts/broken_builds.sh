@@ -165,3 +165,8 @@ swap src/memory.rs 'if held + len <= super::KEPT_BYTES {' 'if held + len <= usiz
 expect "the pool unbounded" --lib large_blocks
 swap src/memory.rs 'imp::mapped_len(l.size()) == imp::mapped_len(new_size)' 'imp::mapped_len(l.size()) + (2 << 20) >= imp::mapped_len(new_size)'
 expect "realloc into a mapping too small" --lib large_blocks
+# The packet's extents in one pass (src/wavefront/packet64.rs unit test): inactive lanes counted as not finite, and inactive lanes' values reaching the upper bounds
+swap src/wavefront/packet64.rs 'bad[a] | (act & !good)' 'bad[a] | !good'
+expect "inactive lanes in the finite flags" --lib packet_extents
+swap src/wavefront/packet64.rs 'hi[k] = F8::select(act, *v, -inf).max_cs(hi[k]);' 'hi[k] = (*v).max_cs(hi[k]);'
+expect "inactive lanes in the upper bounds" --lib packet_extents

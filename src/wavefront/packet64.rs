@@ -131,6 +131,40 @@ impl RayExtents {
         e
     }
 
+    /// The active lanes `active[g]` of all the groups `rays[g]` at once:
+    /// the groups' values are reduced lane-wise first, then across the
+    /// lanes once (the same extents as merging each group's
+    /// [`Self::of_group`]).
+    pub fn of_groups(rays: &[Ray<F8>], active: &[F8]) -> Self {
+        let inf = F8::splat(f32::INFINITY);
+        let (mut lo, mut hi) = ([inf; 6], [-inf; 6]);
+        let (mut bad, mut neg, mut pos) = ([F8::ZERO; 3], [F8::ZERO; 3], [F8::ZERO; 3]);
+        for (r, &act) in rays.iter().zip(active) {
+            let (o, i) = ([r.o.x, r.o.y, r.o.z], [r.inv.x, r.inv.y, r.inv.z]);
+            for (k, v) in o.iter().chain(&i).enumerate() {
+                lo[k] = F8::select(act, *v, inf).min_cs(lo[k]);
+                hi[k] = F8::select(act, *v, -inf).max_cs(hi[k]);
+            }
+            for a in 0..3 {
+                // Finite origin, finite non-zero 1/D (NaN fails both).
+                let good = o[a].abs().lt(inf) & i[a].abs().lt(inf) & i[a].abs().gt(F8::ZERO);
+                let n = i[a].lt(F8::ZERO);
+                (bad[a], neg[a], pos[a]) = (bad[a] | (act & !good), neg[a] | (act & n), pos[a] | (act & !n));
+            }
+        }
+        let l = hmin8([lo[0], lo[1], lo[2], lo[3], lo[4], lo[5], inf, inf]).to_array();
+        let h = hmax8([hi[0], hi[1], hi[2], hi[3], hi[4], hi[5], -inf, -inf]).to_array();
+        RayExtents {
+            o_lo: [l[0], l[1], l[2]],
+            o_hi: [h[0], h[1], h[2]],
+            inv_lo: [l[3], l[4], l[5]],
+            inv_hi: [h[3], h[4], h[5]],
+            finite: bad.map(|b| b.none()),
+            any_neg: neg.map(|m| m.any()),
+            any_pos: pos.map(|m| m.any()),
+        }
+    }
+
     /// The extents of both sets of rays.
     pub fn merge(&self, o: &Self) -> Self {
         let f = |x: [f32; 3], y: [f32; 3], g: fn(f32, f32) -> f32| std::array::from_fn(|a| g(x[a], y[a]));
@@ -172,7 +206,7 @@ impl PacketBounds {
     /// The bounds of the active lanes (`active[g]`, a float mask per group)
     /// of `rays`.
     pub fn new(rays: &[Ray<F8>], active: &[F8]) -> Self {
-        rays.iter().zip(active).fold(RayExtents::EMPTY, |e, (r, &a)| e.merge(&RayExtents::of_group(r, a))).bounds()
+        RayExtents::of_groups(rays, active).bounds()
     }
 
     /// No axis bounds anything (every axis has mixed signs or a ray not finite there).
@@ -342,10 +376,22 @@ fn cone_splat(c: &ConeLanes<F8>, b: Corners<F8>, ray: &Ray<F8>, t_max: F8) -> Ca
     intersect_cone_lanes::<F8>(c, b, ray, t_max)
 }
 
-/// The interval bounds of a packet and of each of its groups.
+/// The interval bounds of a packet, and of each of its groups once a leaf
+/// needs them (most packets reach few leaves, or leaves few groups enter).
 struct Bounds {
     packet: PacketBounds,
-    groups: [PacketBounds; GROUPS],
+    groups: [Option<PacketBounds>; GROUPS],
+    /// The lanes the bounds are of: those active on entry.
+    active: [F8; GROUPS],
+}
+
+impl Bounds {
+    /// Group `g`'s bounds (of `rays[g]`'s lanes active on entry).
+    #[inline(always)]
+    fn group(&mut self, g: usize, rays: &[Ray<F8>]) -> &PacketBounds {
+        let active = self.active[g];
+        self.groups[g].get_or_insert_with(|| RayExtents::of_group(&rays[g], active).bounds())
+    }
 }
 
 /// The large-packet traversal of one scene's 8-wide BVH.
@@ -367,17 +413,12 @@ impl<'a> Traverser64<'a> {
     /// instead (Benthin et al. 2012's switch to single rays; the answer is
     /// the same, by the same pruning rule).
     /// Returns `None` for such a packet, else the interval bounds of the
-    /// whole packet and of each group (the groups' extents are found once
-    /// and merged for the packet's).
+    /// whole packet (each group's are made when a leaf first needs them).
     fn bounds(rays: &[Ray<F8>], active: &[F8]) -> Option<Bounds> {
-        let mut groups = [RayExtents::EMPTY; GROUPS];
-        let mut all = RayExtents::EMPTY;
-        for (e, (r, &a)) in groups.iter_mut().zip(rays.iter().zip(active)) {
-            *e = RayExtents::of_group(r, a);
-            all = all.merge(e);
-        }
-        let packet = all.bounds();
-        (!packet.unusable()).then(|| Bounds { packet, groups: groups.map(|e| e.bounds()) })
+        let packet = RayExtents::of_groups(rays, active).bounds();
+        let mut act = [F8::ZERO; GROUPS];
+        act[..active.len()].copy_from_slice(active);
+        (!packet.unusable()).then_some(Bounds { packet, groups: [None; GROUPS], active: act })
     }
 
     /// The active lanes of a group (`active`, a float mask), in order.
@@ -402,7 +443,7 @@ impl<'a> Traverser64<'a> {
         for (b, &t) in best.iter_mut().zip(t_max) {
             *b = RayHit8::miss(t);
         }
-        let Some(bounds) = Self::bounds(rays, active) else {
+        let Some(mut bounds) = Self::bounds(rays, active) else {
             let mut stack = self.single.wide_stack();
             for (g, ray) in rays.iter().enumerate() {
                 let (mut t, mut u, mut v, mut p) =
@@ -419,7 +460,7 @@ impl<'a> Traverser64<'a> {
         let mut q = Closest64 { best, t_max, active, reach: 0.0 };
         q.settle();
         let mut c = TraversalCounters::default();
-        self.packet(&mut q, rays, &bounds, &mut c);
+        self.packet(&mut q, rays, &mut bounds, &mut c);
         ctr.add(&c);
     }
 
@@ -438,7 +479,7 @@ impl<'a> Traverser64<'a> {
         let mut live = [F8::ZERO; GROUPS];
         live[..n].copy_from_slice(active);
         blocked.fill(F8::ZERO);
-        let Some(bounds) = Self::bounds(rays, active) else {
+        let Some(mut bounds) = Self::bounds(rays, active) else {
             let mut stack = self.single.wide_stack();
             for (g, ray) in rays.iter().enumerate() {
                 let (tm, block) = (t_max[g].to_array(), RayBlock::of_ray(*ray));
@@ -457,7 +498,7 @@ impl<'a> Traverser64<'a> {
         );
         let mut q = Occluded64 { blocked, live, t_max, reach: node_limit(t_hi) };
         let mut c = TraversalCounters::default();
-        self.packet(&mut q, rays, &bounds, &mut c);
+        self.packet(&mut q, rays, &mut bounds, &mut c);
         ctr.add(&c);
     }
 
@@ -478,7 +519,7 @@ impl<'a> Traverser64<'a> {
     /// [`crate::geometry::Shape`] holds, contiguous in memory, splat over
     /// the group's rays: the formula of `Sphere::intersect`,
     /// `Triangle::intersect` and `Cone::intersect`), after a cull of their eight padded boxes by
-    /// the group's interval bounds `gb[g]` (a primitive's hits lie inside its
+    /// the group's interval bounds (`gb.group(g, rays)`) (a primitive's hits lie inside its
     /// box, so a box every ray of the group rejects holds none of its hits);
     /// other primitives go through [`crate::geometry::Shape::intersect`].
     #[inline(always)]
@@ -489,7 +530,7 @@ impl<'a> Traverser64<'a> {
         first: u32,
         meta: u32,
         rays: &[Ray<F8>],
-        gb: &[PacketBounds; GROUPS],
+        gb: &mut Bounds,
         enter: &[F8; GROUPS],
         mut groups: u32,
     ) -> u64 {
@@ -525,7 +566,7 @@ impl<'a> Traverser64<'a> {
             let g = gs.trailing_zeros() as usize;
             gs &= gs - 1;
             let t_hi = hmax(F8::select(enter[g], q.limit(g), F8::splat(f32::NEG_INFINITY)));
-            keep[g] = gb[g].cull_boxes(bmin, bmax, node_limit(t_hi)).0.move_mask() as u32 & all;
+            keep[g] = gb.group(g, rays).cull_boxes(bmin, bmax, node_limit(t_hi)).0.move_mask() as u32 & all;
             tests += keep[g].count_ones() as u64;
             any |= keep[g];
         }
@@ -590,7 +631,7 @@ impl<'a> Traverser64<'a> {
     #[inline(always)]
     /// `b` bounds the rays active on entry (a superset of those still live
     /// after the unbounded primitives, so its culls stay conservative).
-    fn packet<Q: Query64>(&self, q: &mut Q, rays: &[Ray<F8>], b: &Bounds, ctr: &mut TraversalCounters) {
+    fn packet<Q: Query64>(&self, q: &mut Q, rays: &[Ray<F8>], b: &mut Bounds, ctr: &mut TraversalCounters) {
         let n = rays.len();
         for &i in &self.bvh.unbounded {
             for (g, ray) in rays.iter().enumerate() {
@@ -610,7 +651,7 @@ impl<'a> Traverser64<'a> {
         if wide.is_empty() || first == n {
             return;
         }
-        let (bounds, gb) = (&b.packet, &b.groups);
+        let bounds = b.packet;
         let mut stack: Vec<Entry> = Vec::with_capacity(self.bvh.wide.stack_size());
         let mut next = Some(Entry {
             child: 0,
@@ -652,7 +693,7 @@ impl<'a> Traverser64<'a> {
                     }
                 }
                 if groups != 0 {
-                    ctr.prims += self.leaf(q, e.child, e.meta, rays, gb, &enter, groups);
+                    ctr.prims += self.leaf(q, e.child, e.meta, rays, b, &enter, groups);
                     if q.settle() {
                         return;
                     }
@@ -732,6 +773,76 @@ impl<'a> Traverser64<'a> {
                 } else {
                     stack.push(entry);
                 }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::rng::Rng;
+
+    /// Values chosen to break a reduction: zeros of both signs, NaN, the
+    /// infinities, subnormals, the largest floats.
+    const HOSTILE: [f32; 10] =
+        [0.0, -0.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1.0e-45, -1.0e-45, f32::MAX, -f32::MAX, 1.0];
+
+    /// The packet's extents found at once ([`RayExtents::of_groups`], what
+    /// the traversal uses) are those of merging each group's
+    /// ([`RayExtents::of_group`]): the same flags, and the same bounds on
+    /// every axis that is finite (a non-finite axis is never used; its
+    /// values then depend on where a NaN met the reduction, as do zeros'
+    /// signs, which no comparison sees).
+    #[test]
+    fn packet_extents_are_the_merge_of_the_groups() {
+        let mut rng = Rng::new(11);
+        let pick = |rng: &mut Rng, hostile: bool| {
+            if hostile && rng.below(4) == 0 {
+                HOSTILE[rng.below(HOSTILE.len() as u32) as usize]
+            } else {
+                rng.range(-10.0, 10.0)
+            }
+        };
+        for trial in 0..20_000 {
+            let n = 1 + rng.below(GROUPS as u32) as usize;
+            let hostile = trial % 2 == 0;
+            let mut rays = Vec::new();
+            let mut active = Vec::new();
+            for _ in 0..n {
+                let mut c = [[0.0f32; LANES]; 6];
+                for lanes in c.iter_mut() {
+                    for x in lanes.iter_mut() {
+                        *x = pick(&mut rng, hostile);
+                    }
+                }
+                // Same signs on an axis in most packets, so that it is usable.
+                let v = |a: [f32; LANES]| F8::from(a);
+                let o = V3::new(v(c[0]), v(c[1]), v(c[2]));
+                let d = V3::new(v(c[3]), v(c[4]), v(c[5]));
+                let d = if trial % 3 == 0 { V3::new(d.x.abs(), d.y.abs(), -d.z.abs()) } else { d };
+                rays.push(Ray::new(o, d));
+                let bits = rng.below(1 << LANES);
+                active.push(F8::from(std::array::from_fn::<f32, LANES, _>(|l| {
+                    f32::from_bits(if bits >> l & 1 == 1 { u32::MAX } else { 0 })
+                })));
+            }
+            let merged =
+                rays.iter().zip(&active).fold(RayExtents::EMPTY, |e, (r, &a)| e.merge(&RayExtents::of_group(r, a)));
+            let once = RayExtents::of_groups(&rays, &active);
+            assert_eq!(once.finite, merged.finite, "trial {trial}");
+            assert_eq!(once.any_neg, merged.any_neg, "trial {trial}");
+            assert_eq!(once.any_pos, merged.any_pos, "trial {trial}");
+            for a in (0..3).filter(|&a| merged.finite[a]) {
+                let same = |x: f32, y: f32| x == y;
+                assert!(
+                    same(once.o_lo[a], merged.o_lo[a]) && same(once.o_hi[a], merged.o_hi[a]),
+                    "trial {trial} axis {a}"
+                );
+                assert!(
+                    same(once.inv_lo[a], merged.inv_lo[a]) && same(once.inv_hi[a], merged.inv_hi[a]),
+                    "trial {trial} axis {a}"
+                );
             }
         }
     }
