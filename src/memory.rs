@@ -9,9 +9,9 @@
 //! smaller goes to the system allocator unchanged.
 //!
 //! Freed large blocks are kept for reuse (up to [`KEPT`] of them and
-//! [`KEPT_BYTES`] in all; the smallest that fits is taken) so that a benchmark's repeated frames do not
-//! fault their pages in again; the memory returned is then not zeroed,
-//! which `alloc` does not promise. `alloc_zeroed` of a large block always
+//! [`KEPT_BYTES`] in all; a block of the same mapped length is taken) so
+//! that a benchmark's repeated frames do not fault their pages in again;
+//! the memory returned is then not zeroed, which `alloc` does not promise. `alloc_zeroed` of a large block always
 //! maps fresh (zero) pages.
 //!
 //! Smaller blocks come from glibc's arenas, and a thread other than the
@@ -121,12 +121,12 @@ mod imp {
         aligned as *mut u8
     }
 
-    /// A kept mapping of at least `len` bytes (the smallest), if any.
-    pub fn take(len: usize) -> Option<(*mut u8, usize)> {
+    /// A kept mapping of exactly `len` bytes, if any (exactly: `dealloc`
+    /// knows a block's mapping only by its size).
+    pub fn take(len: usize) -> Option<*mut u8> {
         let mut pool = POOL.lock().ok()?;
-        let best = (0..KEPT).filter(|&i| pool[i].0 != 0 && pool[i].1 >= len).min_by_key(|&i| pool[i].1)?;
-        let (p, l) = std::mem::take(&mut pool[best]);
-        Some((p as *mut u8, l))
+        let slot = pool.iter_mut().find(|e| e.0 != 0 && e.1 == len)?;
+        Some(std::mem::take(slot).0 as *mut u8)
     }
 
     /// Keep the mapping at `p` of `len` bytes for reuse, or unmap it when
@@ -152,15 +152,7 @@ unsafe impl GlobalAlloc for LargePages {
             return System.alloc(l);
         }
         let len = imp::mapped_len(l.size());
-        // A kept mapping may be much larger than asked: take it only when it
-        // wastes at most a quarter.
-        if let Some((p, have)) = imp::take(len) {
-            if have - len <= have / 4 {
-                return p;
-            }
-            imp::give(p, have);
-        }
-        imp::map(len)
+        imp::take(len).unwrap_or_else(|| imp::map(len))
     }
     unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
         if l.size() < LARGE || l.align() > HUGE {
@@ -243,7 +235,8 @@ mod tests {
             let z = a.alloc_zeroed(l);
             assert!((0..l.size()).all(|i| *z.add(i) == 0), "alloc_zeroed returned dirty memory");
             a.dealloc(z, l);
-            // A kept mapping much larger than asked is not taken.
+            // A kept mapping of another length is not taken (its length
+            // would be lost: `dealloc` knows only the block's size).
             let small = Layout::from_size_align(LARGE, 8).unwrap();
             let big = Layout::from_size_align(40 << 20, 8).unwrap();
             let b = a.alloc(big);
