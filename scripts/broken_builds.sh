@@ -156,7 +156,7 @@ swap src/wavefront/traverse.rs 'bit(neg(inv.y), 2) | bit(neg(inv.z), 4)' 'bit(ne
 expect "a block's octant bits swapped" --lib block_lanes
 swap src/wavefront/traverse.rs 'I8::splat(2) + m(ray.kz_x) + m(ray.kz_x) + m(ray.kz_y)' 'I8::splat(2) + m(ray.kz_x) + m(ray.kz_y) + m(ray.kz_y)'
 expect "a block's shear axis miscounted" --lib block_lanes
-# The huge-page allocator (src/memory.rs unit test): alloc_zeroed handing out a kept (dirty) block, the pool past its byte bound, realloc keeping a mapping too small
+# The huge-page allocator (src/memory.rs unit test): alloc_zeroed handing out a kept (dirty) block, the pool past its byte bound, realloc keeping a mapping too small, a longer kept mapping reused
 swap src/memory.rs '        imp::map(imp::mapped_len(l.size()))
     }' '        self.alloc(l)
     }'
@@ -170,3 +170,5 @@ swap src/wavefront/packet64.rs 'bad[a] | (act & !good)' 'bad[a] | !good'
 expect "inactive lanes in the finite flags" --lib packet_extents
 swap src/wavefront/packet64.rs 'hi[k] = F8::select(act, *v, -inf).max_cs(hi[k]);' 'hi[k] = (*v).max_cs(hi[k]);'
 expect "inactive lanes in the upper bounds" --lib packet_extents
+swap src/memory.rs 'e.0 != 0 && e.1 == len' 'e.0 != 0 && e.1 >= len'
+expect "a longer kept mapping reused" --lib large_blocks

@@ -241,8 +241,9 @@ mod tests {
             let big = Layout::from_size_align(40 << 20, 8).unwrap();
             let b = a.alloc(big);
             a.dealloc(b, big);
+            let made = imp::MAPPED.load(Ordering::Relaxed);
             let s = a.alloc(small);
-            assert_ne!(s, b, "a 1 MiB block took a 40 MiB mapping");
+            assert_eq!(imp::MAPPED.load(Ordering::Relaxed), made + 1, "a 1 MiB block took a longer kept mapping");
             a.dealloc(s, small);
 
             // realloc keeps the contents across the threshold, both ways.
