@@ -33,7 +33,7 @@ const HUGE: usize = 2 << 20;
 /// Freed large mappings kept for reuse, at most.
 pub const KEPT: usize = 8;
 /// Bytes of freed mappings kept for reuse, at most.
-pub const KEPT_BYTES: usize = 64 << 20;
+pub const KEPT_BYTES: usize = 32 << 20;
 
 /// See the module docs.
 pub struct LargePages;
@@ -238,7 +238,7 @@ mod tests {
             // A kept mapping of another length is not taken (its length
             // would be lost: `dealloc` knows only the block's size).
             let small = Layout::from_size_align(LARGE, 8).unwrap();
-            let big = Layout::from_size_align(40 << 20, 8).unwrap();
+            let big = Layout::from_size_align(20 << 20, 8).unwrap();
             let b = a.alloc(big);
             a.dealloc(b, big);
             let made = imp::MAPPED.load(Ordering::Relaxed);
