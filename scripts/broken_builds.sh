@@ -2,7 +2,7 @@
 # Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs, polygon_bands.rs, equivalence.rs, film.rs, decimal.rs, lanes.rs, image_written.rs and bvh.rs: each edit below breaks
 # one invariant (of docs/MODEL.md §3, of the exact film of §7, or the scene
 # loaders' number parsing), and the assertion that guards it must fail. The script restores src/ after each (it refuses to run on a dirty src/).
-# Usage: scripts/broken_builds.sh   (about 22 minutes: twenty-two rebuilds)
+# Usage: scripts/broken_builds.sh   (about 40 minutes: one rebuild per break)
 set -u
 cd "$(dirname "$0")/.."
 git diff --quiet -- src || { echo "error: src/ has uncommitted changes; commit or stash them first" >&2; exit 2; }
@@ -172,3 +172,6 @@ swap src/wavefront/packet64.rs 'hi[k] = F8::select(act, *v, -inf).max_cs(hi[k]);
 expect "inactive lanes in the upper bounds" --lib packet_extents
 swap src/memory.rs 'e.0 != 0 && e.1 == len' 'e.0 != 0 && e.1 >= len'
 expect "a longer kept mapping reused" --lib large_blocks
+# The film's one-test fast path ignoring a sum's high word (tests/film.rs: sums past ±2^64 resolve as their low word)
+swap src/frame/film.rs 'let (lo, hi) = (n as i64, (n >> 64) as i64);' 'let (lo, hi) = (n as i64, (n >> 64) as i64 & 0);'
+expect "the film's fast path without the high word" --test film

@@ -60,6 +60,9 @@ pub fn tune_system_allocator() {
 /// steps and give the room back to it, untouched (no resident memory): the
 /// thread's later small blocks (a worker's queue columns) then find room
 /// without a system call each. For a pool's threads, at their start.
+/// Without [`tune_system_allocator`] (a library user's process) glibc maps
+/// these blocks on their own and unmaps them at once: a few wasted calls
+/// per thread, nothing kept.
 /// (Touching the room too, to spare a first frame its page faults, cost
 /// more at start-up than it saved: PERF.md §22.)
 pub fn warm_thread_arena() {

@@ -165,7 +165,8 @@ impl RayExtents {
         }
     }
 
-    /// The extents of both sets of rays.
+    /// The extents of both sets of rays (the definition
+    /// [`Self::of_groups`] is tested against).
     pub fn merge(&self, o: &Self) -> Self {
         let f = |x: [f32; 3], y: [f32; 3], g: fn(f32, f32) -> f32| std::array::from_fn(|a| g(x[a], y[a]));
         let b = |x: [bool; 3], y: [bool; 3], g: fn(bool, bool) -> bool| std::array::from_fn(|a| g(x[a], y[a]));
