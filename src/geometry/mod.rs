@@ -17,7 +17,7 @@ pub use plane::Plane;
 pub use polygon::{Bands, Polygon};
 pub use ray::Ray;
 pub use sphere::{intersect_sphere_lanes, Sphere};
-pub use triangle::intersect_triangle_lanes;
+pub use triangle::{intersect_triangle_lanes, intersect_triangle_rays};
 pub use triangle::Triangle;
 
 use crate::math::lanes::Real;

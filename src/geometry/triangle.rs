@@ -25,13 +25,13 @@ impl Triangle {
         t
     }
 
-    /// The watertight test of [`intersect_triangle_lanes`], clipped to the
-    /// triangle's padded box.
+    /// The watertight test of [`intersect_triangle_lanes`] (as
+    /// [`intersect_triangle_rays`]: one triangle), clipped to the triangle's padded box.
     #[inline(always)]
     pub fn intersect<T: Real>(&self, ray: &Ray<T>, t_max: T) -> Candidate<T> {
         let clip_box = Corners(V3::splat(self.clip.min), V3::splat(self.clip.max));
         let [a, b, c] = self.v;
-        intersect_triangle_lanes(V3::splat(a), V3::splat(b), V3::splat(c), clip_box, ray, t_max)
+        intersect_triangle_rays(V3::splat(a), V3::splat(b), V3::splat(c), clip_box, ray, t_max)
     }
 
     /// `normalize((1 − u − v)·n0 + u·n1 + v·n2)`, or `Ng` without vertex normals.
@@ -92,8 +92,44 @@ impl Triangle {
 ///
 /// Accepted: inside, `det ≠ 0`, `0 < t < t_max`, and `t` within the ray's
 /// interval through the triangle's padded box (planes `near`, `far`).
+///
+/// This form, for one ray against a triangle per lane, computes every
+/// lane; [`intersect_triangle_rays`] is the same test for rays against one
+/// triangle.
 #[inline(always)]
 pub fn intersect_triangle_lanes<T: Real>(
+    a: V3<T>,
+    b: V3<T>,
+    c: V3<T>,
+    clip_box: impl ClipBox<T>,
+    ray: &Ray<T>,
+    t_max: T,
+) -> Candidate<T> {
+    triangle_lanes::<T, false>(a, b, c, clip_box, ray, t_max)
+}
+
+/// [`intersect_triangle_lanes`] for rays (or one ray, `T = f32`) against one
+/// triangle: when no lane passes inside the edges, it answers a miss in
+/// every lane before the division and the box clip. Coherent rays mostly
+/// agree on a triangle, so the branch is taken or not for all of them;
+/// with a different triangle per lane it is rarely taken and mispredicted,
+/// which is why the other form has none. A miss's `t`, `u` and `v` are
+/// never read (every consumer masks them), so the answer is the same bits.
+#[inline(always)]
+pub fn intersect_triangle_rays<T: Real>(
+    a: V3<T>,
+    b: V3<T>,
+    c: V3<T>,
+    clip_box: impl ClipBox<T>,
+    ray: &Ray<T>,
+    t_max: T,
+) -> Candidate<T> {
+    triangle_lanes::<T, true>(a, b, c, clip_box, ray, t_max)
+}
+
+/// The one formula of both forms; `EARLY_MISS` adds the all-outside exit.
+#[inline(always)]
+fn triangle_lanes<T: Real, const EARLY_MISS: bool>(
     a: V3<T>,
     b: V3<T>,
     c: V3<T>,
@@ -117,12 +153,16 @@ pub fn intersect_triangle_lanes<T: Real>(
     let zero = T::zero();
     let neg = u.lt(zero) | v.lt(zero) | w.lt(zero);
     let pos = u.gt(zero) | v.gt(zero) | w.gt(zero);
+    let outside = neg & pos;
+    if EARLY_MISS && !T::mask_any(!outside) {
+        return Candidate { mask: outside & !outside, t: zero, u: zero, v: zero };
+    }
     /* distance and barycentrics */
     let det = u + v + w;
     let tn = u * (ray.sz * az) + v * (ray.sz * bz) + w * (ray.sz * cz);
     let inv_det = T::one() / det;
     let t = tn * inv_det;
-    let inside = !(neg & pos) & !det.eq(zero);
+    let inside = !outside & !det.eq(zero);
     let mask = clip(inside & in_range(t, t_max), clip_box, ray.o, ray.inv, t);
     Candidate { mask, t, u: v * inv_det, v: w * inv_det }
 }

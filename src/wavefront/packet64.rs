@@ -34,7 +34,7 @@ use crate::accel::wide::{meta_count, WideNode, SLOT_LANES, SLOT_SPHERES, SLOT_TR
 use crate::geometry::slab::node_planes;
 use crate::geometry::slab::{node_limit, scale_out, slab, slab_planes, Corners, NODE_FLOOR};
 use crate::geometry::{
-    intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, Candidate, ConeLanes, Ray, RayHit8,
+    intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_rays, Candidate, ConeLanes, Ray, RayHit8,
 };
 use crate::math::lanes::{hmax, hmax8, hmin8, Real, F8, I8, LANES};
 use crate::math::vec::V3;
@@ -594,7 +594,7 @@ impl<'a> Traverser64<'a> {
             if kind == SLOT_TRIANGLES {
                 let (p0, p1, p2) = (v(0), v(3), v(6));
                 Self::each_group(q, id, gs, rays, enter, |ray, t_max| {
-                    intersect_triangle_lanes::<F8>(p0, p1, p2, b, ray, t_max)
+                    intersect_triangle_rays::<F8>(p0, p1, p2, b, ray, t_max)
                 });
             } else if kind == SLOT_SPHERES {
                 let (centre, r2) = (v(0), x(3));
