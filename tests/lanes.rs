@@ -307,6 +307,59 @@ fn lanes_triangle_every_lane_equals_scalar_bits() {
     assert!(total_hits > 1000, "{total_hits}");
 }
 
+/// The early miss of `intersect_triangle_rays` (rays against one
+/// triangle, the form `Triangle::intersect` and the large packets use)
+/// changes no answer: per lane, the same mask as the branch-free
+/// `intersect_triangle_lanes` on the same inputs, and the same `t`, `u`,
+/// `v` where it hits. Blocks of rays aimed at the triangle's interior,
+/// edges and vertices, grazing and in its plane, mixed with rays that miss
+/// (so blocks with no ray inside the edges, some, and all occur).
+#[test]
+fn lanes_triangle_early_miss_is_the_full_test() {
+    use wavetrace::geometry::slab::Corners;
+    use wavetrace::geometry::{intersect_triangle_lanes, intersect_triangle_rays};
+    let mut r = Rng::new(107);
+    let (mut none, mut mixed, mut hits) = (0, 0, 0);
+    for k in 0..12 {
+        let c = r.v3(-3.0, 3.0);
+        let t = if k == 0 {
+            Triangle::new(V3::new(0.0, 0.0, 0.0), V3::new(3.0, 0.0, 0.0), V3::new(1.5, 1e-4, 0.0), None)
+        } else {
+            Triangle::new(c + r.v3(-2.0, 2.0), c + r.v3(-2.0, 2.0), c + r.v3(-2.0, 2.0), None)
+        };
+        let mut rays = Vec::new();
+        triangle_rays(&mut r, &t, &mut rays);
+        shuffle(&mut rays, &mut r);
+        let [a, b, c] = t.vertices().map(V3::splat);
+        let boxes = Corners(V3::splat(t.clip.min), V3::splat(t.clip.max));
+        for block in rays.chunks(LANES) {
+            let get = |i: usize| block.get(i).copied().unwrap_or(block[0]);
+            let o = pack(&std::array::from_fn(|i| get(i).0));
+            let d = pack(&std::array::from_fn(|i| get(i).1));
+            let t_max = f8(std::array::from_fn(|i| get(i).2));
+            let ray = GRay::<F8>::new(o, d);
+            let full = intersect_triangle_lanes::<F8>(a, b, c, boxes, &ray, t_max);
+            let fast = intersect_triangle_rays::<F8>(a, b, c, boxes, &ray, t_max);
+            assert_eq!(fast.mask.move_mask(), full.mask.move_mask(), "mask, block {block:?}");
+            let m = full.mask.move_mask();
+            for i in (0..LANES).filter(|&i| m & 1 << i != 0) {
+                for (x, y) in [(fast.t, full.t), (fast.u, full.u), (fast.v, full.v)] {
+                    assert_eq!(lane(x, i).to_bits(), lane(y, i).to_bits(), "lane {i} of {block:?}");
+                }
+                hits += 1;
+            }
+            // Blocks where no ray hits (among them those the early miss
+            // answers) and blocks of hits and misses together.
+            if m == 0 {
+                none += 1;
+            } else if m != 0xff {
+                mixed += 1;
+            }
+        }
+    }
+    assert!(hits > 1000 && none > 100 && mixed > 100, "hits {hits}, blocks of misses {none}, mixed {mixed}");
+}
+
 #[test]
 fn lanes_smooth_triangle_every_lane_equals_scalar_bits() {
     let mut r = Rng::new(104);

@@ -110,11 +110,14 @@ pub fn intersect_triangle_lanes<T: Real>(
 
 /// [`intersect_triangle_lanes`] for rays (or one ray, `T = f32`) against one
 /// triangle: when no lane passes inside the edges, it answers a miss in
-/// every lane before the division and the box clip. Coherent rays mostly
-/// agree on a triangle, so the branch is taken or not for all of them;
-/// with a different triangle per lane it is rarely taken and mispredicted,
-/// which is why the other form has none. A miss's `t`, `u` and `v` are
-/// never read (every consumer masks them), so the answer is the same bits.
+/// every lane (`t = u = v = 0`) before the division and the box clip, and
+/// a lane outside the edges gets the same zeros when its block goes on, so
+/// that every lane is the scalar call's bits. Coherent rays mostly agree
+/// on a triangle, so the branch is taken or not for all of them; with a
+/// different triangle per lane it is taken less often and mispredicted,
+/// which is why the other form has none. The two forms differ only in the
+/// values of missing lanes, which no consumer reads (a candidate is taken
+/// under its mask).
 #[inline(always)]
 pub fn intersect_triangle_rays<T: Real>(
     a: V3<T>,
@@ -164,5 +167,12 @@ fn triangle_lanes<T: Real, const EARLY_MISS: bool>(
     let t = tn * inv_det;
     let inside = !outside & !det.eq(zero);
     let mask = clip(inside & in_range(t, t_max), clip_box, ray.o, ray.inv, t);
-    Candidate { mask, t, u: v * inv_det, v: w * inv_det }
+    let (u, v) = (v * inv_det, w * inv_det);
+    if EARLY_MISS {
+        // A lane outside the edges gets the early miss's zeros in a block
+        // that goes on too, so each lane is still the one-lane call's bits.
+        let keep = !outside;
+        return Candidate { mask, t: T::select(keep, t, zero), u: T::select(keep, u, zero), v: T::select(keep, v, zero) };
+    }
+    Candidate { mask, t, u, v }
 }
