@@ -175,3 +175,8 @@ expect "a longer kept mapping reused" --lib large_blocks
 # The film's one-test fast path ignoring a sum's high word (tests/film.rs: sums past ±2^64 resolve as their low word)
 swap src/frame/film.rs 'let (lo, hi) = (n as i64, (n >> 64) as i64);' 'let (lo, hi) = (n as i64, (n >> 64) as i64 & 0);'
 expect "the film's fast path without the high word" --test film
+# The triangle test's early miss (rays against one triangle) decided on the wrong edge signs, and a block that goes on without the early miss's zeros in its outside lanes (tests/lanes.rs)
+swap src/geometry/triangle.rs 'if EARLY_MISS && !T::mask_any(!outside) {' 'if EARLY_MISS && !T::mask_any(!pos) {'
+expect "triangle early miss on the wrong edges" --test lanes triangle
+swap src/geometry/triangle.rs '            t: T::select(keep, t, zero),' '            t,'
+expect "triangle block going on without the early miss's zeros" --test lanes triangle

@@ -17,8 +17,8 @@ pub use plane::Plane;
 pub use polygon::{Bands, Polygon};
 pub use ray::Ray;
 pub use sphere::{intersect_sphere_lanes, Sphere};
-pub use triangle::{intersect_triangle_lanes, intersect_triangle_rays};
 pub use triangle::Triangle;
+pub use triangle::{intersect_triangle_lanes, intersect_triangle_rays};
 
 use crate::math::lanes::Real;
 use crate::math::vec::{Vec3, V3};

@@ -172,7 +172,12 @@ fn triangle_lanes<T: Real, const EARLY_MISS: bool>(
         // A lane outside the edges gets the early miss's zeros in a block
         // that goes on too, so each lane is still the one-lane call's bits.
         let keep = !outside;
-        return Candidate { mask, t: T::select(keep, t, zero), u: T::select(keep, u, zero), v: T::select(keep, v, zero) };
+        return Candidate {
+            mask,
+            t: T::select(keep, t, zero),
+            u: T::select(keep, u, zero),
+            v: T::select(keep, v, zero),
+        };
     }
     Candidate { mask, t, u, v }
 }
