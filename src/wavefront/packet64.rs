@@ -34,7 +34,8 @@ use crate::accel::wide::{meta_count, WideNode, SLOT_LANES, SLOT_SPHERES, SLOT_TR
 use crate::geometry::slab::node_planes;
 use crate::geometry::slab::{node_limit, scale_out, slab, slab_planes, Corners, NODE_FLOOR};
 use crate::geometry::{
-    intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_rays, Candidate, ConeLanes, Ray, RayHit8,
+    intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, intersect_triangle_rays, Candidate,
+    ConeLanes, Ray, RayHit8,
 };
 use crate::math::lanes::{hmax, hmax8, hmin8, Real, F8, I8, LANES};
 use crate::math::vec::V3;
@@ -593,8 +594,16 @@ impl<'a> Traverser64<'a> {
             let id = ids[j];
             if kind == SLOT_TRIANGLES {
                 let (p0, p1, p2) = (v(0), v(3), v(6));
+                // Closest hits take the form with the early miss (eye rays
+                // mostly agree on a triangle); any-hit queries the branch-free
+                // one (shadow packets, measured slower with the branch).
+                // They differ only in missing lanes' values, which `take` ignores.
                 Self::each_group(q, id, gs, rays, enter, |ray, t_max| {
-                    intersect_triangle_rays::<F8>(p0, p1, p2, b, ray, t_max)
+                    if Q::ORDERED {
+                        intersect_triangle_rays::<F8>(p0, p1, p2, b, ray, t_max)
+                    } else {
+                        intersect_triangle_lanes::<F8>(p0, p1, p2, b, ray, t_max)
+                    }
                 });
             } else if kind == SLOT_SPHERES {
                 let (centre, r2) = (v(0), x(3));
