@@ -72,6 +72,24 @@ pub fn shade(
                 continue;
             }
         }
+        // A whole block of hits of one Fresnel model: shaded as a group
+        // made straight from the queues' lane blocks.
+        if tree.is_none() && i % LANES == 0 && i + LANES <= end {
+            let b = i / LANES;
+            if let Some(mut g) = block_group(scene, max_depth, rays, hits, b) {
+                if kind == RayKind::Primary {
+                    counts.primary_hits += LANES as u64;
+                }
+                if i + LANES + PREFETCH <= end {
+                    for &p in &hits.prim.blocks()[b + 1].0 {
+                        prefetch(scene, p);
+                    }
+                }
+                flush(scene, &mut g, out);
+                next = i + LANES;
+                continue;
+            }
+        }
         // The primitive a later hit needs, fetched into cache ahead of time:
         // hits come in queue order, and each reads its primitive's record.
         if i + PREFETCH < end {
@@ -276,6 +294,53 @@ impl Group {
         (self.pixel[l], self.depth[l]) = (ray.pixel, ray.depth);
         self.n = l + 1;
     }
+}
+
+/// Lane block `b` of `rays` as a full [`Group`], when all eight are hits
+/// of materials of one Fresnel model (else `None`, and the block is shaded
+/// hit by hit). Each lane holds what [`HitPoint::at`] and [`Group::push`]
+/// would store for its hit, bit for bit: the surface point, normals, `ε`
+/// and `kd` lane by lane; the ray's direction, throughput, medium, pixel
+/// and depth, and the hit's `t`, as the queues' blocks hold them (one
+/// copy of each block instead of eight lane loads and stores).
+#[inline(always)]
+fn block_group(scene: &Scene, max_depth: u32, rays: &RayQueue, hits: &HitQueue, b: usize) -> Option<Group> {
+    let prims = hits.prim.blocks()[b].0;
+    if prims.contains(&MISS) {
+        return None;
+    }
+    let material = prims.map(|p| scene.prim_material[p as usize]);
+    let model = scene.materials[material[0] as usize].fresnel;
+    if material.iter().any(|&m| scene.materials[m as usize].fresnel != model) {
+        return None;
+    }
+    let lanes =
+        |c: &super::queues::V3Column| Lanes3 { x: c.x.blocks()[b].0, y: c.y.blocks()[b].0, z: c.z.blocks()[b].0 };
+    let (o, d) = (lanes(&rays.o), lanes(&rays.d));
+    let (t, u, v) = (hits.t.blocks()[b].0, hits.u.blocks()[b].0, hits.v.blocks()[b].0);
+    let depth = rays.depth.blocks()[b].0;
+    let mut g = Group {
+        n: LANES,
+        d,
+        weight: lanes(&rays.weight),
+        sigma: lanes(&rays.sigma),
+        t,
+        material,
+        spawn: depth.map(|k| f32::from_bits(if k < max_depth { u32::MAX } else { 0 })),
+        pixel: rays.pixel.blocks()[b].0,
+        depth,
+        ..Group::default()
+    };
+    for l in 0..LANES {
+        let at = |v: &Lanes3| Vec3::new(v.x[l], v.y[l], v.z[l]);
+        let sp = scene.prims[prims[l] as usize].surface_at(at(&o), at(&d), t[l], u[l], v[l]);
+        g.p.set(l, sp.p);
+        g.ng.set(l, sp.ng);
+        g.ns.set(l, sp.ns);
+        g.eps[l] = scene.epsilon(sp.p);
+        g.kd.set(l, scene.materials[material[l] as usize].kd_at(sp.p));
+    }
+    Some(g)
 }
 
 /// Shade the group's hits in one [`shading::scatter`] call and queue what it sends on.
