@@ -180,3 +180,12 @@ swap src/geometry/triangle.rs 'if EARLY_MISS && !T::mask_any(!outside) {' 'if EA
 expect "triangle early miss on the wrong edges" --test lanes triangle
 swap src/geometry/triangle.rs '            t: T::select(keep, t, zero),' '            t,'
 expect "triangle block going on without the early miss's zeros" --test lanes triangle
+# The shade stage's block path (src/wavefront/shade.rs, block_group): lanes spawned past the depth cap, every lane given lane 0's material, an ε off by a factor (tests/equivalence.rs)
+swap src/wavefront/shade.rs 'if k < max_depth { u32::MAX }' 'if k <= max_depth { u32::MAX }'
+expect "shade block spawning past the depth cap" --test equivalence
+swap src/wavefront/shade.rs '        material,
+        spawn:' '        material: [material[0]; LANES],
+        spawn:'
+expect "shade block with lane 0's material in every lane" --test equivalence
+swap src/wavefront/shade.rs 'g.eps[l] = scene.epsilon(sp.p);' 'g.eps[l] = scene.epsilon(sp.p) * 1.0001;'
+expect "shade block with its offsets scaled" --test equivalence
