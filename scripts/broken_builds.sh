@@ -2,7 +2,7 @@
 # Deliberately broken builds for tests/exactness.rs, frustum.rs, node_test.rs, polygon_bands.rs, equivalence.rs, film.rs, decimal.rs, lanes.rs, image_written.rs and bvh.rs: each edit below breaks
 # one invariant (of docs/MODEL.md §3, of the exact film of §7, or the scene
 # loaders' number parsing), and the assertion that guards it must fail. The script restores src/ after each (it refuses to run on a dirty src/).
-# Usage: scripts/broken_builds.sh   (about 40 minutes: one rebuild per break)
+# Usage: scripts/broken_builds.sh   (about 45 minutes: one rebuild per break)
 set -u
 cd "$(dirname "$0")/.."
 git diff --quiet -- src || { echo "error: src/ has uncommitted changes; commit or stash them first" >&2; exit 2; }
