@@ -187,5 +187,5 @@ swap src/wavefront/shade.rs '        material,
         spawn:' '        material: [material[0]; LANES],
         spawn:'
 expect "shade block with lane 0's material in every lane" --test equivalence
-swap src/wavefront/shade.rs 'g.eps[l] = scene.epsilon(sp.p);' 'g.eps[l] = scene.epsilon(sp.p) * 1.0001;'
+swap src/wavefront/shade.rs 'g.eps[l] = h.eps;' 'g.eps[l] = h.eps * 1.0001;'
 expect "shade block with its offsets scaled" --test equivalence

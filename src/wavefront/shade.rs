@@ -298,11 +298,12 @@ impl Group {
 
 /// Lane block `b` of `rays` as a full [`Group`], when all eight are hits
 /// of materials of one Fresnel model (else `None`, and the block is shaded
-/// hit by hit). Each lane holds what [`HitPoint::at`] and [`Group::push`]
-/// would store for its hit, bit for bit: the surface point, normals, `ε`
-/// and `kd` lane by lane; the ray's direction, throughput, medium, pixel
-/// and depth, and the hit's `t`, as the queues' blocks hold them (one
-/// copy of each block instead of eight lane loads and stores).
+/// hit by hit). Each lane holds what [`Group::push`] would store for its
+/// hit, bit for bit: the surface point, normals and `ε` of its
+/// [`HitPoint::at`], and `kd`, lane by lane; the ray's direction,
+/// throughput, medium, pixel and depth, and the hit's `t`, as the queues'
+/// blocks hold them (one copy of each block instead of eight lane loads
+/// and stores).
 #[inline(always)]
 fn block_group(scene: &Scene, max_depth: u32, rays: &RayQueue, hits: &HitQueue, b: usize) -> Option<Group> {
     let prims = hits.prim.blocks()[b].0;
@@ -333,12 +334,13 @@ fn block_group(scene: &Scene, max_depth: u32, rays: &RayQueue, hits: &HitQueue, 
     };
     for l in 0..LANES {
         let at = |v: &Lanes3| Vec3::new(v.x[l], v.y[l], v.z[l]);
-        let sp = scene.prims[prims[l] as usize].surface_at(at(&o), at(&d), t[l], u[l], v[l]);
-        g.p.set(l, sp.p);
-        g.ng.set(l, sp.ng);
-        g.ns.set(l, sp.ns);
-        g.eps[l] = scene.epsilon(sp.p);
-        g.kd.set(l, scene.materials[material[l] as usize].kd_at(sp.p));
+        let (weight, sigma) = (at(&g.weight), at(&g.sigma));
+        let h = HitPoint::at(scene, prims[l] as u32, at(&o), at(&d), (t[l], u[l], v[l]), weight, sigma);
+        g.p.set(l, h.p);
+        g.ng.set(l, h.ng);
+        g.ns.set(l, h.ns);
+        g.eps[l] = h.eps;
+        g.kd.set(l, scene.materials[material[l] as usize].kd_at(h.p));
     }
     Some(g)
 }
