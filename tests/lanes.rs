@@ -312,8 +312,9 @@ fn lanes_triangle_every_lane_equals_scalar_bits() {
 /// changes no answer: per lane, the same mask as the branch-free
 /// `intersect_triangle_lanes` on the same inputs, and the same `t`, `u`,
 /// `v` where it hits. Blocks of rays aimed at the triangle's interior,
-/// edges and vertices, grazing and in its plane, mixed with rays that miss
-/// (so blocks with no ray inside the edges, some, and all occur).
+/// edges and vertices, grazing and in its plane, mixed with rays that miss,
+/// shuffled: both blocks with no hit (among them those the early miss
+/// answers) and blocks of hits and misses together must occur.
 #[test]
 fn lanes_triangle_early_miss_is_the_full_test() {
     use wavetrace::geometry::slab::Corners;
