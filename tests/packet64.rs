@@ -57,6 +57,33 @@ fn check(scene: &Scene, rays: &[TestRay], what: &str) -> usize {
     t64.intersect64(&r, &t_max, &act, &mut best, &mut ctr);
     let mut blocked = vec![F8::ZERO; n];
     t64.occluded64(&r, &t_max, &act, &mut blocked, &mut ctr);
+    // The cached form, whatever primitive it tests first: none, a blocker of
+    // one of these rays, an arbitrary one, one out of range.
+    let nearest: Vec<Option<u32>> =
+        rays.iter().map(|&(o, d, tm, a)| if a { tr.intersect1(o, d, tm).hit() } else { None }).collect();
+    let count = scene.prims.len() as u32;
+    let arbitrary = (rays.len() as u32 * 7919) % count.max(1);
+    for first in [u32::MAX, nearest.iter().flatten().copied().next().unwrap_or(0), arbitrary, count] {
+        let mut cached = vec![F8::ZERO; n];
+        let mut last = first;
+        t64.occluded64_cached(&r, &t_max, &act, &mut cached, &mut last, &mut ctr);
+        for (i, &(o, d, tm, a)) in rays.iter().enumerate() {
+            let (g, k) = (i / LANES, i % LANES);
+            if a {
+                assert_eq!(
+                    mask_lane(cached[g], k),
+                    tr.occluded1(o, d, tm),
+                    "{what}: ray {i} o={o:?} d={d:?} t_max={tm}: any hit, first testing {first}, differs"
+                );
+            }
+        }
+        // What it keeps for the next packet is none, or a primitive that blocks one of these rays.
+        if last != u32::MAX {
+            let prim = &scene.prims[last as usize];
+            let blocks = |&(o, d, tm, a): &TestRay| a && prim.intersect::<f32>(&Ray::new(o, d), tm).mask;
+            assert!(rays.iter().any(blocks), "{what}: kept {last}, which blocks none of the packet's rays");
+        }
+    }
     let mut hits = 0;
     for (i, &(o, d, tm, a)) in rays.iter().enumerate() {
         if !a {

@@ -56,8 +56,10 @@ pub const MAX_LEAF: usize = 8;
 const TRAVERSAL_COST: f32 = 2.0;
 /// Traversal stack size: the build keeps the tree shallower than this.
 pub const STACK: usize = 128;
-/// SAH bins per axis.
-const BINS: usize = 16;
+/// SAH bins per axis (32 rather than 16: 1–13% fewer instructions in the
+/// single-ray kernels on teapot_s12, PERF.md §24; an exact sweep over
+/// the centroids of nodes of up to 64 primitives gained nothing more).
+const BINS: usize = 32;
 
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {

@@ -244,6 +244,9 @@ pub fn occluded_grouped(
     let mut blocked = [F8::ZERO; GROUPS];
     let mut n = 0;
     let mut run = (u32::MAX, MISS);
+    // The last blocker of a packet, tested first by the next (any light's:
+    // the queue holds one light's rays together).
+    let mut last = u32::MAX;
     let blocks = q.blocks();
     for b in 0..=blocks {
         if b < blocks {
@@ -258,7 +261,7 @@ pub fn occluded_grouped(
             n += 1;
         }
         if n == GROUPS || (b == blocks && n > 0) {
-            tr64.occluded64(&r[..n], &t_max[..n], &act[..n], &mut blocked[..n], &mut stats.work);
+            tr64.occluded64_cached(&r[..n], &t_max[..n], &act[..n], &mut blocked[..n], &mut last, &mut stats.work);
             for (m, &b) in blocked[..n].iter().zip(&at[..n]) {
                 for lane in 0..LANES {
                     let i = b * LANES + lane;

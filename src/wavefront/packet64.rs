@@ -339,6 +339,8 @@ struct Occluded64<'h> {
     t_max: &'h [F8],
     /// [`node_limit`] of the largest limit of any live lane.
     reach: f32,
+    /// The last primitive that blocked a lane (`u32::MAX`: none yet).
+    blocker: u32,
 }
 
 impl Query64 for Occluded64<'_> {
@@ -360,8 +362,11 @@ impl Query64 for Occluded64<'_> {
         self.t_max[g]
     }
     #[inline(always)]
-    fn take(&mut self, _i: u32, g: usize, h: &Candidate<F8>, lanes: F8) {
+    fn take(&mut self, i: u32, g: usize, h: &Candidate<F8>, lanes: F8) {
         let hit = h.mask & lanes;
+        if hit.any() {
+            self.blocker = i;
+        }
         self.blocked[g] |= hit;
         self.live[g] &= !hit;
     }
@@ -476,32 +481,74 @@ impl<'a> Traverser64<'a> {
         blocked: &mut [F8],
         ctr: &mut TraversalCounters,
     ) {
+        let mut none = u32::MAX;
+        self.occluded64_cached(rays, t_max, active, blocked, &mut none, ctr);
+    }
+
+    /// [`Self::occluded64`], testing every lane first against the primitive
+    /// `*last` (unless `u32::MAX`), the one that last blocked a ray of an
+    /// earlier packet, as [`Traverser8::occluded1_cached`] does for single
+    /// rays: neighbouring shadow rays to one light are mostly blocked by the
+    /// same primitive, and any blocker answers an any-hit query (the test is
+    /// the shared formula, so a lane it blocks is one that some primitive
+    /// blocks). Lanes it blocks skip the traversal; when it blocks them all,
+    /// the packet traverses nothing. `*last` becomes the last blocker found.
+    pub fn occluded64_cached(
+        &self,
+        rays: &[Ray<F8>],
+        t_max: &[F8],
+        active: &[F8],
+        blocked: &mut [F8],
+        last: &mut u32,
+        ctr: &mut TraversalCounters,
+    ) {
         let n = rays.len();
         debug_assert!(n <= GROUPS && t_max.len() == n && active.len() == n && blocked.len() == n);
         let mut live = [F8::ZERO; GROUPS];
         live[..n].copy_from_slice(active);
         blocked.fill(F8::ZERO);
+        let mut q = Occluded64 { blocked, live, t_max, reach: 0.0, blocker: u32::MAX };
+        if let Some(prim) = self.scene.prims.get(*last as usize) {
+            for (g, ray) in rays.iter().enumerate() {
+                let live = q.live(g);
+                if live.any() {
+                    let h = prim.intersect_fast(ray, t_max[g]);
+                    q.take(*last, g, &h, live);
+                    ctr.prims += 1;
+                }
+            }
+            if q.settle() {
+                return;
+            }
+        }
         let Some(mut bounds) = Self::bounds(rays, active) else {
-            let mut stack = self.single.wide_stack();
+            // Ray by ray, each first against the blocker of the ray before
+            // it (`*last` failed every lane above).
+            let (mut stack, mut run) = (self.single.wide_stack(), crate::geometry::MISS);
             for (g, ray) in rays.iter().enumerate() {
                 let (tm, block) = (t_max[g].to_array(), RayBlock::of_ray(*ray));
-                let mut b = [0.0f32; LANES];
-                for l in Self::lanes_of(active[g]) {
-                    if self.single.occluded1_lane(&block, l, tm[l], &mut stack, ctr) {
+                let mut b = q.blocked[g].to_array();
+                for l in Self::lanes_of(q.live[g]) {
+                    if self.single.occluded1_cached_lane(&block, l, tm[l], &mut run, &mut stack, ctr) {
                         b[l] = f32::from_bits(u32::MAX);
                     }
                 }
-                blocked[g] = F8::from(b);
+                q.blocked[g] = F8::from(b);
             }
+            *last = u32::MAX;
             return;
         };
         let t_hi = hmax(
             t_max.iter().zip(active).fold(F8::splat(f32::NEG_INFINITY), |m, (t, &a)| F8::select(a, *t, m).max_cs(m)),
         );
-        let mut q = Occluded64 { blocked, live, t_max, reach: node_limit(t_hi) };
+        q.reach = node_limit(t_hi);
         let mut c = TraversalCounters::default();
         self.packet(&mut q, rays, &mut bounds, &mut c);
         ctr.add(&c);
+        // Only the blocker of a packet blocked in every lane is kept: a
+        // partly lit packet's blocker rarely blocks all of the next one.
+        let all = q.live[..n].iter().all(|l| l.none());
+        *last = if all { q.blocker } else { u32::MAX };
     }
 
     /// The first group at or after `g` with a live lane (`n` if none).
