@@ -165,11 +165,17 @@ swap src/memory.rs 'if held + len <= super::KEPT_BYTES {' 'if held + len <= usiz
 expect "the pool unbounded" --lib large_blocks
 swap src/memory.rs 'imp::mapped_len(l.size()) == imp::mapped_len(new_size)' 'imp::mapped_len(l.size()) + (2 << 20) >= imp::mapped_len(new_size)'
 expect "realloc into a mapping too small" --lib large_blocks
-# The packet's extents in one pass (src/wavefront/packet64.rs unit test): inactive lanes counted as not finite, and inactive lanes' values reaching the upper bounds
-swap src/wavefront/packet64.rs 'bad[a] | (act & !good)' 'bad[a] | !good'
+# The packet's extents (src/wavefront/packet64.rs unit test): inactive lanes counted as not finite, inactive lanes' values reaching the upper bounds, no rays taken as usable, an infinite 1/D not seen, another axis's 1/D
+swap src/wavefront/packet64.rs 'bad = bad + F8::select(act, (o - o) + (i - i), F8::ZERO);' 'bad = bad + ((o - o) + (i - i));'
 expect "inactive lanes in the finite flags" --lib packet_extents
-swap src/wavefront/packet64.rs 'hi[k] = F8::select(act, *v, -inf).max_cs(hi[k]);' 'hi[k] = (*v).max_cs(hi[k]);'
+swap src/wavefront/packet64.rs 'oh = F8::select(act, o, -inf).max_cs(oh);' 'oh = o.max_cs(oh);'
 expect "inactive lanes in the upper bounds" --lib packet_extents
+swap src/wavefront/packet64.rs 'self.finite[a] && lo <= hi && (lo > 0.0 || hi < 0.0)' 'self.finite[a] && (lo > 0.0 || hi < 0.0)'
+expect "extents of no rays usable" --lib packet_extents
+swap src/wavefront/packet64.rs 'F8::select(act, (o - o) + (i - i), F8::ZERO)' 'F8::select(act, o - o, F8::ZERO)'
+expect "extents blind to an infinite 1/D" --lib packet_extents
+swap src/wavefront/packet64.rs 'let (o, i) = ([r.o.x, r.o.y, r.o.z][a], [r.inv.x, r.inv.y, r.inv.z][a]);' 'let (o, i) = ([r.o.x, r.o.y, r.o.z][a], [r.inv.x, r.inv.y, r.inv.z][(a + 1) % 3]);'
+expect "extents of another axis's 1/D" --lib packet_extents
 swap src/memory.rs 'e.0 != 0 && e.1 == len' 'e.0 != 0 && e.1 >= len'
 expect "a longer kept mapping reused" --lib large_blocks
 # The film's one-test fast path ignoring a sum's high word (tests/film.rs: sums past ±2^64 resolve as their low word)
@@ -189,3 +195,10 @@ swap src/wavefront/shade.rs '        material,
 expect "shade block with lane 0's material in every lane" --test equivalence
 swap src/wavefront/shade.rs 'g.eps[l] = h.eps;' 'g.eps[l] = h.eps * 1.0001;'
 expect "shade block with its offsets scaled" --test equivalence
+# The shadow packets' cached blocker (src/wavefront/packet64.rs, occluded64_cached; tests/packet64.rs): tested past each ray's t_max, a primitive kept that blocks nothing, the single-ray fallback forgetting the lanes it blocked
+swap src/wavefront/packet64.rs 'let h = prim.intersect_fast(ray, t_max[g]);' 'let h = prim.intersect_fast(ray, t_max[g] * F8::splat(4.0));'
+expect "cached blocker tested past t_max" --test packet64
+swap src/wavefront/packet64.rs '*last = if all { q.blocker } else { u32::MAX };' '*last = if all { q.blocker } else { 0 };'
+expect "cached blocker: kept a primitive that blocks nothing" --test packet64
+swap src/wavefront/packet64.rs 'let mut b = q.blocked[g].to_array();' 'let mut b = [0.0f32; LANES];'
+expect "cached blocker: single-ray fallback forgets its lanes" --test packet64

@@ -80,109 +80,84 @@ pub struct PacketBounds {
 }
 
 /// The extents of some rays' origins and reciprocal directions per axis,
-/// from which [`PacketBounds`] are made: a group's are found once with
-/// vector operations, a packet's are the merge of its groups'.
+/// from which [`PacketBounds`] are made: a group's or a packet's, found
+/// with vector operations (lane-wise over the groups, then across lanes).
 #[derive(Clone, Copy, Debug)]
 pub struct RayExtents {
     o_lo: [f32; 3],
     o_hi: [f32; 3],
     inv_lo: [f32; 3],
     inv_hi: [f32; 3],
-    /// Every ray has a finite origin and a finite, non-zero `1/D` on the axis.
+    /// Every ray's origin and `1/D` are finite on the axis (no NaN, no ±∞).
     finite: [bool; 3],
-    /// Some ray has `1/D < 0` on the axis; some ray has `1/D ≥ 0`.
-    any_neg: [bool; 3],
-    any_pos: [bool; 3],
 }
 
 impl RayExtents {
     /// No rays.
+    #[cfg(test)]
     const EMPTY: RayExtents = RayExtents {
         o_lo: [f32::INFINITY; 3],
         o_hi: [f32::NEG_INFINITY; 3],
         inv_lo: [f32::INFINITY; 3],
         inv_hi: [f32::NEG_INFINITY; 3],
         finite: [true; 3],
-        any_neg: [false; 3],
-        any_pos: [false; 3],
     };
 
     /// The active lanes `act` (a float mask) of the group `r`.
     pub fn of_group(r: &Ray<F8>, act: F8) -> Self {
-        let mut e = Self::EMPTY;
-        if act.none() {
-            return e;
-        }
-        let inf = F8::splat(f32::INFINITY);
-        let (o, i) = ([r.o.x, r.o.y, r.o.z], [r.inv.x, r.inv.y, r.inv.z]);
-        // The twelve horizontal reductions in two calls (the spare lanes
-        // reduce a constant).
-        let pick = |v: F8, none: F8| F8::select(act, v, none);
-        let lo = hmin8([o[0], o[1], o[2], i[0], i[1], i[2], inf, inf].map(|v| pick(v, inf))).to_array();
-        let hi = hmax8([o[0], o[1], o[2], i[0], i[1], i[2], -inf, -inf].map(|v| pick(v, -inf))).to_array();
-        for a in 0..3 {
-            // Finite origin, finite non-zero 1/D (NaN fails both).
-            let good = o[a].abs().lt(inf) & i[a].abs().lt(inf) & i[a].abs().gt(F8::ZERO);
-            e.finite[a] = (act & !good).none();
-            let n = i[a].lt(F8::ZERO);
-            e.any_neg[a] = (act & n).any();
-            e.any_pos[a] = (act & !n).any();
-            (e.o_lo[a], e.o_hi[a], e.inv_lo[a], e.inv_hi[a]) = (lo[a], hi[a], lo[3 + a], hi[3 + a]);
-        }
-        e
+        Self::of_groups(std::slice::from_ref(r), std::slice::from_ref(&act))
     }
 
     /// The active lanes `active[g]` of all the groups `rays[g]` at once:
-    /// the groups' values are reduced lane-wise first, then across the
-    /// lanes once (the same extents as merging each group's
-    /// [`Self::of_group`]).
+    /// axis by axis, the groups' values are reduced lane-wise (five
+    /// accumulators, so nothing spills), then across the lanes once for
+    /// all axes. A lane's `(o − o) + (1/D − 1/D)` is `+0` when both are
+    /// finite and NaN otherwise (∞ − ∞ is NaN): the sum over the active
+    /// lanes finds a non-finite value without a comparison per value.
     pub fn of_groups(rays: &[Ray<F8>], active: &[F8]) -> Self {
         let inf = F8::splat(f32::INFINITY);
-        let (mut lo, mut hi) = ([inf; 6], [-inf; 6]);
-        let (mut bad, mut neg, mut pos) = ([F8::ZERO; 3], [F8::ZERO; 3], [F8::ZERO; 3]);
-        for (r, &act) in rays.iter().zip(active) {
-            let (o, i) = ([r.o.x, r.o.y, r.o.z], [r.inv.x, r.inv.y, r.inv.z]);
-            for (k, v) in o.iter().chain(&i).enumerate() {
-                lo[k] = F8::select(act, *v, inf).min_cs(lo[k]);
-                hi[k] = F8::select(act, *v, -inf).max_cs(hi[k]);
+        let (mut lo, mut hi, mut finite) = ([inf; 8], [-inf; 8], [true; 3]);
+        for a in 0..3 {
+            let (mut ol, mut oh, mut il, mut ih, mut bad) = (inf, -inf, inf, -inf, F8::ZERO);
+            for (r, &act) in rays.iter().zip(active) {
+                let (o, i) = ([r.o.x, r.o.y, r.o.z][a], [r.inv.x, r.inv.y, r.inv.z][a]);
+                ol = F8::select(act, o, inf).min_cs(ol);
+                oh = F8::select(act, o, -inf).max_cs(oh);
+                il = F8::select(act, i, inf).min_cs(il);
+                ih = F8::select(act, i, -inf).max_cs(ih);
+                bad = bad + F8::select(act, (o - o) + (i - i), F8::ZERO);
             }
-            for a in 0..3 {
-                // Finite origin, finite non-zero 1/D (NaN fails both).
-                let good = o[a].abs().lt(inf) & i[a].abs().lt(inf) & i[a].abs().gt(F8::ZERO);
-                let n = i[a].lt(F8::ZERO);
-                (bad[a], neg[a], pos[a]) = (bad[a] | (act & !good), neg[a] | (act & n), pos[a] | (act & !n));
-            }
+            (lo[a], hi[a], lo[3 + a], hi[3 + a]) = (ol, oh, il, ih);
+            finite[a] = F8::mask_all(bad.eq(F8::ZERO));
         }
-        let l = hmin8([lo[0], lo[1], lo[2], lo[3], lo[4], lo[5], inf, inf]).to_array();
-        let h = hmax8([hi[0], hi[1], hi[2], hi[3], hi[4], hi[5], -inf, -inf]).to_array();
+        let (l, h) = (hmin8(lo).to_array(), hmax8(hi).to_array());
         RayExtents {
             o_lo: [l[0], l[1], l[2]],
             o_hi: [h[0], h[1], h[2]],
             inv_lo: [l[3], l[4], l[5]],
             inv_hi: [h[3], h[4], h[5]],
-            finite: bad.map(|b| b.none()),
-            any_neg: neg.map(|m| m.any()),
-            any_pos: pos.map(|m| m.any()),
+            finite,
         }
     }
 
     /// The extents of both sets of rays (the definition
     /// [`Self::of_groups`] is tested against).
+    #[cfg(test)]
     pub fn merge(&self, o: &Self) -> Self {
         let f = |x: [f32; 3], y: [f32; 3], g: fn(f32, f32) -> f32| std::array::from_fn(|a| g(x[a], y[a]));
-        let b = |x: [bool; 3], y: [bool; 3], g: fn(bool, bool) -> bool| std::array::from_fn(|a| g(x[a], y[a]));
         RayExtents {
             o_lo: f(self.o_lo, o.o_lo, |x, y| x.min_cs(y)),
             o_hi: f(self.o_hi, o.o_hi, |x, y| x.max_cs(y)),
             inv_lo: f(self.inv_lo, o.inv_lo, |x, y| x.min_cs(y)),
             inv_hi: f(self.inv_hi, o.inv_hi, |x, y| x.max_cs(y)),
-            finite: b(self.finite, o.finite, |x, y| x && y),
-            any_neg: b(self.any_neg, o.any_neg, |x, y| x || y),
-            any_pos: b(self.any_pos, o.any_pos, |x, y| x || y),
+            finite: std::array::from_fn(|a| self.finite[a] && o.finite[a]),
         }
     }
 
-    /// The interval bounds of these rays.
+    /// The interval bounds of these rays. An axis is usable when its values
+    /// are finite and `1/D` is of one sign, never zero: all above 0
+    /// (`inv_lo > 0`) or all below (`inv_hi < 0`; −0 is neither), and
+    /// there is a ray (`inv_lo ≤ inv_hi`).
     pub fn bounds(&self) -> PacketBounds {
         let mut b = PacketBounds {
             usable: [false; 3],
@@ -195,10 +170,11 @@ impl RayExtents {
             far_hi: self.inv_hi.map(scale_out),
         };
         for a in 0..3 {
-            b.usable[a] = self.finite[a] && self.any_neg[a] != self.any_pos[a];
-            b.neg[a] = self.any_neg[a];
+            let (lo, hi) = (self.inv_lo[a], self.inv_hi[a]);
+            b.usable[a] = self.finite[a] && lo <= hi && (lo > 0.0 || hi < 0.0);
+            b.neg[a] = hi < 0.0;
             (b.o_enter[a], b.o_exit[a]) =
-                if self.any_neg[a] { (self.o_lo[a], self.o_hi[a]) } else { (self.o_hi[a], self.o_lo[a]) };
+                if b.neg[a] { (self.o_lo[a], self.o_hi[a]) } else { (self.o_hi[a], self.o_lo[a]) };
         }
         b
     }
@@ -269,6 +245,33 @@ struct Entry {
     enter: f32,
 }
 
+thread_local! {
+    /// Each thread's packet traversal stack, kept between packets.
+    static STACK64: std::cell::Cell<Vec<Entry>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// This thread's packet traversal stack, empty, given back when dropped:
+/// a fresh one per packet was a `malloc` and a `free` per packet (1.7% of
+/// `intersect64`'s instructions on tetra_s6's eye rays).
+struct PooledStack(Vec<Entry>);
+
+impl PooledStack {
+    fn take(capacity: usize) -> Self {
+        let mut v = STACK64.take();
+        v.clear();
+        v.reserve(capacity);
+        PooledStack(v)
+    }
+}
+
+impl Drop for PooledStack {
+    fn drop(&mut self) {
+        // `try_with`: during thread teardown the slot may be gone; then the stack is freed.
+        let v = std::mem::take(&mut self.0);
+        let _ = STACK64.try_with(|s| s.set(v));
+    }
+}
+
 /// What a large-packet traversal looks for.
 trait Query64 {
     /// Visit children near first (closest hit) or in slot order (any hit).
@@ -333,7 +336,10 @@ impl Query64 for Closest64<'_> {
 }
 
 /// Any hit per group; blocked lanes stop searching.
-struct Occluded64<'h> {
+/// With `TRACK`, also the last blocker found (for
+/// [`Traverser64::occluded64_cached`]; without, `take` stays as lean as it
+/// was).
+struct Occluded64<'h, const TRACK: bool> {
     blocked: &'h mut [F8],
     live: [F8; GROUPS],
     t_max: &'h [F8],
@@ -343,7 +349,7 @@ struct Occluded64<'h> {
     blocker: u32,
 }
 
-impl Query64 for Occluded64<'_> {
+impl<const TRACK: bool> Query64 for Occluded64<'_, TRACK> {
     const ORDERED: bool = false;
     #[inline(always)]
     fn live(&self, g: usize) -> F8 {
@@ -364,7 +370,7 @@ impl Query64 for Occluded64<'_> {
     #[inline(always)]
     fn take(&mut self, i: u32, g: usize, h: &Candidate<F8>, lanes: F8) {
         let hit = h.mask & lanes;
-        if hit.any() {
+        if TRACK && hit.any() {
             self.blocker = i;
         }
         self.blocked[g] |= hit;
@@ -482,7 +488,7 @@ impl<'a> Traverser64<'a> {
         ctr: &mut TraversalCounters,
     ) {
         let mut none = u32::MAX;
-        self.occluded64_cached(rays, t_max, active, blocked, &mut none, ctr);
+        self.occluded64_with::<false>(rays, t_max, active, blocked, &mut none, ctr);
     }
 
     /// [`Self::occluded64`], testing every lane first against the primitive
@@ -502,12 +508,27 @@ impl<'a> Traverser64<'a> {
         last: &mut u32,
         ctr: &mut TraversalCounters,
     ) {
+        self.occluded64_with::<true>(rays, t_max, active, blocked, last, ctr);
+    }
+
+    /// The body of both: with `TRACK`, the cached blocker's test first and
+    /// `*last` kept up to date; without, `*last` is `u32::MAX` and stays so.
+    #[inline(always)]
+    fn occluded64_with<const TRACK: bool>(
+        &self,
+        rays: &[Ray<F8>],
+        t_max: &[F8],
+        active: &[F8],
+        blocked: &mut [F8],
+        last: &mut u32,
+        ctr: &mut TraversalCounters,
+    ) {
         let n = rays.len();
         debug_assert!(n <= GROUPS && t_max.len() == n && active.len() == n && blocked.len() == n);
         let mut live = [F8::ZERO; GROUPS];
         live[..n].copy_from_slice(active);
         blocked.fill(F8::ZERO);
-        let mut q = Occluded64 { blocked, live, t_max, reach: 0.0, blocker: u32::MAX };
+        let mut q = Occluded64::<TRACK> { blocked, live, t_max, reach: 0.0, blocker: u32::MAX };
         if let Some(prim) = self.scene.prims.get(*last as usize) {
             for (g, ray) in rays.iter().enumerate() {
                 let live = q.live(g);
@@ -522,14 +543,19 @@ impl<'a> Traverser64<'a> {
             }
         }
         let Some(mut bounds) = Self::bounds(rays, active) else {
-            // Ray by ray, each first against the blocker of the ray before
-            // it (`*last` failed every lane above).
+            // Ray by ray; with `TRACK` each first against the blocker of
+            // the ray before it (`*last` failed every lane above).
             let (mut stack, mut run) = (self.single.wide_stack(), crate::geometry::MISS);
             for (g, ray) in rays.iter().enumerate() {
                 let (tm, block) = (t_max[g].to_array(), RayBlock::of_ray(*ray));
                 let mut b = q.blocked[g].to_array();
                 for l in Self::lanes_of(q.live[g]) {
-                    if self.single.occluded1_cached_lane(&block, l, tm[l], &mut run, &mut stack, ctr) {
+                    let blocked = if TRACK {
+                        self.single.occluded1_cached_lane(&block, l, tm[l], &mut run, &mut stack, ctr)
+                    } else {
+                        self.single.occluded1_lane(&block, l, tm[l], &mut stack, ctr)
+                    };
+                    if blocked {
                         b[l] = f32::from_bits(u32::MAX);
                     }
                 }
@@ -709,7 +735,8 @@ impl<'a> Traverser64<'a> {
             return;
         }
         let bounds = b.packet;
-        let mut stack: Vec<Entry> = Vec::with_capacity(self.bvh.wide.stack_size());
+        let mut pooled = PooledStack::take(self.bvh.wide.stack_size());
+        let stack = &mut pooled.0;
         let mut next = Some(Entry {
             child: 0,
             meta: SLOT_USED,
@@ -846,13 +873,16 @@ mod tests {
         [0.0, -0.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1.0e-45, -1.0e-45, f32::MAX, -f32::MAX, 1.0];
 
     /// The packet's extents found at once ([`RayExtents::of_groups`], what
-    /// the traversal uses) are those of merging each group's
-    /// ([`RayExtents::of_group`]): the same flags, and the same bounds on
-    /// every axis that is finite (a non-finite axis is never used; its
-    /// values then depend on where a NaN met the reduction, as do zeros'
-    /// signs, which no comparison sees).
+    /// the traversal uses) are those of its active rays, one by one: the
+    /// same finite flags, on every finite axis the same least and greatest
+    /// origin and `1/D`, and the usable axes and their signs of the
+    /// definition (every active ray finite there, `1/D` non-zero and of one
+    /// sign); merging each group's ([`RayExtents::of_group`]) gives the
+    /// same. (A non-finite axis is never used; its values then depend on
+    /// where a NaN met the reduction, as do zeros' signs, which no
+    /// comparison sees.)
     #[test]
-    fn packet_extents_are_the_merge_of_the_groups() {
+    fn packet_extents_are_those_of_the_active_rays() {
         let mut rng = Rng::new(11);
         let pick = |rng: &mut Rng, hostile: bool| {
             if hostile && rng.below(4) == 0 {
@@ -888,8 +918,42 @@ mod tests {
                 rays.iter().zip(&active).fold(RayExtents::EMPTY, |e, (r, &a)| e.merge(&RayExtents::of_group(r, a)));
             let once = RayExtents::of_groups(&rays, &active);
             assert_eq!(once.finite, merged.finite, "trial {trial}");
-            assert_eq!(once.any_neg, merged.any_neg, "trial {trial}");
-            assert_eq!(once.any_pos, merged.any_pos, "trial {trial}");
+            // The definition, ray by ray: an axis is usable when every active
+            // ray has a finite origin and a finite, non-zero 1/D there, all
+            // of one sign, and there is an active ray; its near planes are
+            // the boxes' max planes when that sign is negative.
+            let lanes: Vec<([f32; 3], [f32; 3])> = (0..n)
+                .flat_map(|g| (0..LANES).map(move |l| (g, l)))
+                .filter(|&(g, l)| active[g].to_array()[l].to_bits() != 0)
+                .map(|(g, l)| {
+                    let (r, pick) = (&rays[g], |v: F8| v.to_array()[l]);
+                    ([pick(r.o.x), pick(r.o.y), pick(r.o.z)], [pick(r.inv.x), pick(r.inv.y), pick(r.inv.z)])
+                })
+                .collect();
+            let (b_once, b_merged) = (once.bounds(), merged.bounds());
+            for a in 0..3 {
+                let good = |(o, i): &([f32; 3], [f32; 3])| o[a].is_finite() && i[a].is_finite() && i[a] != 0.0;
+                let all_neg = lanes.iter().all(|(_, i)| i[a] < 0.0);
+                let all_pos = lanes.iter().all(|(_, i)| i[a] > 0.0);
+                let usable = !lanes.is_empty() && lanes.iter().all(good) && (all_neg || all_pos);
+                assert_eq!(b_once.usable[a], usable, "trial {trial} axis {a}");
+                assert_eq!(b_merged.usable[a], usable, "trial {trial} axis {a}");
+                if usable {
+                    assert!(b_once.neg[a] == all_neg && b_merged.neg[a] == all_neg, "trial {trial} axis {a}");
+                }
+                // On a finite axis, the extents are those of the active rays.
+                if once.finite[a] {
+                    let range = |v: &dyn Fn(&([f32; 3], [f32; 3])) -> f32| {
+                        lanes.iter().map(v).fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), x| (l.min(x), h.max(x)))
+                    };
+                    let (ol, oh) = range(&|r| r.0[a]);
+                    let (il, ih) = range(&|r| r.1[a]);
+                    assert!(
+                        (once.o_lo[a], once.o_hi[a], once.inv_lo[a], once.inv_hi[a]) == (ol, oh, il, ih),
+                        "trial {trial} axis {a}: extents of the active rays"
+                    );
+                }
+            }
             for a in (0..3).filter(|&a| merged.finite[a]) {
                 let same = |x: f32, y: f32| x == y;
                 assert!(
