@@ -67,6 +67,12 @@ pub struct PacketBounds {
     usable: [bool; 3],
     /// `1/D < 0` on the axis: the boxes' `max` planes are the near ones.
     neg: [bool; 3],
+    /// `usable` and `neg` as lane masks' bits (all ones or zero), for the
+    /// cull's selects: branches on them were mispredicted as packets of
+    /// different directions alternate (15% of `intersect64`'s simulated
+    /// mispredictions on tetra_s6's eye rays, `callgrind --branch-sim=yes`).
+    use_bits: [u32; 3],
+    neg_bits: [u32; 3],
     /// The origin that makes `near − o` smallest in `t`: `o_hi` for
     /// `inv > 0`, `o_lo` for `inv < 0`; and the one that makes `far − o`
     /// largest in `t`.
@@ -162,6 +168,8 @@ impl RayExtents {
         let mut b = PacketBounds {
             usable: [false; 3],
             neg: [false; 3],
+            use_bits: [0; 3],
+            neg_bits: [0; 3],
             o_enter: [0.0; 3],
             o_exit: [0.0; 3],
             inv_lo: self.inv_lo,
@@ -173,6 +181,7 @@ impl RayExtents {
             let (lo, hi) = (self.inv_lo[a], self.inv_hi[a]);
             b.usable[a] = self.finite[a] && lo <= hi && (lo > 0.0 || hi < 0.0);
             b.neg[a] = hi < 0.0;
+            (b.use_bits[a], b.neg_bits[a]) = ((b.usable[a] as u32).wrapping_neg(), (b.neg[a] as u32).wrapping_neg());
             (b.o_enter[a], b.o_exit[a]) =
                 if b.neg[a] { (self.o_lo[a], self.o_hi[a]) } else { (self.o_hi[a], self.o_lo[a]) };
         }
@@ -211,19 +220,21 @@ impl PacketBounds {
     pub fn cull_boxes(&self, min: [F8; 3], max: [F8; 3], limit: f32) -> (F8, F8) {
         let mut enter = F8::splat(f32::NEG_INFINITY);
         let mut reach = F8::splat(limit);
+        // Without branches: an axis that is not usable gives −∞ and +∞,
+        // which change neither bound (the values computed for it are
+        // discarded, NaN included).
         for a in 0..3 {
-            if !self.usable[a] {
-                continue;
-            }
-            let (near, far) = if self.neg[a] { (max[a], min[a]) } else { (min[a], max[a]) };
+            let (usable, neg) =
+                (F8::splat(f32::from_bits(self.use_bits[a])), F8::splat(f32::from_bits(self.neg_bits[a])));
+            let (near, far) = (F8::select(neg, max[a], min[a]), F8::select(neg, min[a], max[a]));
             let (ilo, ihi) = (F8::splat(self.inv_lo[a]), F8::splat(self.inv_hi[a]));
             let (flo, fhi) = (F8::splat(self.far_lo[a]), F8::splat(self.far_hi[a]));
             let xn = near - F8::splat(self.o_enter[a]);
             let xf = far - F8::splat(self.o_exit[a]);
             let lo = (xn * ilo).min_cs(xn * ihi);
             let hi = (xf * flo).max_cs(xf * fhi);
-            enter = lo.max_cs(enter);
-            reach = hi.min_cs(reach);
+            enter = F8::select(usable, lo, F8::splat(f32::NEG_INFINITY)).max_cs(enter);
+            reach = F8::select(usable, hi, F8::splat(f32::INFINITY)).min_cs(reach);
         }
         // The test of `node_planes` on the bounds.
         let hit = (enter.le(reach) | enter.le(F8::splat(NODE_FLOOR))) & reach.gt(F8::ZERO);
@@ -653,13 +664,12 @@ impl<'a> Traverser64<'a> {
             let c = |r: usize| F8::splat(block.clip[r & 7][j]);
             // The planes are chosen per lane only where a hit is clipped.
             let b = Corners(V3::new(c(0), c(1), c(2)), V3::new(c(3), c(4), c(5)));
-            // The groups that keep this primitive.
+            // The groups that keep this primitive (`keep` is 0 for the
+            // others): a fixed loop, where one over the set bits of
+            // `groups` ended at a mispredicted branch.
             let mut gs = 0u32;
-            let mut rest = groups;
-            while rest != 0 {
-                let g = rest.trailing_zeros();
-                rest &= rest - 1;
-                gs |= (keep[g as usize & 7] >> j & 1) << g;
+            for (g, k) in keep.iter().enumerate() {
+                gs |= (k >> j & 1) << g;
             }
             // The leaf's one kind, or in a mixed leaf this primitive's. Its
             // values are splat once, before the groups' tests.
