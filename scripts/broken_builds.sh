@@ -202,3 +202,8 @@ swap src/wavefront/packet64.rs '*last = if all { q.blocker } else { u32::MAX };'
 expect "cached blocker: kept a primitive that blocks nothing" --test packet64
 swap src/wavefront/packet64.rs 'let mut b = q.blocked[g].to_array();' 'let mut b = [0.0f32; LANES];'
 expect "cached blocker: single-ray fallback forgets its lanes" --test packet64
+# The packet cull without branches (src/wavefront/packet64.rs, cull_boxes; tests/frustum.rs): near and far planes swapped, exits bounded on axes that are not usable
+swap src/wavefront/packet64.rs 'let (near, far) = (F8::select(neg, max[a], min[a]), F8::select(neg, min[a], max[a]));' 'let (near, far) = (F8::select(neg, min[a], max[a]), F8::select(neg, max[a], min[a]));'
+expect "packet cull with near and far swapped" --test frustum
+swap src/wavefront/packet64.rs 'reach = F8::select(usable, hi, F8::splat(f32::INFINITY)).min_cs(reach);' 'reach = hi.min_cs(reach);'
+expect "packet cull bounding exits on unusable axes" --test frustum
