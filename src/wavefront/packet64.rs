@@ -131,7 +131,10 @@ impl RayExtents {
                 oh = F8::select(act, o, -inf).max_cs(oh);
                 il = F8::select(act, i, inf).min_cs(il);
                 ih = F8::select(act, i, -inf).max_cs(ih);
-                bad = bad + F8::select(act, (o - o) + (i - i), F8::ZERO);
+                // `x − x` on purpose: +0 for finite `x`, NaN for ±∞ and NaN.
+                #[allow(clippy::eq_op)]
+                let finite_zero = (o - o) + (i - i);
+                bad += F8::select(act, finite_zero, F8::ZERO);
             }
             (lo[a], hi[a], lo[3 + a], hi[3 + a]) = (ol, oh, il, ih);
             finite[a] = F8::mask_all(bad.eq(F8::ZERO));
@@ -509,7 +512,9 @@ impl<'a> Traverser64<'a> {
     /// same primitive, and any blocker answers an any-hit query (the test is
     /// the shared formula, so a lane it blocks is one that some primitive
     /// blocks). Lanes it blocks skip the traversal; when it blocks them all,
-    /// the packet traverses nothing. `*last` becomes the last blocker found.
+    /// the packet traverses nothing. `*last` becomes the last blocker found
+    /// when every lane ends blocked, else `u32::MAX` (a partly lit packet's
+    /// blocker rarely blocks all of the next one).
     pub fn occluded64_cached(
         &self,
         rays: &[Ray<F8>],
@@ -953,11 +958,11 @@ mod tests {
                 }
                 // On a finite axis, the extents are those of the active rays.
                 if once.finite[a] {
-                    let range = |v: &dyn Fn(&([f32; 3], [f32; 3])) -> f32| {
-                        lanes.iter().map(v).fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), x| (l.min(x), h.max(x)))
+                    let range = |v: Vec<f32>| {
+                        v.into_iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), x| (l.min_cs(x), h.max_cs(x)))
                     };
-                    let (ol, oh) = range(&|r| r.0[a]);
-                    let (il, ih) = range(&|r| r.1[a]);
+                    let (ol, oh) = range(lanes.iter().map(|r| r.0[a]).collect());
+                    let (il, ih) = range(lanes.iter().map(|r| r.1[a]).collect());
                     assert!(
                         (once.o_lo[a], once.o_hi[a], once.inv_lo[a], once.inv_hi[a]) == (ol, oh, il, ih),
                         "trial {trial} axis {a}: extents of the active rays"
