@@ -226,7 +226,9 @@ fn grouped(
 /// on balls_s4 and rings_s7 that test saved 17% and 12% of a frame's
 /// instructions, PERF.md §15; those rays test the blocker of the previous
 /// single ray to their light first, as [`Traverser8::occluded1_cached`]
-/// does): `occ.blocked[i]` is 1 where ray `i` is blocked below its `tmax`.
+/// does; each packet tests first the primitive that blocked every lane of
+/// the packet before it, [`Traverser64::occluded64_cached`]): `occ.blocked[i]`
+/// is 1 where ray `i` is blocked below its `tmax`.
 pub fn occluded_grouped(
     tr: &Traverser8,
     tr64: &Traverser64,

@@ -5,6 +5,8 @@
 //! first tests the primitive that blocked the ray before it
 //! ([`Traverser8::occluded1_cached`]): coherent shadow rays are mostly
 //! blocked by the same primitive, and any blocker answers an any-hit query.
+//! Packets of 64 rays do the same with the blocker of a packet blocked in
+//! every lane ([`super::packet64::Traverser64::occluded64_cached`]).
 
 use super::queues::{active, OcclusionQueue, ShadowQueue};
 use super::traverse::{RayBlock, TraversalCounters, Traverser8};
