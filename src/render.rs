@@ -17,6 +17,10 @@ pub struct RenderResult {
     pub seconds: f64,
     /// BVH build time (0 when an earlier render of the scene built it).
     pub build_seconds: f64,
+    /// Seconds the pool threads took to make their queues ready before the
+    /// render's clock started ([`crate::wavefront::prepare_worker`]; 0 for
+    /// the reference, and near 0 when they were ready from an earlier render).
+    pub prepare_seconds: f64,
     /// The wavefront engine's kernel statistics.
     pub wave: Option<crate::wavefront::WaveStats>,
     /// The wavefront engine's stage timeline, when `opts.trace` was set.
@@ -80,6 +84,13 @@ fn render_checked(scene: &Scene, opts: &RenderOptions, engine: Engine) -> Render
     let built = scene.bvh.get().is_none();
     pool.install(|| scene.accel(opts.accel));
     let build_seconds = if built && opts.accel == Accel::Bvh { build_start.elapsed().as_secs_f64() } else { 0.0 };
+    // Each pool thread's queues are reserved and mapped once, outside any
+    // frame (later renders with the same bounds find them ready).
+    let prepare_start = std::time::Instant::now();
+    if engine == Engine::Wavefront {
+        pool.broadcast(|_| crate::wavefront::prepare_worker(scene, opts));
+    }
+    let prepare_seconds = prepare_start.elapsed().as_secs_f64();
     let start = std::time::Instant::now();
     let (image, counts, wave, trace) = pool.install(|| match engine {
         Engine::Recursive => {
@@ -91,7 +102,7 @@ fn render_checked(scene: &Scene, opts: &RenderOptions, engine: Engine) -> Render
             (i, c, Some(w), t)
         }
     });
-    RenderResult { image, counts, seconds: start.elapsed().as_secs_f64(), build_seconds, wave, trace }
+    RenderResult { image, counts, seconds: start.elapsed().as_secs_f64(), build_seconds, prepare_seconds, wave, trace }
 }
 
 /// One pool worker per CPU. Unpinned, a worker woken for a frame was at

@@ -59,6 +59,9 @@ pub struct Seconds {
     pub load: f64,
     pub build: f64,
     pub render: f64,
+    /// The workers' queues made ready before the render's clock started
+    /// (`RenderResult::prepare_seconds`).
+    pub prepare: f64,
 }
 
 /// [`RayCounts`] with their total.
@@ -227,7 +230,12 @@ impl Stats {
             spp: opts.spp,
             max_depth: opts.max_depth,
             threads,
-            seconds: Seconds { load: load_seconds, build: r.build_seconds, render: r.seconds },
+            seconds: Seconds {
+                load: load_seconds,
+                build: r.build_seconds,
+                render: r.seconds,
+                prepare: r.prepare_seconds,
+            },
             rays: r.counts.into(),
             mrays_per_second: total as f64 / r.seconds.max(1e-12) / 1e6,
             bvh: BvhSummary {

@@ -281,6 +281,30 @@ impl Workspace {
         self.film.reserve_exact(b.tile_pixels.saturating_sub(self.film.len()));
     }
 
+    /// Write the room of every queue reserved at `b` once, so that the
+    /// first tile finds its pages mapped (the queues stay empty): without
+    /// it a worker's first tile took 0.45–0.7 ms against ~35 µs for the
+    /// others, faulting them in (PERF.md §23, §24).
+    fn touch(&mut self, b: &QueueBounds) {
+        for q in [&mut self.primary, &mut self.reflection, &mut self.refraction, &mut self.scratch_rays] {
+            q.resize(b.rays);
+            q.clear();
+        }
+        self.hits.resize(b.rays);
+        self.hits.clear();
+        for q in &mut self.shadow {
+            q.resize(b.shadows_per_light);
+            q.clear();
+        }
+        self.occlusion.resize(b.shadows_per_light);
+        self.occlusion.clear();
+        self.take.resize(self.take.capacity(), 0);
+        self.take.clear();
+        self.reorder.touch();
+        self.film.resize(self.film.capacity(), PixelSum::default());
+        self.film.clear();
+    }
+
     /// Render one tile. Leaves the tile's exact sums in `self.film`.
     ///
     /// Depth first over chunks: a chunk of at most `ctx.capacity` eye rays,
@@ -493,6 +517,22 @@ impl Drop for PooledWorkspace {
             // `try_with`: during thread teardown the slot may be gone; then the workspace is freed.
             let _ = WORKSPACE.try_with(|w| *w.borrow_mut() = Some(ws));
         }
+    }
+}
+
+/// Make the calling thread's workspace ready for renders of `opts` on
+/// `scene`: reserved at the render's queue bounds, every queue's room
+/// written once. [`crate::render::render`] runs it on every pool thread
+/// before its clock starts (reported as `seconds.prepare`), as the thread
+/// pool itself is started before it; a thread whose workspace is ready
+/// already does nothing. A render on a thread without it does the same
+/// work in its first tile.
+pub fn prepare_worker(scene: &Scene, opts: &RenderOptions) {
+    let bounds = QueueBounds::new(opts, scene.lights.len());
+    let mut ws = PooledWorkspace::take(profile::Clock::new(Instant::now(), false), &bounds);
+    if ws.reserved != Some(bounds) {
+        ws.reserve(&bounds);
+        ws.touch(&bounds);
     }
 }
 

@@ -75,6 +75,17 @@ impl Reorder {
         self.order.reserve_exact(rays.saturating_sub(self.order.len()));
     }
 
+    /// Write every buffer's room once, so that its pages are mapped
+    /// before a frame needs them (the buffers stay empty).
+    pub fn touch(&mut self) {
+        for v in [&mut self.keys, &mut self.spare] {
+            v.resize(v.capacity(), (0, 0));
+            v.clear();
+        }
+        self.order.resize(self.order.capacity(), 0);
+        self.order.clear();
+    }
+
     /// Bytes its buffers hold.
     pub fn memory_bytes(&self) -> usize {
         (self.keys.capacity() + self.spare.capacity()) * std::mem::size_of::<(u32, u32)>() + self.order.capacity() * 4
