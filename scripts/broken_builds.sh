@@ -207,3 +207,7 @@ swap src/wavefront/packet64.rs 'let (near, far) = (F8::select(neg, max[a], min[a
 expect "packet cull with near and far swapped" --test frustum
 swap src/wavefront/packet64.rs 'reach = F8::select(usable, hi, F8::splat(f32::INFINITY)).min_cs(reach);' 'reach = hi.min_cs(reach);'
 expect "packet cull bounding exits on unusable axes" --test frustum
+# The workers' prepare step (src/wavefront/mod.rs, prepare_worker; tests/prepare.rs): the queues written but not reserved at the render's bounds
+swap src/wavefront/mod.rs '        ws.reserve(&bounds);
+        ws.touch(&bounds);' '        ws.touch(&bounds);'
+expect "prepare without reserving" --test prepare
