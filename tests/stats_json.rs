@@ -28,7 +28,7 @@ fn stats_json_by_hand(
         "scene": scene_path.display().to_string(),
         "width": win.x1 - win.x0, "height": win.y1 - win.y0,
         "spp": o.spp, "max_depth": o.max_depth, "threads": threads,
-        "seconds": { "load": load, "build": r.build_seconds, "render": render_s },
+        "seconds": { "load": load, "build": r.build_seconds, "render": render_s, "prepare": r.prepare_seconds },
         "rays": {
             "primary": c.primary, "primary_hits": c.primary_hits, "shadow": c.shadow,
             "reflection": c.reflection, "refraction": c.refraction, "total": c.total()
