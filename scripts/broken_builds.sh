@@ -211,3 +211,7 @@ expect "packet cull bounding exits on unusable axes" --test frustum
 swap src/wavefront/mod.rs '        ws.reserve(&bounds);
         ws.touch(&bounds);' '        ws.touch(&bounds);'
 expect "prepare without reserving" --test prepare
+# The prepare step without writing the queues' room (tests/prepare_pages.rs: resident memory must grow by most of a worker's queues)
+swap src/wavefront/mod.rs '        ws.reserve(&bounds);
+        ws.touch(&bounds);' '        ws.reserve(&bounds);'
+expect "prepare without touching the queues" --test prepare_pages

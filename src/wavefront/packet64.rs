@@ -514,7 +514,8 @@ impl<'a> Traverser64<'a> {
     /// blocks). Lanes it blocks skip the traversal; when it blocks them all,
     /// the packet traverses nothing. `*last` becomes the last blocker found
     /// when every lane ends blocked, else `u32::MAX` (a partly lit packet's
-    /// blocker rarely blocks all of the next one).
+    /// blocker rarely blocks all of the next one; a packet traced ray by
+    /// ray, without usable bounds, keeps none either).
     pub fn occluded64_cached(
         &self,
         rays: &[Ray<F8>],
