@@ -215,3 +215,8 @@ expect "prepare without reserving" --test prepare
 swap src/wavefront/mod.rs '        ws.reserve(&bounds);
         ws.touch(&bounds);' '        ws.reserve(&bounds);'
 expect "prepare without touching the queues" --test prepare_pages
+# The least-area collapse (src/accel/wide.rs, Plan; its unit test plan_is_the_least_area_collapse): a cover kept when opening costs less, nodes given seven slots
+swap src/accel/wide.rs 'if open < one { (open, j as u8) } else { (one, 0) }' 'if open > one { (open, j as u8) } else { (one, 0) }'
+expect "collapse keeping the dearer cover" --lib accel::wide
+swap src/accel/wide.rs 'let (inner, j) = share(&p, WIDTH).expect("WIDTH ≥ 2");' 'let (inner, j) = share(&p, WIDTH - 1).expect("WIDTH ≥ 2");'
+expect "collapse into nodes of seven slots" --lib accel::wide

@@ -16,7 +16,12 @@ fn resident_bytes() -> u64 {
 
 /// Preparing writes the queues' room once (so that a first tile does not
 /// fault their pages in inside the frame): the process's resident memory
-/// grows by most of what a worker reserves.
+/// grows by at least a quarter of what a worker reserves. (It writes the
+/// working ray queues, hits, shadow queues, reorder buffers and film,
+/// about half of the reservation at these bounds; the queues of the
+/// deeper levels, reserved too, fill as a frame goes. Measured on a
+/// machine whose transparent huge pages are `madvise` only: 49% with the
+/// writes, 12% without them, where a bound of half failed.)
 #[cfg(target_os = "linux")]
 #[test]
 fn preparing_maps_the_queues_pages() {
@@ -31,7 +36,7 @@ fn preparing_maps_the_queues_pages() {
         let before = resident_bytes();
         prepare_worker(&scene, &opts);
         let grown = resident_bytes().saturating_sub(before);
-        assert!(grown >= bytes / 2, "preparing {bytes} bytes of queues made {grown} bytes resident");
+        assert!(grown >= bytes / 4, "preparing {bytes} bytes of queues made {grown} bytes resident");
     })
     .join()
     .expect("the preparing thread");

@@ -5,12 +5,13 @@
 //! with full vectors instead (the layout Embree uses for single rays).
 //!
 //! The collapse keeps the binary tree's leaves unchanged (the same ranges of
-//! [`Bvh::prim_ids`]) and only removes interior levels: a node starts from the
-//! two children of a binary node and repeatedly opens the interior child with
-//! the largest surface area until it has eight children or only leaves. So
-//! every primitive stays in exactly one leaf and every box is a binary node's
-//! box, and the pruning rule of WHITTED.md §3 makes any traversal order of it
-//! find the brute-force answer.
+//! [`Bvh::prim_ids`]) and only removes interior levels: of every way to do
+//! that with at most eight children per node, it takes the one whose wide
+//! nodes have the least total surface area (the `Plan`, a dynamic
+//! programme over binary nodes and slot budgets). So every primitive stays
+//! in exactly one leaf and every box is a binary node's box, and the pruning
+//! rule of WHITTED.md §3 makes any traversal order of it find the
+//! brute-force answer.
 
 use super::bvh::{Bvh, Node};
 use crate::geometry::{ConeLanes, Shape};
@@ -365,7 +366,9 @@ impl WideBvh {
         let mut w = WideBvh::default();
         if !bvh.nodes.is_empty() {
             let kinds: Vec<u32> = bvh.prim_ids.iter().map(|&i| lane_kind(&prims[i as usize])).collect();
-            w.depth = collapse_node(bvh, &Leaves::new(bvh, &kinds), 0, &mut w.nodes);
+            let leaves = Leaves::new(bvh, &kinds);
+            let plan = Plan::new(bvh, &leaves);
+            w.depth = collapse_node(bvh, &leaves, &plan, 0, &mut w.nodes);
             let mut lane_leaves = Vec::new();
             for n in &w.nodes {
                 for k in (0..WIDTH).filter(|&k| n.meta[k] & SLOT_LANES != 0) {
@@ -440,25 +443,84 @@ impl Leaves {
     }
 }
 
-/// Emit the wide node for binary node `n` (and, depth first, its subtrees);
-/// returns the depth of the emitted subtree in wide nodes.
-fn collapse_node(bvh: &Bvh, leaves: &Leaves, n: usize, out: &mut Vec<WideNode>) -> usize {
-    let node = &bvh.nodes[n];
-    // Binary nodes that become this node's children, in tree order.
-    let mut slots: Vec<usize> =
-        if leaves.leaf[n] { vec![n] } else { vec![node.first as usize, node.first as usize + 1] };
-    while slots.len() < WIDTH {
-        // Open the interior child with the largest surface area (the first on a tie).
-        let mut pick: Option<(usize, f32)> = None;
-        for (k, &s) in slots.iter().enumerate() {
-            let area = bvh.nodes[s].aabb().surface_area();
-            if !leaves.leaf[s] && pick.is_none_or(|(_, a)| area > a) {
-                pick = Some((k, area));
+/// Which binary nodes become the wide tree's nodes and which are opened
+/// into their parent's slots: of every way to cut the binary tree into
+/// nodes of at most [`WIDTH`] slots that keeps [`Leaves`]' leaves, the one
+/// whose wide nodes have the least total surface area (each leaf is one
+/// slot in every such cut, so the leaves' cost is the same in all of them,
+/// and the surface area heuristic's expected node visits are what
+/// differ). Found bottom-up as in Ylitalo, Karras and Laine (2017):
+/// `forest[n][i − 1]` is the least area of the wide nodes below binary
+/// node `n`'s subtree covered by at most `i` slots: `n` itself as one slot
+/// (a leaf, or a wide node of its own: its area plus its children's
+/// subtrees in [`WIDTH`] slots), or its two children's subtrees in `j` and
+/// `i − j` slots. (The greedy rule it replaced, opening the largest child
+/// until eight, left many nodes of two slots.)
+struct Plan {
+    forest: Vec<[f32; WIDTH]>,
+    /// Per node and slot budget `i`: the slots given to its first child
+    /// when it is opened (0: `n` is one slot).
+    split: Vec<[u8; WIDTH]>,
+    /// Per node: the slots its first child's subtree gets when `n` is a
+    /// wide node (its two children share [`WIDTH`]).
+    node_split: Vec<u8>,
+}
+
+impl Plan {
+    fn new(bvh: &Bvh, leaves: &Leaves) -> Plan {
+        let n = bvh.nodes.len();
+        let mut p = Plan { forest: vec![[0.0; WIDTH]; n], split: vec![[0; WIDTH]; n], node_split: vec![0; n] };
+        // Children come after their parent, so a reverse sweep sees them first.
+        for i in (0..n).rev() {
+            let node = &bvh.nodes[i];
+            if leaves.leaf[i] {
+                // One slot, whatever the budget; it adds no wide node.
+                continue;
+            }
+            let (a, b) = (node.first as usize, node.first as usize + 1);
+            // The least area of the two children's subtrees in `k` slots,
+            // and the first child's share (the smallest on a tie).
+            let share = |p: &Plan, k: usize| {
+                (1..k).map(|j| (p.forest[a][j - 1] + p.forest[b][k - j - 1], j)).min_by(|x, y| x.0.total_cmp(&y.0))
+            };
+            let (inner, j) = share(&p, WIDTH).expect("WIDTH ≥ 2");
+            let one = node.aabb().surface_area() + inner;
+            p.node_split[i] = j as u8;
+            p.forest[i][0] = one;
+            for k in 2..=WIDTH {
+                let (open, j) = share(&p, k).expect("k ≥ 2");
+                (p.forest[i][k - 1], p.split[i][k - 1]) = if open < one { (open, j as u8) } else { (one, 0) };
             }
         }
-        let Some((k, _)) = pick else { break };
-        let first = bvh.nodes[slots[k]].first as usize;
-        slots.splice(k..=k, [first, first + 1]);
+        p
+    }
+
+    /// The binary nodes that make up the slots of a budget of `k` for
+    /// binary node `n`'s subtree, in tree order.
+    fn slots(&self, bvh: &Bvh, n: usize, k: usize, out: &mut Vec<usize>) {
+        match self.split[n][k - 1] as usize {
+            0 => out.push(n),
+            j => {
+                let a = bvh.nodes[n].first as usize;
+                self.slots(bvh, a, j, out);
+                self.slots(bvh, a + 1, k - j, out);
+            }
+        }
+    }
+}
+
+/// Emit the wide node for binary node `n` (and, depth first, its subtrees);
+/// returns the depth of the emitted subtree in wide nodes.
+fn collapse_node(bvh: &Bvh, leaves: &Leaves, plan: &Plan, n: usize, out: &mut Vec<WideNode>) -> usize {
+    let node = &bvh.nodes[n];
+    // Binary nodes that become this node's children, in tree order.
+    let mut slots = Vec::with_capacity(WIDTH);
+    if leaves.leaf[n] {
+        slots.push(n);
+    } else {
+        let (a, j) = (node.first as usize, plan.node_split[n] as usize);
+        plan.slots(bvh, a, j, &mut slots);
+        plan.slots(bvh, a + 1, WIDTH - j, &mut slots);
     }
     let at = out.len();
     out.push(WideNode::zeroed());
@@ -477,9 +539,126 @@ fn collapse_node(bvh: &Bvh, leaves: &Leaves, n: usize, out: &mut Vec<WideNode>) 
         } else {
             w.child[k] = out.len() as u32;
             w.meta[k] = SLOT_USED;
-            depth = depth.max(1 + collapse_node(bvh, leaves, s, out));
+            depth = depth.max(1 + collapse_node(bvh, leaves, plan, s, out));
         }
     }
     out[at] = w;
     depth
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Cone, Polygon, Sphere, Triangle};
+    use crate::math::rng::Rng;
+
+    /// Every way to cover binary node `n`'s subtree with exactly `k`
+    /// slots that keeps the wide leaves whole, as the slots' binary nodes
+    /// (each cover once).
+    fn covers(bvh: &Bvh, leaves: &Leaves, n: usize, k: usize) -> Vec<Vec<usize>> {
+        let node = &bvh.nodes[n];
+        if k == 1 {
+            return vec![vec![n]];
+        }
+        let mut all = Vec::new();
+        if !leaves.leaf[n] {
+            let a = node.first as usize;
+            for j in 1..k {
+                for x in covers(bvh, leaves, a, j) {
+                    for y in covers(bvh, leaves, a + 1, k - j) {
+                        all.push([x.clone(), y].concat());
+                    }
+                }
+            }
+        }
+        all
+    }
+
+    /// The least total area of the wide nodes at and below binary node
+    /// `n` as one slot, by enumerating every cover of its subtree with two
+    /// to eight slots (the definition [`Plan`] finds bottom-up); memoised
+    /// per node in `memo`.
+    fn least_area(bvh: &Bvh, leaves: &Leaves, n: usize, memo: &mut Vec<Option<f64>>) -> f64 {
+        if leaves.leaf[n] {
+            return 0.0;
+        }
+        if let Some(c) = memo[n] {
+            return c;
+        }
+        let mut best = f64::INFINITY;
+        for k in 2..=WIDTH {
+            for cover in covers(bvh, leaves, n, k) {
+                let c: f64 = cover.iter().map(|&s| least_area(bvh, leaves, s, memo)).sum();
+                best = best.min(c);
+            }
+        }
+        best += bvh.nodes[n].aabb().surface_area() as f64;
+        memo[n] = Some(best);
+        best
+    }
+
+    /// The total area of the emitted wide nodes, and their slots in use.
+    fn tree_area(w: &WideBvh) -> (f64, Vec<usize>) {
+        let mut area = 0.0;
+        let mut slots = Vec::new();
+        for nd in &w.nodes {
+            let used: Vec<usize> = (0..WIDTH).filter(|&k| nd.used(k)).collect();
+            let b = used.iter().fold(crate::geometry::Aabb::EMPTY, |b, &k| {
+                b.union(&crate::geometry::Aabb {
+                    min: V3::new(nd.min[0][k], nd.min[1][k], nd.min[2][k]),
+                    max: V3::new(nd.max[0][k], nd.max[1][k], nd.max[2][k]),
+                })
+            });
+            area += b.surface_area() as f64;
+            slots.push(used.len());
+        }
+        (area, slots)
+    }
+
+    /// A few dozen primitives of mixed kinds (triangles mostly; spheres,
+    /// cones and polygons), clustered so that the tree has leaves of
+    /// several sizes.
+    fn scene(rng: &mut Rng, n: usize) -> Vec<Shape> {
+        (0..n)
+            .map(|i| {
+                let c = rng.v3(-4.0, 4.0) * if i % 3 == 0 { 1.0 } else { 0.3 };
+                let e = |rng: &mut Rng| c + rng.v3(-0.5, 0.5);
+                match rng.below(10) {
+                    0 => Shape::Sphere(Sphere::new(c, rng.range(0.05, 0.4))),
+                    1 => Shape::Cone(Cone::new(c, 0.2, e(rng), 0.1)),
+                    2 => Shape::Polygon(Polygon::new(vec![c, e(rng), e(rng), e(rng)])),
+                    _ => Shape::Triangle(Triangle::new(c, e(rng), e(rng), None)),
+                }
+            })
+            .collect()
+    }
+
+    /// The plan is the least-area collapse: on random trees its root's
+    /// area equals the least over every cut into nodes of at most eight
+    /// slots that keeps the leaves (found by enumeration), and the emitted
+    /// wide nodes have that area (a wide node's box is its binary node's,
+    /// the union of its slots). The plan sums in `f32`, the checks in
+    /// `f64`: equal to 1e-5.
+    #[test]
+    fn plan_is_the_least_area_collapse() {
+        let mut rng = Rng::new(11);
+        let mut fuller = 0;
+        for case in 0..60 {
+            let prims = scene(&mut rng, 4 + case % 40);
+            let bvh = Bvh::build(&prims);
+            let kinds: Vec<u32> = bvh.prim_ids.iter().map(|&i| lane_kind(&prims[i as usize])).collect();
+            let leaves = Leaves::new(&bvh, &kinds);
+            if bvh.nodes.is_empty() || leaves.leaf[0] {
+                continue;
+            }
+            let plan = Plan::new(&bvh, &leaves);
+            let want = least_area(&bvh, &leaves, 0, &mut vec![None; bvh.nodes.len()]);
+            let got = plan.forest[0][0] as f64;
+            assert!((got - want).abs() <= 1e-5 * want, "case {case}: plan {got}, least {want}");
+            let (emitted, slots) = tree_area(&bvh.wide);
+            assert!((emitted - got).abs() <= 1e-5 * got, "case {case}: emitted {emitted}, plan {got}");
+            fuller += slots.iter().filter(|&&n| n > 2).count();
+        }
+        assert!(fuller > 0, "the random trees never needed a node of more than two slots");
+    }
 }
