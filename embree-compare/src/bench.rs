@@ -446,20 +446,33 @@ fn run_embree16(sc: &embree::Scene, packets: &[Packet], coherent: bool, out: &mu
     }
 }
 
-/// The lane form of up to eight packets.
-fn lanes_of(group: &[Packet]) -> ([Ray<F8>; GROUPS], [F8; GROUPS], [F8; GROUPS]) {
-    let zero = Ray::new(V3::new(F8::ZERO, F8::ZERO, F8::ZERO), V3::new(F8::ONE, F8::ONE, F8::ONE));
-    let mut r = [zero; GROUPS];
-    let mut act = [F8::ZERO; GROUPS];
-    let mut tmax = [F8::ZERO; GROUPS];
-    for (g, p) in group.iter().enumerate() {
-        let o: Vec3x8 = V3::new(F8::from(p.o[0]), F8::from(p.o[1]), F8::from(p.o[2]));
-        let d: Vec3x8 = V3::new(F8::from(p.d[0]), F8::from(p.d[1]), F8::from(p.d[2]));
-        r[g] = Ray::new(o, d);
-        act[g] = mask_first(p.n);
-        tmax[g] = F8::from(p.tmax);
+/// The lane form of up to eight packets, written into arrays reused from
+/// packet to packet, as the wavefront engine's intersect stage fills its
+/// own (`wavefront::intersect`). Returning fresh arrays by value copied
+/// them, about 4 KB, twice per packet (PERF.md §26).
+struct Lanes {
+    r: [Ray<F8>; GROUPS],
+    act: [F8; GROUPS],
+    tmax: [F8; GROUPS],
+}
+
+impl Lanes {
+    fn new() -> Self {
+        let zero = Ray::new(V3::new(F8::ZERO, F8::ZERO, F8::ZERO), V3::new(F8::ONE, F8::ONE, F8::ONE));
+        Lanes { r: [zero; GROUPS], act: [F8::ZERO; GROUPS], tmax: [F8::ZERO; GROUPS] }
     }
-    (r, act, tmax)
+
+    /// Load `group` (at most [`GROUPS`] packets) into the first `group.len()` slots.
+    #[inline(always)]
+    fn load(&mut self, group: &[Packet]) {
+        for (g, p) in group.iter().enumerate() {
+            let o: Vec3x8 = V3::new(F8::from(p.o[0]), F8::from(p.o[1]), F8::from(p.o[2]));
+            let d: Vec3x8 = V3::new(F8::from(p.d[0]), F8::from(p.d[1]), F8::from(p.d[2]));
+            self.r[g] = Ray::new(o, d);
+            self.act[g] = mask_first(p.n);
+            self.tmax[g] = F8::from(p.tmax);
+        }
+    }
 }
 
 /// wavetrace's large packets: eight consecutive 4×2 packets (an 8×8 pixel
@@ -468,10 +481,11 @@ fn lanes_of(group: &[Packet]) -> ([Ray<F8>; GROUPS], [F8; GROUPS], [F8; GROUPS])
 fn run_wavetrace64(tr: &Traverser64, packets: &[Packet], out: &mut [H], ctr: &mut TraversalCounters) {
     let miss = RayHit8::miss(F8::ZERO);
     let mut best = [miss; GROUPS];
+    let mut x = Lanes::new();
     for (ci, group) in packets.chunks(GROUPS).enumerate() {
         let n = group.len();
-        let (r, act, tmax) = lanes_of(group);
-        tr.intersect64(&r[..n], &tmax[..n], &act[..n], &mut best[..n], ctr);
+        x.load(group);
+        tr.intersect64(&x.r[..n], &x.tmax[..n], &x.act[..n], &mut best[..n], ctr);
         for (g, p) in group.iter().enumerate() {
             let (prim, t) = (best[g].prim.to_array(), best[g].t.to_array());
             for l in 0..p.n {
@@ -731,10 +745,11 @@ fn run_wavetrace_occ8(tr: &Traverser8, packets: &[Packet], out: &mut [bool], ctr
 #[inline(never)]
 fn run_wavetrace_occ64(tr: &Traverser64, packets: &[Packet], out: &mut [bool], ctr: &mut TraversalCounters) {
     let mut blocked = [F8::ZERO; GROUPS];
+    let mut x = Lanes::new();
     for (ci, group) in packets.chunks(GROUPS).enumerate() {
         let n = group.len();
-        let (r, act, tmax) = lanes_of(group);
-        tr.occluded64(&r[..n], &tmax[..n], &act[..n], &mut blocked[..n], ctr);
+        x.load(group);
+        tr.occluded64(&x.r[..n], &x.tmax[..n], &x.act[..n], &mut blocked[..n], ctr);
         for (g, p) in group.iter().enumerate() {
             for l in 0..p.n {
                 out[(ci * GROUPS + g) * LANES + l] = wavetrace::math::lanes::mask_lane(blocked[g], l);
