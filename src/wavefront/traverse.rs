@@ -494,12 +494,11 @@ impl<'a> Traverser8<'a> {
         ray: &WideRay,
         r1: &impl Fn() -> Ray<f32>,
     ) -> bool {
-        let ids = &self.bvh.prim_ids[first as usize..(first + count) as usize];
         if let Some(h) = self.leaf8(meta, first, ray, q.node_limit()) {
-            return q.leaf8(&h, ids);
+            return q.leaf8(&h, LeafIds { all: &self.bvh.prim_ids, first, count });
         }
         let r1 = r1();
-        for &i in ids {
+        for &i in &self.bvh.prim_ids[first as usize..(first + count) as usize] {
             if q.test(self, i, &r1) {
                 return true;
             }
@@ -873,8 +872,33 @@ trait RayQuery {
     /// Test primitive `i` against the ray; `true` when the query is done.
     fn test(&mut self, tr: &Traverser8, i: u32, ray: &Ray<f32>) -> bool;
     /// Take the 8-wide leaf kernel's candidates `h` for the primitives
-    /// `ids` (lanes past `ids.len()` are padding); `true` when done.
-    fn leaf8(&mut self, h: &Candidate<F8>, ids: &[u32]) -> bool;
+    /// `ids` (lanes past `ids.count` are padding); `true` when done.
+    fn leaf8(&mut self, h: &Candidate<F8>, ids: LeafIds) -> bool;
+}
+
+/// The primitives of a wide leaf: `all[first..first + count]`, looked up
+/// only for the lanes that hit (most visits of a leaf hit nothing, and then
+/// no slice is made: its two bounds checks were 2.3% of a single ray's
+/// instructions on dragon_48k).
+#[derive(Clone, Copy)]
+struct LeafIds<'a> {
+    all: &'a [u32],
+    first: u32,
+    count: u32,
+}
+
+impl LeafIds<'_> {
+    /// The lanes that hold primitives, as bits.
+    #[inline(always)]
+    fn lanes(&self) -> u32 {
+        (1u32 << self.count) - 1
+    }
+
+    /// The primitive of lane `l`.
+    #[inline(always)]
+    fn get(&self, l: usize) -> u32 {
+        self.all[self.first as usize + l]
+    }
 }
 
 /// One ray's closest hit.
@@ -913,8 +937,8 @@ impl RayQuery for Intersect1 {
     }
     /// Each hit lane goes through the scalar tie rule, in leaf order.
     #[inline(always)]
-    fn leaf8(&mut self, h: &Candidate<F8>, ids: &[u32]) -> bool {
-        let mut bits = h.mask.move_mask() as u32 & ((1 << ids.len()) - 1);
+    fn leaf8(&mut self, h: &Candidate<F8>, ids: LeafIds) -> bool {
+        let mut bits = h.mask.move_mask() as u32 & ids.lanes();
         if bits == 0 {
             return false;
         }
@@ -922,7 +946,7 @@ impl RayQuery for Intersect1 {
         while bits != 0 {
             let l = bits.trailing_zeros() as usize;
             bits &= bits - 1;
-            self.best.offer(&Candidate { mask: true, t: t[l], u: u[l], v: v[l] }, ids[l] as i32, true);
+            self.best.offer(&Candidate { mask: true, t: t[l], u: u[l], v: v[l] }, ids.get(l) as i32, true);
         }
         self.reach = node_limit(self.best.t);
         false
@@ -951,8 +975,8 @@ impl<Q: RayQuery> RayQuery for Counting<Q> {
         self.query.test(tr, i, ray)
     }
     #[inline(always)]
-    fn leaf8(&mut self, h: &Candidate<F8>, ids: &[u32]) -> bool {
-        self.tests += ids.len() as u64;
+    fn leaf8(&mut self, h: &Candidate<F8>, ids: LeafIds) -> bool {
+        self.tests += ids.count as u64;
         self.query.leaf8(h, ids)
     }
 }
@@ -992,10 +1016,10 @@ impl RayQuery for Occluded1 {
         blocked
     }
     #[inline(always)]
-    fn leaf8(&mut self, h: &Candidate<F8>, ids: &[u32]) -> bool {
-        let bits = h.mask.move_mask() as u32 & ((1u32 << ids.len()) - 1);
+    fn leaf8(&mut self, h: &Candidate<F8>, ids: LeafIds) -> bool {
+        let bits = h.mask.move_mask() as u32 & ids.lanes();
         if bits != 0 {
-            self.blocker = ids[bits.trailing_zeros() as usize] as i32;
+            self.blocker = ids.get(bits.trailing_zeros() as usize) as i32;
         }
         bits != 0
     }
