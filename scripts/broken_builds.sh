@@ -220,3 +220,11 @@ swap src/accel/wide.rs 'if open < one { (open, j as u8) } else { (one, 0) }' 'if
 expect "collapse keeping the dearer cover" --lib accel::wide
 swap src/accel/wide.rs 'let (inner, j) = share(&p, WIDTH).expect("WIDTH ≥ 2");' 'let (inner, j) = share(&p, WIDTH - 1).expect("WIDTH ≥ 2");'
 expect "collapse into nodes of seven slots" --lib accel::wide
+# Single rays over the wide tree (src/wavefront/traverse.rs; tests/bvh.rs against brute force): the far one of two entered children dropped; a hit lane's primitive taken from the leaf's first lane
+swap src/wavefront/traverse.rs '                        stack[sp] = far;
+                        sp += 1;
+                        cur = near;' '                        let _ = far;
+                        cur = near;'
+expect "two entered children: the far one dropped" --test bvh traversal_
+swap src/wavefront/traverse.rs '        self.all[self.first as usize + l]' '        self.all[self.first as usize + l * 0]'
+expect "leaf ids: every lane the first primitive" --test bvh traversal_
