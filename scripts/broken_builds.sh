@@ -228,3 +228,8 @@ swap src/wavefront/traverse.rs '                        stack[sp] = far;
 expect "two entered children: the far one dropped" --test bvh traversal_
 swap src/wavefront/traverse.rs '        self.all[self.first as usize + l]' '        self.all[self.first as usize + l * 0]'
 expect "leaf ids: every lane the first primitive" --test bvh traversal_
+# The 64-ray packets' closest-hit take (src/wavefront/packet64.rs; tests/packet64.rs against the reference): hits offered only when no lane hits
+swap src/wavefront/packet64.rs '        if (h.mask & lanes).any() {
+            self.best[g].offer(' '        if (h.mask & lanes).none() {
+            self.best[g].offer('
+expect "packet take skipping every hit" --test packet64

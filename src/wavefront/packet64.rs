@@ -335,8 +335,12 @@ impl Query64 for Closest64<'_> {
     }
     #[inline(always)]
     fn take(&mut self, i: u32, g: usize, h: &Candidate<F8>, lanes: F8) {
-        // The one tie rule, through the hit record.
-        self.best[g].offer(h, I8::splat(i as i32), lanes);
+        // The one tie rule, through the hit record. Most tests hit no lane,
+        // and then the record stays as it is without the selects (−0.9% to
+        // −1.8% of `run_wavetrace64`'s instructions, PERF.md §26).
+        if (h.mask & lanes).any() {
+            self.best[g].offer(h, I8::splat(i as i32), lanes);
+        }
     }
     #[inline(always)]
     fn settle(&mut self) -> bool {
