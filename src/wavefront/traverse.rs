@@ -891,8 +891,8 @@ trait RayQuery {
 
 /// The primitives of a wide leaf: `all[first..first + count]`, looked up
 /// only for the lanes that hit (most visits of a leaf hit nothing, and then
-/// no slice is made: its two bounds checks were 2.3% of a single ray's
-/// instructions on dragon_48k).
+/// no slice is made: making it, bounds checks included, on every visit
+/// cost 1.0% of single rays' instructions on dragon_48k, PERF.md §26).
 #[derive(Clone, Copy)]
 struct LeafIds<'a> {
     all: &'a [u32],
