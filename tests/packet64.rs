@@ -1,8 +1,9 @@
 //! Per ray: the large packets (`wavefront::packet64`) return exactly the
 //! reference's answer, `(primitive, t, u, v)` bit for bit for closest hits
 //! and the same blocked / unblocked for any hits, on coherent packets (an
-//! 8 × 8 pixel block of the camera), shadow-like packets (points towards one
-//! light), incoherent ones (random origins and directions), packets with
+//! 8 × 8 pixel block of the camera: one origin, inactive lanes elsewhere),
+//! shadow-like packets (points towards one light), incoherent ones (random
+//! origins and directions), packets with
 //! zero and −0 direction components, and partly active ones; and per image,
 //! `--traversal packet64` renders every scene of `scenes/` and the SPD set
 //! bit for bit as the reference does, with the same ray counts.
@@ -153,7 +154,10 @@ fn packet64_matches_the_reference_ray_for_ray() {
                     for x in bx..bx + 8 {
                         let (o, d) = cam.ray(x, y, 0);
                         let active = rng.f() < 0.95;
-                        prim.push((o, d, f32::INFINITY, active));
+                        // Inactive lanes elsewhere: the eye rays' shared
+                        // origin is that of the active ones only.
+                        let o_lane = if active { o } else { o + V3::new(1.0, -2.0, 3.0).scale(s) };
+                        prim.push((o_lane, d, f32::INFINITY, active));
                         if let (Some(hit), Some(&l)) = (
                             tr.intersect1(o, d, f32::INFINITY).hit().map(|_| tr.intersect1(o, d, f32::INFINITY)),
                             lights.first(),

@@ -18,7 +18,9 @@ pub use polygon::{Bands, Polygon};
 pub use ray::Ray;
 pub use sphere::{intersect_sphere_lanes, Sphere};
 pub use triangle::Triangle;
-pub use triangle::{intersect_triangle_lanes, intersect_triangle_rays};
+pub use triangle::{
+    intersect_triangle_lanes, intersect_triangle_lanes_from, intersect_triangle_rays, intersect_triangle_rays_from,
+};
 
 use crate::math::lanes::Real;
 use crate::math::vec::{Vec3, V3};

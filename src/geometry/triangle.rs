@@ -130,6 +130,36 @@ pub fn intersect_triangle_rays<T: Real>(
     triangle_lanes::<T, true>(a, b, c, clip_box, ray, t_max)
 }
 
+/// [`intersect_triangle_rays`] given the vertices already relative to the
+/// rays' origin, `a − O`, `b − O`, `c − O` (each rounded as the test
+/// rounds it): for rays that share one origin, bit for bit, so the
+/// subtraction is done once for all of them.
+#[inline(always)]
+pub fn intersect_triangle_rays_from<T: Real>(
+    pa: V3<T>,
+    pb: V3<T>,
+    pc: V3<T>,
+    clip_box: impl ClipBox<T>,
+    ray: &Ray<T>,
+    t_max: T,
+) -> Candidate<T> {
+    triangle_relative::<T, true>(pa, pb, pc, clip_box, ray, t_max)
+}
+
+/// [`intersect_triangle_lanes`] given the vertices relative to the origin,
+/// as [`intersect_triangle_rays_from`].
+#[inline(always)]
+pub fn intersect_triangle_lanes_from<T: Real>(
+    pa: V3<T>,
+    pb: V3<T>,
+    pc: V3<T>,
+    clip_box: impl ClipBox<T>,
+    ray: &Ray<T>,
+    t_max: T,
+) -> Candidate<T> {
+    triangle_relative::<T, false>(pa, pb, pc, clip_box, ray, t_max)
+}
+
 /// The one formula of both forms; `EARLY_MISS` adds the all-outside exit.
 #[inline(always)]
 fn triangle_lanes<T: Real, const EARLY_MISS: bool>(
@@ -140,8 +170,21 @@ fn triangle_lanes<T: Real, const EARLY_MISS: bool>(
     ray: &Ray<T>,
     t_max: T,
 ) -> Candidate<T> {
-    /* vertices relative to the origin, sheared and projected */
-    let (pa, pb, pc) = (a - ray.o, b - ray.o, c - ray.o);
+    /* vertices relative to the origin */
+    triangle_relative::<T, EARLY_MISS>(a - ray.o, b - ray.o, c - ray.o, clip_box, ray, t_max)
+}
+
+/// The formula from the vertices relative to the origin on.
+#[inline(always)]
+fn triangle_relative<T: Real, const EARLY_MISS: bool>(
+    pa: V3<T>,
+    pb: V3<T>,
+    pc: V3<T>,
+    clip_box: impl ClipBox<T>,
+    ray: &Ray<T>,
+    t_max: T,
+) -> Candidate<T> {
+    /* sheared and projected */
     let (az, bz, cz) = (ray.kz(pa), ray.kz(pb), ray.kz(pc));
     let ax = ray.kx(pa) - ray.sx * az;
     let ay = ray.ky(pa) - ray.sy * az;

@@ -34,8 +34,8 @@ use crate::accel::wide::{meta_count, WideNode, SLOT_LANES, SLOT_SPHERES, SLOT_TR
 use crate::geometry::slab::node_planes;
 use crate::geometry::slab::{node_limit, scale_out, slab, slab_planes, Corners, NODE_FLOOR};
 use crate::geometry::{
-    intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, intersect_triangle_rays, Candidate,
-    ConeLanes, Ray, RayHit8,
+    intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, intersect_triangle_lanes_from,
+    intersect_triangle_rays, intersect_triangle_rays_from, Candidate, ConeLanes, Ray, RayHit8,
 };
 use crate::math::lanes::{hmax, hmax8, hmin8, Real, F8, I8, LANES};
 use crate::math::vec::V3;
@@ -414,6 +414,27 @@ struct Bounds {
     groups: [Option<PacketBounds>; GROUPS],
     /// The lanes the bounds are of: those active on entry.
     active: [F8; GROUPS],
+    /// The origin all of them share, bit for bit, if they do (eye rays).
+    origin: Option<[f32; 3]>,
+}
+
+/// The origin that every active lane (`active[g]`, a float mask per group)
+/// of `rays` has, bit for bit, or `None` (different origins, or no active
+/// lane). Equal bits, not equal values: `a − (+0)` and `a − (−0)` differ
+/// for `a = −0`, so a shared `+0` must not stand for a `−0`.
+fn common_origin(rays: &[Ray<F8>], active: &[F8]) -> Option<[f32; 3]> {
+    use wide::CmpEq;
+    let g0 = active.iter().position(|a| a.any())?;
+    let l0 = active[g0].move_mask().trailing_zeros() as usize;
+    let o = [rays[g0].o.x, rays[g0].o.y, rays[g0].o.z].map(|v| v.to_array()[l0]);
+    let bits = o.map(|x| I8::splat(x.to_bits() as i32));
+    let mut differ = I8::splat(0);
+    for (r, &act) in rays.iter().zip(active) {
+        let same = |v: F8, b: I8| bytemuck::cast::<F8, I8>(v).cmp_eq(b);
+        let eq = same(r.o.x, bits[0]) & same(r.o.y, bits[1]) & same(r.o.z, bits[2]);
+        differ |= !eq & bytemuck::cast::<F8, I8>(act);
+    }
+    (differ.move_mask() == 0).then_some(o)
 }
 
 impl Bounds {
@@ -449,7 +470,12 @@ impl<'a> Traverser64<'a> {
         let packet = RayExtents::of_groups(rays, active).bounds();
         let mut act = [F8::ZERO; GROUPS];
         act[..active.len()].copy_from_slice(active);
-        (!packet.unusable()).then_some(Bounds { packet, groups: [None; GROUPS], active: act })
+        (!packet.unusable()).then(|| Bounds {
+            packet,
+            groups: [None; GROUPS],
+            active: act,
+            origin: common_origin(rays, active),
+        })
     }
 
     /// The active lanes of a group (`active`, a float mask), in order.
@@ -657,6 +683,7 @@ impl<'a> Traverser64<'a> {
         // answer is the same in any order of its tests: the tie rule.)
         let mut keep = [0u32; GROUPS];
         let mut any = 0u32;
+        let origin = gb.origin;
         let mut gs = groups;
         while gs != 0 {
             let g = gs.trailing_zeros() as usize;
@@ -666,6 +693,16 @@ impl<'a> Traverser64<'a> {
             tests += keep[g].count_ones() as u64;
             any |= keep[g];
         }
+        // Rays of one origin (eye rays): the vertices relative to it are
+        // the same for every group, subtracted once per leaf, eight
+        // primitives at a time (each lane's `a − O` is the bits each
+        // test would compute; rows of other kinds are never read).
+        let relative: Option<[[f32; LANES]; 9]> = match origin {
+            Some(o) if any != 0 && meta & SLOT_TRIANGLES != 0 => {
+                Some(std::array::from_fn(|r| (F8::from(block.data[r]) - F8::splat(o[r % 3])).to_array()))
+            }
+            _ => None,
+        };
         while any != 0 {
             let j = (any.trailing_zeros() & 7) as usize;
             any &= any - 1;
@@ -685,7 +722,17 @@ impl<'a> Traverser64<'a> {
             // values are splat once, before the groups' tests.
             let kind = if (meta & SLOT_LANES).is_power_of_two() { meta & SLOT_LANES } else { lanes.kind[k0 + j] };
             let id = ids[j];
-            if kind == SLOT_TRIANGLES {
+            if let (SLOT_TRIANGLES, Some(rel)) = (kind, &relative) {
+                let y = |r: usize| F8::splat(rel[r % 9][j]);
+                let (pa, pb, pc) = (V3::new(y(0), y(1), y(2)), V3::new(y(3), y(4), y(5)), V3::new(y(6), y(7), y(8)));
+                Self::each_group(q, id, gs, rays, enter, |ray, t_max| {
+                    if Q::ORDERED {
+                        intersect_triangle_rays_from::<F8>(pa, pb, pc, b, ray, t_max)
+                    } else {
+                        intersect_triangle_lanes_from::<F8>(pa, pb, pc, b, ray, t_max)
+                    }
+                });
+            } else if kind == SLOT_TRIANGLES {
                 let (p0, p1, p2) = (v(0), v(3), v(6));
                 // Closest hits take the form with the early miss (eye rays
                 // mostly agree on a triangle); any-hit queries the branch-free
@@ -985,6 +1032,82 @@ mod tests {
                     "trial {trial} axis {a}"
                 );
             }
+        }
+    }
+
+    /// [`common_origin`] answers an origin only when every active lane has
+    /// it bit for bit, whatever the inactive lanes hold: random packets of
+    /// one origin with hostile values in inactive lanes, then one active
+    /// lane changed (to the other zero, one ulp away, NaN), and no active lane.
+    #[test]
+    fn a_common_origin_is_every_active_lanes_bits() {
+        let mut rng = Rng::new(12);
+        let mask = |bits: u32| {
+            F8::from(std::array::from_fn::<f32, LANES, _>(|l| {
+                f32::from_bits(if bits >> l & 1 == 1 { u32::MAX } else { 0 })
+            }))
+        };
+        for trial in 0..5_000 {
+            let n = 1 + rng.below(GROUPS as u32) as usize;
+            // Zeros of either sign are common, so the two zeros meet.
+            let pick = |rng: &mut Rng| match rng.below(4) {
+                0 => 0.0,
+                1 => -0.0,
+                _ => rng.range(-10.0, 10.0),
+            };
+            let o = [pick(&mut rng), pick(&mut rng), pick(&mut rng)];
+            let mut lanes = vec![[[0.0f32; LANES]; 3]; n];
+            let mut bits = vec![0u32; n];
+            for g in 0..n {
+                // Whole groups inactive too, the first one included.
+                bits[g] = if rng.below(4) == 0 { 0 } else { rng.below(1 << LANES) };
+                for l in 0..LANES {
+                    for a in 0..3 {
+                        lanes[g][a][l] = if bits[g] >> l & 1 == 1 {
+                            o[a]
+                        } else {
+                            HOSTILE[rng.below(HOSTILE.len() as u32) as usize]
+                        };
+                    }
+                }
+            }
+            let build = |lanes: &[[[f32; LANES]; 3]]| -> Vec<Ray<F8>> {
+                lanes
+                    .iter()
+                    .map(|c| {
+                        Ray::new(
+                            V3::new(F8::from(c[0]), F8::from(c[1]), F8::from(c[2])),
+                            V3::new(F8::ONE, F8::ONE, F8::ONE),
+                        )
+                    })
+                    .collect()
+            };
+            let active: Vec<F8> = bits.iter().map(|&b| mask(b)).collect();
+            let any = bits.iter().any(|&b| b != 0);
+            let got = common_origin(&build(&lanes), &active);
+            assert_eq!(got.map(|v| v.map(f32::to_bits)), any.then(|| o.map(f32::to_bits)), "trial {trial}");
+            if !any {
+                continue;
+            }
+            // One active lane's origin changed on one axis.
+            let on: Vec<(usize, usize)> =
+                (0..n).flat_map(|g| (0..LANES).map(move |l| (g, l))).filter(|&(g, l)| bits[g] >> l & 1 == 1).collect();
+            let (g, l) = on[rng.below(on.len() as u32) as usize];
+            let a = rng.below(3) as usize;
+            let x = o[a];
+            let other = match trial % 3 {
+                0 if x == 0.0 => -x,
+                0 | 1 => f32::from_bits(x.to_bits() ^ 1),
+                _ => f32::NAN,
+            };
+            let mut changed = lanes.clone();
+            changed[g][a][l] = other;
+            // (A lone active lane is its own common origin.)
+            let mut moved = o;
+            moved[a] = other;
+            let want = (on.len() == 1).then(|| moved.map(f32::to_bits));
+            let got = common_origin(&build(&changed), &active).map(|v| v.map(f32::to_bits));
+            assert_eq!(got, want, "trial {trial}: lane {l} of group {g}, axis {a}");
         }
     }
 }
