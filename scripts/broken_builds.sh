@@ -233,3 +233,13 @@ swap src/wavefront/packet64.rs '        if (h.mask & lanes).any() {
             self.best[g].offer(' '        if (h.mask & lanes).none() {
             self.best[g].offer('
 expect "packet take skipping every hit" --test packet64
+# The eye rays' shared origin (src/wavefront/packet64.rs, common_origin; its unit test): lane 0 of the first active group taken whether active or not
+swap src/wavefront/packet64.rs 'let l0 = active[g0].move_mask().trailing_zeros() as usize;' 'let l0 = active[g0].move_mask().trailing_zeros() as usize * 0;'
+expect "common origin: lane 0 whether active or not" --lib a_common_origin
+# ... and equal up to the sign (so +0 stands for -0)
+swap src/wavefront/packet64.rs 'let bits = o.map(|x| I8::splat(x.to_bits() as i32));' 'let bits = o.map(|x| I8::splat((x.to_bits() & 0x7fff_ffff) as i32));'
+swap src/wavefront/packet64.rs 'bytemuck::cast::<F8, I8>(v).cmp_eq(b)' '(bytemuck::cast::<F8, I8>(v) & I8::splat(0x7fff_ffff)).cmp_eq(b)'
+expect "common origin: signs ignored" --lib a_common_origin
+# The leaf's vertices relative to the shared origin (tests/packet64.rs against the reference): the wrong axis subtracted
+swap src/wavefront/packet64.rs 'F8::splat(o[r % 3])' 'F8::splat(o[(r + 1) % 3])'
+expect "relative vertices: the wrong axis" --test packet64
