@@ -524,7 +524,7 @@ impl<'a> Traverser8<'a> {
     }
 
     /// [`Self::intersect1`] of lane `l` of `block`, bit for bit.
-    #[inline]
+    #[inline(always)]
     pub fn intersect1_lane(
         &self,
         block: &RayBlock,
