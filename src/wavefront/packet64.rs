@@ -34,8 +34,8 @@ use crate::accel::wide::{meta_count, WideNode, SLOT_LANES, SLOT_SPHERES, SLOT_TR
 use crate::geometry::slab::node_planes;
 use crate::geometry::slab::{node_limit, scale_out, slab, slab_planes, Corners, NODE_FLOOR};
 use crate::geometry::{
-    intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes, intersect_triangle_lanes_from,
-    intersect_triangle_rays, intersect_triangle_rays_from, Candidate, ConeLanes, Ray, RayHit8,
+    intersect_cone_lanes, intersect_sphere_lanes, intersect_triangle_lanes_from, intersect_triangle_rays_from,
+    Candidate, ConeLanes, Ray, RayHit8,
 };
 use crate::math::lanes::{hmax, hmax8, hmin8, Real, F8, I8, LANES};
 use crate::math::vec::V3;
@@ -725,26 +725,10 @@ impl<'a> Traverser64<'a> {
             if let (SLOT_TRIANGLES, Some(rel)) = (kind, &relative) {
                 let y = |r: usize| F8::splat(rel[r % 9][j]);
                 let (pa, pb, pc) = (V3::new(y(0), y(1), y(2)), V3::new(y(3), y(4), y(5)), V3::new(y(6), y(7), y(8)));
-                Self::each_group(q, id, gs, rays, enter, |ray, t_max| {
-                    if Q::ORDERED {
-                        intersect_triangle_rays_from::<F8>(pa, pb, pc, b, ray, t_max)
-                    } else {
-                        intersect_triangle_lanes_from::<F8>(pa, pb, pc, b, ray, t_max)
-                    }
-                });
+                Self::triangle_groups(q, id, gs, rays, enter, b, |_| (pa, pb, pc));
             } else if kind == SLOT_TRIANGLES {
                 let (p0, p1, p2) = (v(0), v(3), v(6));
-                // Closest hits take the form with the early miss (eye rays
-                // mostly agree on a triangle); any-hit queries the branch-free
-                // one (shadow packets, measured slower with the branch).
-                // They differ only in missing lanes' values, which `take` ignores.
-                Self::each_group(q, id, gs, rays, enter, |ray, t_max| {
-                    if Q::ORDERED {
-                        intersect_triangle_rays::<F8>(p0, p1, p2, b, ray, t_max)
-                    } else {
-                        intersect_triangle_lanes::<F8>(p0, p1, p2, b, ray, t_max)
-                    }
-                });
+                Self::triangle_groups(q, id, gs, rays, enter, b, |r| (p0 - r.o, p1 - r.o, p2 - r.o));
             } else if kind == SLOT_SPHERES {
                 let (centre, r2) = (v(0), x(3));
                 Self::each_group(q, id, gs, rays, enter, |ray, t_max| {
@@ -756,6 +740,34 @@ impl<'a> Traverser64<'a> {
             }
         }
         tests
+    }
+
+    /// Triangle `id` against the lanes `enter[g]` of each group `g` in
+    /// `gs`, its vertices relative to each group's origin given by
+    /// `relative` (splat once per leaf for rays of one origin, or
+    /// subtracted per group). Closest hits take the form with the early
+    /// miss (eye rays mostly agree on a triangle); any-hit queries the
+    /// branch-free one (shadow packets, measured slower with the branch).
+    /// They differ only in missing lanes' values, which `take` ignores.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn triangle_groups<Q: Query64>(
+        q: &mut Q,
+        id: u32,
+        gs: u32,
+        rays: &[Ray<F8>],
+        enter: &[F8; GROUPS],
+        b: Corners<F8>,
+        relative: impl Fn(&Ray<F8>) -> (V3<F8>, V3<F8>, V3<F8>),
+    ) {
+        Self::each_group(q, id, gs, rays, enter, |ray, t_max| {
+            let (pa, pb, pc) = relative(ray);
+            if Q::ORDERED {
+                intersect_triangle_rays_from::<F8>(pa, pb, pc, b, ray, t_max)
+            } else {
+                intersect_triangle_lanes_from::<F8>(pa, pb, pc, b, ray, t_max)
+            }
+        });
     }
 
     /// Primitive `id`'s `test` against the lanes `enter[g]` of each group
@@ -1058,16 +1070,12 @@ mod tests {
             let o = [pick(&mut rng), pick(&mut rng), pick(&mut rng)];
             let mut lanes = vec![[[0.0f32; LANES]; 3]; n];
             let mut bits = vec![0u32; n];
-            for g in 0..n {
+            for (group, b) in lanes.iter_mut().zip(bits.iter_mut()) {
                 // Whole groups inactive too, the first one included.
-                bits[g] = if rng.below(4) == 0 { 0 } else { rng.below(1 << LANES) };
+                *b = if rng.below(4) == 0 { 0 } else { rng.below(1 << LANES) };
                 for l in 0..LANES {
-                    for a in 0..3 {
-                        lanes[g][a][l] = if bits[g] >> l & 1 == 1 {
-                            o[a]
-                        } else {
-                            HOSTILE[rng.below(HOSTILE.len() as u32) as usize]
-                        };
+                    for (axis, &x) in group.iter_mut().zip(&o) {
+                        axis[l] = if *b >> l & 1 == 1 { x } else { HOSTILE[rng.below(HOSTILE.len() as u32) as usize] };
                     }
                 }
             }
