@@ -105,7 +105,7 @@ pub fn intersect_triangle_lanes<T: Real>(
     ray: &Ray<T>,
     t_max: T,
 ) -> Candidate<T> {
-    triangle_lanes::<T, false>(a, b, c, clip_box, ray, t_max)
+    intersect_triangle_lanes_from(a - ray.o, b - ray.o, c - ray.o, clip_box, ray, t_max)
 }
 
 /// [`intersect_triangle_lanes`] for rays (or one ray, `T = f32`) against one
@@ -127,7 +127,7 @@ pub fn intersect_triangle_rays<T: Real>(
     ray: &Ray<T>,
     t_max: T,
 ) -> Candidate<T> {
-    triangle_lanes::<T, true>(a, b, c, clip_box, ray, t_max)
+    intersect_triangle_rays_from(a - ray.o, b - ray.o, c - ray.o, clip_box, ray, t_max)
 }
 
 /// [`intersect_triangle_rays`] given the vertices already relative to the
@@ -143,7 +143,7 @@ pub fn intersect_triangle_rays_from<T: Real>(
     ray: &Ray<T>,
     t_max: T,
 ) -> Candidate<T> {
-    triangle_relative::<T, true>(pa, pb, pc, clip_box, ray, t_max)
+    triangle_lanes::<T, true>(pa, pb, pc, clip_box, ray, t_max)
 }
 
 /// [`intersect_triangle_lanes`] given the vertices relative to the origin,
@@ -157,26 +157,13 @@ pub fn intersect_triangle_lanes_from<T: Real>(
     ray: &Ray<T>,
     t_max: T,
 ) -> Candidate<T> {
-    triangle_relative::<T, false>(pa, pb, pc, clip_box, ray, t_max)
+    triangle_lanes::<T, false>(pa, pb, pc, clip_box, ray, t_max)
 }
 
-/// The one formula of both forms; `EARLY_MISS` adds the all-outside exit.
+/// The one formula of both forms, from the vertices relative to the
+/// origin on; `EARLY_MISS` adds the all-outside exit.
 #[inline(always)]
 fn triangle_lanes<T: Real, const EARLY_MISS: bool>(
-    a: V3<T>,
-    b: V3<T>,
-    c: V3<T>,
-    clip_box: impl ClipBox<T>,
-    ray: &Ray<T>,
-    t_max: T,
-) -> Candidate<T> {
-    /* vertices relative to the origin */
-    triangle_relative::<T, EARLY_MISS>(a - ray.o, b - ray.o, c - ray.o, clip_box, ray, t_max)
-}
-
-/// The formula from the vertices relative to the origin on.
-#[inline(always)]
-fn triangle_relative<T: Real, const EARLY_MISS: bool>(
     pa: V3<T>,
     pb: V3<T>,
     pc: V3<T>,
